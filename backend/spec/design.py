@@ -1,0 +1,278 @@
+"""The design spec: one pydantic model tree shared by the API, the CLI, the worker and the engine.
+
+Field names carry engineering units (``clearance_um``, ``speed_rpm``, ``temperature_C``); the
+engine converts to SI (see ``worker.engine.params``). Physical rules are checked here so that a
+bad design never reaches a worker; every error names the field, the value and the rule.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+MAX_SPEED_RPM = 400_000.0
+MAX_GRID_NODES = 128 * 48
+MAX_SIMULATED_TIME_S = 5.0
+MAX_SPEED_POINTS = 60
+
+PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
+
+
+class SpecRuleError(ValueError):
+    """A physical rule that a design breaks; ``field`` is a dotted path relative to the model."""
+
+    def __init__(self, field: str, value: object, rule: str) -> None:
+        self.field, self.value, self.rule = field, value, rule
+        super().__init__(f"{field} = {value!r}: {rule}")
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+# --------------------------------------------------------------------------- rotor
+class Material(_Strict):
+    """Isotropic shaft material; give ``G_GPa`` or ``poisson`` (G = E / (2 (1 + ν)))."""
+
+    E_GPa: PositiveFloat = 210.0
+    G_GPa: PositiveFloat | None = None
+    poisson: Annotated[float, Field(gt=-1.0, lt=0.5)] | None = 0.3
+    density_kg_m3: PositiveFloat = 7850.0
+
+    def shear_modulus_GPa(self) -> float:
+        if self.G_GPa is not None:
+            return self.G_GPa
+        return self.E_GPa / (2.0 * (1.0 + (self.poisson if self.poisson is not None else 0.3)))
+
+
+class ShaftElement(_Strict):
+    """One shaft element, in order from the compressor end."""
+
+    length_mm: PositiveFloat
+    outer_diameter_mm: PositiveFloat
+    inner_diameter_mm: NonNegFloat = 0.0
+
+    @model_validator(mode="after")
+    def _bore_inside(self) -> ShaftElement:
+        if self.inner_diameter_mm >= self.outer_diameter_mm:
+            raise SpecRuleError(
+                "inner_diameter_mm", self.inner_diameter_mm,
+                f"must be < outer_diameter_mm ({self.outer_diameter_mm})",
+            )
+        return self
+
+
+class Disk(_Strict):
+    """A rigid disk (wheel or collar) at a shaft node, with an optional unbalance."""
+
+    name: str = "disk"
+    node: Annotated[int, Field(ge=0)]
+    mass_kg: PositiveFloat
+    Ip_kgm2: NonNegFloat
+    Id_kgm2: NonNegFloat
+    unbalance_gmm: NonNegFloat = 0.0
+    unbalance_phase_deg: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+
+
+class Support(_Strict):
+    """A linear support for linear analyses (N/m, N s/m)."""
+
+    node: Annotated[int, Field(ge=0)]
+    kxx_N_m: NonNegFloat = 0.0
+    kyy_N_m: NonNegFloat = 0.0
+    kxy_N_m: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+    kyx_N_m: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+    cxx_Ns_m: NonNegFloat = 0.0
+    cyy_Ns_m: NonNegFloat = 0.0
+
+
+class Rotor(_Strict):
+    """Shaft (elements from the compressor end; node 0 is its left end), material, disks."""
+
+    shaft_elements: Annotated[list[ShaftElement], Field(min_length=1, max_length=200)]
+    material: Material = Material()
+    disks: list[Disk] = []
+    supports: list[Support] = []
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.shaft_elements) + 1
+
+    def node_positions_mm(self) -> list[float]:
+        pos = [0.0]
+        for el in self.shaft_elements:
+            pos.append(pos[-1] + el.length_mm)
+        return pos
+
+    @model_validator(mode="after")
+    def _nodes_exist(self) -> Rotor:
+        for kind, items in (("disks", self.disks), ("supports", self.supports)):
+            for i, item in enumerate(items):
+                if item.node >= self.n_nodes:
+                    raise SpecRuleError(
+                        f"{kind}.{i}.node", item.node,
+                        f"must be a shaft node 0..{self.n_nodes - 1}",
+                    )
+        return self
+
+
+# --------------------------------------------------------------------------- oil
+class Oil(_Strict):
+    """Oil: Vogel law μ(T) = a exp(b / (T + c)) with T in °C (analytic.md, oil_viscosity.csv)."""
+
+    name: str = "SAE 5W-30"
+    vogel_a_mPas: PositiveFloat = 0.0743691
+    vogel_b_C: PositiveFloat = 1047.66
+    vogel_c_C: PositiveFloat = 119.19
+    density_kg_m3: PositiveFloat = 830.0
+
+    def viscosity_mPas(self, temperature_C: float) -> float:
+        return self.vogel_a_mPas * math.exp(self.vogel_b_C / (temperature_C + self.vogel_c_C))
+
+
+# --------------------------------------------------------------------------- bearings
+class FeedHole(_Strict):
+    """A radial feed hole through the ring; angle from the +x axis in the direction of rotation."""
+
+    angle_deg: Annotated[float, Field(ge=0, lt=360)]
+    diameter_mm: PositiveFloat = 1.0
+
+
+class FloatingRingBearing(_Strict):
+    """A floating ring bearing: inner film (journal ↔ ring bore), outer film (ring ↔ housing).
+
+    Film temperatures are the isothermal assumption used until thermal models exist.
+    """
+
+    name: str = "bearing"
+    node: Annotated[int, Field(ge=0)]
+    journal_radius_mm: PositiveFloat
+    inner_clearance_um: PositiveFloat
+    ring_inner_radius_mm: PositiveFloat
+    ring_outer_radius_mm: PositiveFloat
+    outer_clearance_um: PositiveFloat
+    inner_length_mm: PositiveFloat
+    outer_length_mm: PositiveFloat
+    ring_mass_g: PositiveFloat
+    ring_polar_inertia_kgm2: PositiveFloat
+    feed_holes: list[FeedHole] = [FeedHole(angle_deg=a) for a in (0.0, 90.0, 180.0, 270.0)]
+    supply_temperature_C: Annotated[float, Field(gt=-40, lt=200)] = 90.0
+    supply_pressure_bar: NonNegFloat = 3.0
+    inner_film_temperature_C: Annotated[float, Field(gt=-40, lt=250)] = 130.0
+    outer_film_temperature_C: Annotated[float, Field(gt=-40, lt=250)] = 110.0
+
+    @model_validator(mode="after")
+    def _geometry(self) -> FloatingRingBearing:
+        for field, c_um, r_mm in (
+            ("inner_clearance_um", self.inner_clearance_um, self.journal_radius_mm),
+            ("outer_clearance_um", self.outer_clearance_um, self.ring_outer_radius_mm),
+        ):
+            ratio = c_um * 1e-3 / r_mm
+            if ratio > 0.02:
+                raise SpecRuleError(
+                    field, c_um,
+                    f"clearance/radius = {ratio:.4f} must be ≤ 0.02 (thin-film assumption)",
+                )
+        expected = self.journal_radius_mm + self.inner_clearance_um * 1e-3
+        if abs(self.ring_inner_radius_mm - expected) > 0.1 * self.inner_clearance_um * 1e-3:
+            raise SpecRuleError(
+                "ring_inner_radius_mm", self.ring_inner_radius_mm,
+                f"must equal journal_radius_mm + inner_clearance_um/1000 = {expected:.4f} mm "
+                "(within 10 % of the clearance)",
+            )
+        if self.ring_outer_radius_mm <= self.ring_inner_radius_mm:
+            raise SpecRuleError(
+                "ring_outer_radius_mm", self.ring_outer_radius_mm,
+                f"must be > ring_inner_radius_mm ({self.ring_inner_radius_mm})",
+            )
+        return self
+
+
+# --------------------------------------------------------------------------- operation
+class SteppedRunup(_Strict):
+    """Speed points held one after the other (the seed: 20,000 → 200,000 rpm every 20,000)."""
+
+    mode: Literal["stepped"] = "stepped"
+    speeds_rpm: Annotated[
+        list[Annotated[float, Field(gt=0, le=MAX_SPEED_RPM, allow_inf_nan=False)]],
+        Field(min_length=1, max_length=MAX_SPEED_POINTS),
+    ]
+
+
+class RampRunup(_Strict):
+    """A continuous ramp from start to end speed at a constant rate."""
+
+    mode: Literal["ramp"] = "ramp"
+    start_rpm: Annotated[float, Field(gt=0, le=MAX_SPEED_RPM)]
+    end_rpm: Annotated[float, Field(gt=0, le=MAX_SPEED_RPM)]
+    duration_s: Annotated[float, Field(gt=0, le=MAX_SIMULATED_TIME_S)]
+
+
+class Grid(_Strict):
+    n_theta: Annotated[int, Field(ge=8, le=256)] = 64
+    n_z: Annotated[int, Field(ge=2, le=64)] = 16
+
+    @model_validator(mode="after")
+    def _cap(self) -> Grid:
+        if self.n_theta * self.n_z > MAX_GRID_NODES:
+            raise SpecRuleError(
+                "n_theta", self.n_theta,
+                f"n_theta × n_z = {self.n_theta * self.n_z} must be ≤ {MAX_GRID_NODES}",
+            )
+        return self
+
+
+class Analysis(_Strict):
+    """How to simulate: fidelity, time windows, resolution, integrator step, grids."""
+
+    fidelity: Literal["quick", "full"] = "quick"
+    settle_time_s: Annotated[float, Field(ge=0, le=1.0)] = 0.05
+    record_time_s: Annotated[float, Field(gt=0, le=1.0)] = 0.05
+    max_frequency_Hz: Annotated[float, Field(gt=0, le=20_000)] = 6400.0
+    steps_per_revolution: Annotated[int, Field(ge=16, le=2000)] = 64
+    gravity_m_s2: Annotated[float, Field(ge=0, le=100)] = 9.81
+    grid: Grid = Grid()
+
+
+class Design(_Strict):
+    """A turbocharger design and how to run it up."""
+
+    name: Annotated[str, Field(min_length=1, max_length=200)] = "design"
+    description: str = ""
+    rotor: Rotor
+    bearings: Annotated[list[FloatingRingBearing], Field(min_length=2, max_length=2)]
+    oil: Oil = Oil()
+    operating: Annotated[SteppedRunup | RampRunup, Field(discriminator="mode")]
+    analysis: Analysis = Analysis()
+
+    @model_validator(mode="after")
+    def _consistent(self) -> Design:
+        n_nodes = self.rotor.n_nodes
+        for i, b in enumerate(self.bearings):
+            if b.node >= n_nodes:
+                raise SpecRuleError(
+                    f"bearings.{i}.node", b.node, f"must be a shaft node 0..{n_nodes - 1}"
+                )
+        if self.bearings[0].node == self.bearings[1].node:
+            raise SpecRuleError("bearings.1.node", self.bearings[1].node,
+                                "the two bearings must sit at different nodes")
+        t_point = self.analysis.settle_time_s + self.analysis.record_time_s
+        n_points = (
+            len(self.operating.speeds_rpm) if isinstance(self.operating, SteppedRunup) else 1
+        )
+        total = t_point * n_points
+        if total > MAX_SIMULATED_TIME_S:
+            raise SpecRuleError(
+                "analysis.record_time_s", self.analysis.record_time_s,
+                f"simulated time (settle + record) × speed points = {total:.3g} s "
+                f"must be ≤ {MAX_SIMULATED_TIME_S} s",
+            )
+        return self
+
+    def speed_points_rpm(self) -> list[float]:
+        if isinstance(self.operating, SteppedRunup):
+            return list(self.operating.speeds_rpm)
+        return [self.operating.start_rpm, self.operating.end_rpm]
