@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from pydantic import ValidationError
@@ -10,9 +11,11 @@ from backend.spec.design import SpecRuleError
 
 
 def _short(value: Any) -> Any:
-    """Keep error payloads small: whole sub-trees are replaced by their type name."""
+    """Keep error payloads small and JSON-safe: sub-trees become their type name, NaN a string."""
     if isinstance(value, dict | list):
         return f"<{type(value).__name__}>"
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
     return value
 
 
@@ -26,7 +29,7 @@ def describe_errors(exc: ValidationError, prefix: tuple[str | int, ...] = ()) ->
         cause = (err.get("ctx") or {}).get("error")
         if isinstance(cause, SpecRuleError):
             field = ".".join([*loc, cause.field])
-            value, rule = cause.value, cause.rule
+            value, rule = _short(cause.value), cause.rule
         else:
             field = ".".join(loc) or "<root>"
             value, rule = _short(err.get("input")), err["msg"]

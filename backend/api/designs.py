@@ -1,0 +1,56 @@
+"""Designs: create (validated, stored verbatim), list, get, the demo, and submitting runs."""
+
+from __future__ import annotations
+
+import json
+
+from fastapi import APIRouter, status
+from sqlalchemy import select
+
+from backend.api.deps import SessionDep, design_or_404
+from backend.api.schemas import DesignIn, DesignListItem, DesignOut, RunIn, RunOut, design_out
+from backend.api.validation import validate_design
+from backend.db import repo
+from backend.db.models import DesignRow
+from backend.dispatch import enqueue_run
+from backend.examples import demo_design_path
+
+router = APIRouter(prefix="/designs", tags=["designs"])
+
+
+@router.get("/demo")
+def demo_design() -> dict:
+    """The demo turbocharger (examples/demo_turbocharger.json)."""
+    return json.loads(demo_design_path().read_text())
+
+
+@router.post("", status_code=status.HTTP_201_CREATED)
+def create_design(body: DesignIn, session: SessionDep) -> DesignOut:
+    design = validate_design(body.spec)
+    row = repo.add_design(session, body.name or design.name, body.spec)
+    return design_out(row)
+
+
+@router.get("")
+def list_designs(session: SessionDep) -> list[DesignListItem]:
+    rows = session.scalars(select(DesignRow).order_by(DesignRow.id.desc())).all()
+    return [
+        DesignListItem(id=r.id, name=r.name, created_at=r.created_at, n_runs=len(r.runs),
+                       last_run_status=r.runs[-1].status if r.runs else None)
+        for r in rows
+    ]
+
+
+@router.get("/{design_id}")
+def get_design(design_id: int, session: SessionDep) -> DesignOut:
+    return design_out(design_or_404(session, design_id))
+
+
+@router.post("/{design_id}/runs", status_code=status.HTTP_202_ACCEPTED)
+def submit_run(design_id: int, session: SessionDep, body: RunIn | None = None) -> RunOut:
+    row = design_or_404(session, design_id)
+    design = validate_design(row.spec)
+    fidelity = (body.fidelity if body else None) or design.analysis.fidelity
+    run = repo.add_run(session, row, fidelity, len(design.speed_points_rpm()))
+    enqueue_run(run.id)
+    return RunOut.of(run)

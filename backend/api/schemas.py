@@ -1,0 +1,75 @@
+"""Response and request bodies of the REST API (the design body is the spec itself)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any, Literal
+
+from pydantic import BaseModel
+
+from backend.db.models import DesignRow, RunRow
+
+
+class DesignIn(BaseModel):
+    name: str | None = None
+    spec: dict[str, Any]
+
+
+class DesignOut(BaseModel):
+    id: int
+    name: str
+    created_at: dt.datetime
+    spec: dict[str, Any]
+
+
+class DesignListItem(BaseModel):
+    id: int
+    name: str
+    created_at: dt.datetime
+    n_runs: int
+    last_run_status: str | None
+
+
+class RunIn(BaseModel):
+    fidelity: Literal["quick", "full"] | None = None
+
+
+class Progress(BaseModel):
+    fraction: float
+    points_done: int
+    n_points: int
+    current_speed_rpm: float | None
+
+
+class RunOut(BaseModel):
+    id: int
+    design_id: int
+    design_name: str
+    fidelity: str
+    status: str
+    progress: Progress
+    error: str | None
+    attempts: int
+    worker: str | None
+    created_at: dt.datetime
+    started_at: dt.datetime | None
+    finished_at: dt.datetime | None
+    wall_time_s: float | None
+    has_results: bool
+
+    @classmethod
+    def of(cls, run: RunRow) -> RunOut:
+        return cls(
+            id=run.id, design_id=run.design_id, design_name=run.design.name,
+            fidelity=run.fidelity, status=run.status,
+            progress=Progress(fraction=run.progress_fraction, points_done=run.points_done,
+                              n_points=run.n_points, current_speed_rpm=run.current_speed_rpm),
+            error=run.error, attempts=run.attempts, worker=run.worker,
+            created_at=run.created_at, started_at=run.started_at,
+            finished_at=run.finished_at, wall_time_s=run.wall_time_s,
+            has_results=run.result is not None,
+        )
+
+
+def design_out(row: DesignRow) -> DesignOut:
+    return DesignOut(id=row.id, name=row.name, created_at=row.created_at, spec=row.spec)

@@ -1,0 +1,231 @@
+"""The ``ringwhirl`` command: local runs with no server, the server and worker, submission,
+and the engine's single-purpose tools (film solve, rotor modes). Bad input exits 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+from pydantic import ValidationError
+
+from backend.spec import Design, format_errors
+
+EXIT_BAD_INPUT = 2
+
+
+def _fail(msg: str, code: int = EXIT_BAD_INPUT) -> NoReturn:
+    print(f"ringwhirl: {msg}", file=sys.stderr)
+    raise SystemExit(code)
+
+
+def _read_json(path: str) -> Any:
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        _fail(f"{path}: no such file")
+    except json.JSONDecodeError as exc:
+        _fail(f"{path}: not valid JSON: {exc}")
+
+
+def load_design(path: str, fidelity: str | None = None) -> Design:
+    raw = _read_json(path)
+    if fidelity:
+        raw.setdefault("analysis", {})["fidelity"] = fidelity
+    try:
+        return Design.model_validate(raw)
+    except ValidationError as exc:
+        _fail(f"{path}: invalid design\n{format_errors(exc)}")
+
+
+# --------------------------------------------------------------------------- run
+def cmd_run(args: argparse.Namespace) -> int:
+    design = load_design(args.design, args.fidelity)
+
+    from worker.engine.runup import EngineFailure, RunCancelled, run_runup
+
+    from backend.figures.runup import build_all
+    from backend.report import render_report
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    n = len(design.speed_points_rpm())
+
+    def on_point(i: int, n_points: int, point: Any) -> None:
+        print(f"  speed point {i + 1}/{n_points}: {point.speed_rpm:.0f} rpm done", flush=True)
+
+    print(f"ringwhirl: running {design.name!r} ({n} speed points, "
+          f"fidelity {design.analysis.fidelity})", flush=True)
+    t0 = time.perf_counter()
+    code = 0
+    try:
+        result = run_runup(design, on_point=on_point)
+    except NotImplementedError as exc:
+        _fail(f"not available: {exc}", 3)
+    except (EngineFailure, RunCancelled) as exc:
+        print(f"ringwhirl: run failed: {exc}", file=sys.stderr)
+        result = getattr(exc, "partial_result", None)
+        code = 1
+        if result is None or not result.points:
+            return code
+    summary, arrays = result.summary(), result.arrays()
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    np.savez_compressed(out / "arrays.npz", **arrays)
+    arr_dir = out / "arrays"
+    arr_dir.mkdir(exist_ok=True)
+    for name, arr in arrays.items():
+        flat = arr.reshape(arr.shape[0], -1) if arr.ndim > 1 else arr[:, None]
+        np.savetxt(arr_dir / f"{name}.csv", flat, delimiter=",", fmt="%.9g",
+                   header=f"{name} shape={list(arr.shape)}")
+    (out / "report.html").write_text(render_report(design.name, summary,
+                                                   build_all(summary, arrays)))
+    print(f"ringwhirl: wrote {out}/summary.json, arrays/, report.html "
+          f"in {time.perf_counter() - t0:.1f} s", flush=True)
+    return code
+
+
+# --------------------------------------------------------------------------- service
+def cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    uvicorn.run("backend.app:create_app", factory=True, host=args.host, port=args.port,
+                log_level="info")
+    return 0
+
+
+def cmd_worker(args: argparse.Namespace) -> int:
+    from worker.celery_app import celery_app
+
+    argv = ["worker", "--loglevel", args.loglevel, "--queues", "runs", "--pool", "prefork",
+            "--concurrency", str(args.concurrency), "--without-gossip", "--without-mingle"]
+    celery_app.worker_main(argv)
+    return 0
+
+
+def cmd_db_upgrade(_args: argparse.Namespace) -> int:
+    from backend.db.migrate import upgrade
+    from backend.settings import get_settings
+
+    url = get_settings().resolved_database_url()
+    upgrade(url)
+    print(f"ringwhirl: database at head ({url.split('@')[-1]})")
+    return 0
+
+
+def cmd_submit(args: argparse.Namespace) -> int:
+    import httpx
+
+    design = load_design(args.design, args.fidelity)
+    base = args.server.rstrip("/")
+    spec = _read_json(args.design)
+    try:
+        with httpx.Client(base_url=base, timeout=30) as client:
+            r = client.post("/api/v1/designs", json={"name": design.name, "spec": spec})
+            if r.status_code == 422:
+                _fail("server rejected the design:\n" + "\n".join(
+                    d["msg"] for d in r.json()["detail"]))
+            r.raise_for_status()
+            design_id = r.json()["id"]
+            body = {"fidelity": args.fidelity} if args.fidelity else {}
+            run = client.post(f"/api/v1/designs/{design_id}/runs", json=body).json()
+            print(json.dumps({"design_id": design_id, "run_id": run["id"],
+                              "dashboard": f"{base}/#/runs/{run['id']}"}), flush=True)
+            if not args.wait:
+                return 0
+            while run["status"] in ("queued", "running"):
+                time.sleep(1.0)
+                run = client.get(f"/api/v1/runs/{run['id']}").json()
+                p = run["progress"]
+                print(f"  {run['status']}: {p['points_done']}/{p['n_points']} speed points",
+                      file=sys.stderr, flush=True)
+    except httpx.HTTPError as exc:
+        _fail(f"cannot reach {base}: {exc}", 1)
+    print(json.dumps(run), flush=True)
+    return 0 if run["status"] == "succeeded" else 1
+
+
+# --------------------------------------------------------------------------- engine tools
+def cmd_film_solve(args: argparse.Namespace) -> int:
+    from worker.engine.films.problem import ProblemError, solve_problem
+
+    problem = _read_json(args.problem)
+    try:
+        print(json.dumps(solve_problem(problem)))
+    except ProblemError as exc:
+        _fail(f"{args.problem}: {exc}")
+    return 0
+
+
+def cmd_rotor_modes(args: argparse.Namespace) -> int:
+    from worker.engine.rotor.cli_modes import RotorSpecError, rotor_modes
+
+    design = _read_json(args.design)
+    try:
+        speeds = [float(s) for s in args.speeds_rpm.split(",") if s.strip()]
+    except ValueError:
+        _fail(f"--speeds-rpm = {args.speeds_rpm!r}: must be comma-separated numbers")
+    try:
+        print(json.dumps(rotor_modes(design, speeds, args.supports)))
+    except RotorSpecError as exc:
+        _fail(f"{args.design}: {exc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="ringwhirl", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+
+    r = sub.add_parser("run", help="run a design locally (no server) and write results")
+    r.add_argument("design")
+    r.add_argument("--out", required=True)
+    r.add_argument("--fidelity", choices=["quick", "full"])
+    r.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("serve", help="serve the API and dashboard")
+    s.add_argument("--host", default="127.0.0.1")
+    s.add_argument("--port", type=int, default=8000)
+    s.set_defaults(func=cmd_serve)
+
+    w = sub.add_parser("worker", help="start a Celery worker for runs")
+    w.add_argument("--concurrency", type=int, default=1)
+    w.add_argument("--loglevel", default="info")
+    w.set_defaults(func=cmd_worker)
+
+    db = sub.add_parser("db", help="database maintenance")
+    dbs = db.add_subparsers(dest="db_command", required=True)
+    dbs.add_parser("upgrade", help="apply migrations").set_defaults(func=cmd_db_upgrade)
+
+    sm = sub.add_parser("submit", help="submit a design to a server")
+    sm.add_argument("design")
+    sm.add_argument("--server", default="http://127.0.0.1:8000")
+    sm.add_argument("--fidelity", choices=["quick", "full"])
+    sm.add_argument("--wait", action="store_true")
+    sm.set_defaults(func=cmd_submit)
+
+    f = sub.add_parser("film", help="oil-film tools")
+    fs = f.add_subparsers(dest="film_command", required=True)
+    fsolve = fs.add_parser("solve", help="solve one film problem, print JSON")
+    fsolve.add_argument("problem")
+    fsolve.set_defaults(func=cmd_film_solve)
+
+    ro = sub.add_parser("rotor", help="rotor tools")
+    ros = ro.add_subparsers(dest="rotor_command", required=True)
+    rm = ros.add_parser("modes", help="damped modes vs speed, print JSON")
+    rm.add_argument("design")
+    rm.add_argument("--speeds-rpm", default="0,100000,200000")
+    rm.add_argument("--supports", default="linear", choices=["linear"])
+    rm.set_defaults(func=cmd_rotor_modes)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    return int(args.func(args) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,69 @@
+"""Tables: designs (what a user submitted, kept verbatim), runs (the source of truth for a
+run's state and progress) and run results (summary JSON + arrays as an .npz blob)."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any
+
+from sqlalchemy import JSON, DateTime, Float, ForeignKey, Integer, LargeBinary, String, Text
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column, relationship
+
+
+def utcnow() -> dt.datetime:
+    return dt.datetime.now(dt.UTC)
+
+
+class Base(DeclarativeBase):
+    pass
+
+
+class DesignRow(Base):
+    __tablename__ = "designs"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    spec: Mapped[dict[str, Any]] = mapped_column(JSON)
+    spec_sha256: Mapped[str] = mapped_column(String(64), index=True)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+    runs: Mapped[list[RunRow]] = relationship(back_populates="design", order_by="RunRow.id")
+
+
+class RunRow(Base):
+    __tablename__ = "runs"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    design_id: Mapped[int] = mapped_column(ForeignKey("designs.id"), index=True)
+    fidelity: Mapped[str] = mapped_column(String(16))
+    status: Mapped[str] = mapped_column(String(16), default="queued", index=True)
+    progress_fraction: Mapped[float] = mapped_column(Float, default=0.0)
+    points_done: Mapped[int] = mapped_column(Integer, default=0)
+    n_points: Mapped[int] = mapped_column(Integer, default=0)
+    current_speed_rpm: Mapped[float | None] = mapped_column(Float, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    cancel_requested: Mapped[int] = mapped_column(Integer, default=0)
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    worker: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    enqueued_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    started_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    heartbeat_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+
+    design: Mapped[DesignRow] = relationship(back_populates="runs")
+    result: Mapped[RunResultRow | None] = relationship(
+        back_populates="run", uselist=False, cascade="all, delete-orphan"
+    )
+
+
+class RunResultRow(Base):
+    __tablename__ = "run_results"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id"), primary_key=True)
+    summary: Mapped[dict[str, Any]] = mapped_column(JSON)
+    arrays_npz: Mapped[bytes] = mapped_column(LargeBinary)
+    complete: Mapped[int] = mapped_column(Integer, default=1)
+
+    run: Mapped[RunRow] = relationship(back_populates="result")

@@ -1,0 +1,140 @@
+"""Run state transitions, shared by the API and the worker. The database is the source of
+truth: a run is claimed atomically (so a duplicate or redelivered message is harmless), progress
+and heartbeats live on its row, and results are stored even when a run fails part-way."""
+
+from __future__ import annotations
+
+import datetime as dt
+import hashlib
+import io
+import json
+from typing import Any
+
+import numpy as np
+from sqlalchemy import or_, select, update
+from sqlalchemy.orm import Session
+
+from backend.db.models import DesignRow, RunResultRow, RunRow, utcnow
+
+TERMINAL = ("succeeded", "failed", "cancelled")
+
+
+def spec_sha256(spec: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()
+
+
+def add_design(session: Session, name: str, spec: dict[str, Any]) -> DesignRow:
+    row = DesignRow(name=name, spec=spec, spec_sha256=spec_sha256(spec))
+    session.add(row)
+    session.commit()
+    return row
+
+
+def add_run(session: Session, design: DesignRow, fidelity: str, n_points: int) -> RunRow:
+    run = RunRow(design_id=design.id, fidelity=fidelity, status="queued", n_points=n_points,
+                 enqueued_at=utcnow())
+    session.add(run)
+    session.commit()
+    return run
+
+
+def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
+          max_attempts: int) -> RunRow | None:
+    """Mark a run running if it is queued, or running with a stale heartbeat (its worker died).
+
+    Returns None when another worker has it, it has ended, or it ran out of attempts (then it is
+    marked failed with that reason)."""
+    now = utcnow()
+    stale = now - dt.timedelta(seconds=stale_heartbeat_s)
+    res = session.execute(
+        update(RunRow)
+        .where(RunRow.id == run_id)
+        .where(or_(RunRow.status == "queued",
+                   (RunRow.status == "running") & (RunRow.heartbeat_at < stale)))
+        .where(RunRow.cancel_requested == 0)
+        .where(RunRow.attempts < max_attempts)
+        .values(status="running", attempts=RunRow.attempts + 1, worker=worker,
+                started_at=now, heartbeat_at=now, error=None)
+    )
+    session.commit()
+    run = session.get(RunRow, run_id)
+    if run is None:
+        return None
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        if run.status not in TERMINAL:
+            if run.cancel_requested:
+                finish(session, run, "cancelled", "cancelled before it started")
+            elif run.attempts >= max_attempts:
+                finish(session, run, "failed",
+                       f"gave up after {run.attempts} attempts (worker lost each time)")
+        return None
+    return run
+
+
+def heartbeat(session: Session, run: RunRow, points_done: int, current_speed_rpm: float | None
+              ) -> bool:
+    """Write progress; return True when a cancel has been requested."""
+    session.refresh(run)
+    run.points_done = points_done
+    run.progress_fraction = points_done / max(run.n_points, 1)
+    run.current_speed_rpm = current_speed_rpm
+    run.heartbeat_at = utcnow()
+    session.commit()
+    return bool(run.cancel_requested)
+
+
+def pack_arrays(arrays: dict[str, np.ndarray]) -> bytes:
+    buf = io.BytesIO()
+    np.savez_compressed(buf, **arrays)
+    return buf.getvalue()
+
+
+def unpack_arrays(blob: bytes) -> dict[str, np.ndarray]:
+    with np.load(io.BytesIO(blob), allow_pickle=False) as data:
+        return {k: data[k] for k in data.files}
+
+
+def store_result(session: Session, run: RunRow, summary: dict[str, Any],
+                 arrays: dict[str, np.ndarray], complete: bool) -> None:
+    blob = pack_arrays(arrays)
+    existing = session.get(RunResultRow, run.id)
+    if existing is None:
+        session.add(RunResultRow(run_id=run.id, summary=summary, arrays_npz=blob,
+                                 complete=int(complete)))
+    else:
+        existing.summary, existing.arrays_npz, existing.complete = summary, blob, int(complete)
+    session.commit()
+
+
+def finish(session: Session, run: RunRow, status: str, error: str | None = None) -> None:
+    run.status = status
+    run.error = error
+    run.finished_at = utcnow()
+    if run.started_at is not None:
+        start = run.started_at if run.started_at.tzinfo else run.started_at.replace(tzinfo=dt.UTC)
+        run.wall_time_s = (run.finished_at - start).total_seconds()
+    if status == "succeeded":
+        run.progress_fraction = 1.0
+    session.commit()
+
+
+def request_cancel(session: Session, run: RunRow) -> RunRow:
+    if run.status not in TERMINAL:
+        run.cancel_requested = 1
+        if run.status == "queued":
+            finish(session, run, "cancelled", "cancelled before it started")
+        session.commit()
+    return run
+
+
+def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: int
+                      ) -> list[RunRow]:
+    """Runs the broker may have lost: queued for long, or running with a stale heartbeat."""
+    now = utcnow()
+    q = select(RunRow).where(or_(
+        (RunRow.status == "queued")
+        & (RunRow.enqueued_at < now - dt.timedelta(seconds=stale_queued_s)),
+        (RunRow.status == "running")
+        & (RunRow.heartbeat_at < now - dt.timedelta(seconds=stale_heartbeat_s)),
+    ))
+    return list(session.scalars(q))

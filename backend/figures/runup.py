@@ -1,0 +1,131 @@
+"""Plotly figure dicts ({data, layout}) built from a run's stored summary and arrays.
+
+Heatmaps and plain scatter only (no WebGL): a page shows many figures at once.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+Figure = dict[str, Any]
+_LAYOUT = {"margin": {"l": 60, "r": 20, "t": 40, "b": 50}, "template": "plotly_white",
+           "legend": {"orientation": "h", "y": -0.2}}
+_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
+
+
+def _layout(title: str, x: str, y: str, **extra: Any) -> dict[str, Any]:
+    return {**_LAYOUT, "title": {"text": title}, "xaxis": {"title": {"text": x}},
+            "yaxis": {"title": {"text": y}}, **extra}
+
+
+def _cascade(key: str, where: str) -> Callable[[dict, dict], Figure]:
+    def build(_summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+        f = arrays["frequencies_Hz"]
+        s = arrays["speeds_rpm"]
+        z = arrays[key]
+        orders = []
+        for order, name in ((1.0, "1X"), (0.5, "½X")):
+            orders.append({"type": "scatter", "mode": "lines", "name": name,
+                           "x": (order * s / 60.0).tolist(), "y": s.tolist(),
+                           "line": {"color": "white", "dash": "dot", "width": 1}})
+        heat = {"type": "heatmap", "x": f.tolist(), "y": s.tolist(), "z": z.tolist(),
+                "colorscale": "Viridis", "colorbar": {"title": {"text": "mm/s"}},
+                "name": "velocity", "hovertemplate": "%{x:.0f} Hz, %{y:.0f} rpm: "
+                "%{z:.3g} mm/s<extra></extra>"}
+        return {"data": [heat, *orders],
+                "layout": _layout(f"Rotor vibration velocity cascade, {where}",
+                                  "frequency (Hz)", "rotor speed (rpm)",
+                                  xaxis={"title": {"text": "frequency (Hz)"},
+                                         "range": [0, float(f[-1])]})}
+    return build
+
+
+def _per_bearing(summary: dict, arrays: dict[str, np.ndarray], keys: list[tuple[str, str]],
+                 title: str, ylabel: str) -> Figure:
+    s = arrays["speeds_rpm"].tolist()
+    names = summary.get("bearings", ["bearing 0", "bearing 1"])
+    data = []
+    for k, (key, label) in enumerate(keys):
+        values = arrays[key]
+        for b in range(values.shape[1]):
+            data.append({"type": "scatter", "mode": "lines+markers", "x": s,
+                         "y": values[:, b].tolist(), "name": f"{label}, {names[b]}",
+                         "line": {"color": _COLOURS[b], "dash": "solid" if k == 0 else "dash"}})
+    return {"data": data, "layout": _layout(title, "rotor speed (rpm)", ylabel)}
+
+
+def _ring_speed_ratio(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    return _per_bearing(summary, arrays, [("ring_speed_ratio", "RSR")],
+                        "Ring speed ratio", "Ω_ring / Ω_rotor (–)")
+
+
+def _peak_pressures(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    return _per_bearing(summary, arrays, [("peak_pressure_inner_MPa", "inner film"),
+                                          ("peak_pressure_outer_MPa", "outer film")],
+                        "Peak film pressure", "p_max (MPa)")
+
+
+def _h_min(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    return _per_bearing(summary, arrays, [("h_min_inner_um", "inner film"),
+                                          ("h_min_outer_um", "outer film")],
+                        "Minimum film thickness", "h_min (µm)")
+
+
+_BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
+    "cascade_compressor": (("cascade_compressor_mm_s",),
+                           _cascade("cascade_compressor_mm_s", "compressor end")),
+    "cascade_turbine": (("cascade_turbine_mm_s",), _cascade("cascade_turbine_mm_s",
+                                                            "turbine end")),
+    "ring_speed_ratio": (("ring_speed_ratio",), _ring_speed_ratio),
+    "peak_pressures": (("peak_pressure_inner_MPa", "peak_pressure_outer_MPa"), _peak_pressures),
+    "h_min": (("h_min_inner_um", "h_min_outer_um"), _h_min),
+}
+
+
+def available(summary: dict, arrays: dict[str, np.ndarray]) -> list[str]:
+    """Names of the figures this run's arrays can draw."""
+    have = set(arrays)
+    if "speeds_rpm" not in have:
+        return []
+    return [name for name, (needs, _) in _BUILDERS.items() if set(needs) <= have
+            and ("frequencies_Hz" in have or not name.startswith("cascade"))]
+
+
+def build(name: str, summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    return _BUILDERS[name][1](summary, arrays)
+
+
+def build_all(summary: dict, arrays: dict[str, np.ndarray]) -> dict[str, Figure]:
+    return {name: build(name, summary, arrays) for name in available(summary, arrays)}
+
+
+def overlay(labels: list[str], summaries: list[dict | None]) -> dict[str, Figure]:
+    """Ring speed ratio and peak pressures of several runs on common axes."""
+    rsr: list[dict] = []
+    pp: list[dict] = []
+    for i, (label, summary) in enumerate(zip(labels, summaries, strict=True)):
+        if not summary:
+            continue
+        pts = summary["speed_points"]
+        s = [p["speed_rpm"] for p in pts]
+        colour = _COLOURS[i % len(_COLOURS)]
+        names = summary.get("bearings", ["bearing 0", "bearing 1"])
+        for b, dash in ((0, "solid"), (1, "dash")):
+            rsr.append({"type": "scatter", "mode": "lines+markers", "x": s,
+                        "y": [p["ring_speed_ratio"][b] for p in pts],
+                        "name": f"{label} · {names[b]}", "line": {"color": colour, "dash": dash}})
+            for film, sym in (("inner", "circle"), ("outer", "square")):
+                pp.append({"type": "scatter", "mode": "lines+markers", "x": s,
+                           "y": [p[f"peak_pressure_{film}_MPa"][b] for p in pts],
+                           "name": f"{label} · {names[b]} {film}",
+                           "marker": {"symbol": sym},
+                           "line": {"color": colour, "dash": dash}})
+    return {
+        "ring_speed_ratio": {"data": rsr, "layout": _layout(
+            "Ring speed ratio", "rotor speed (rpm)", "Ω_ring / Ω_rotor (–)")},
+        "peak_pressures": {"data": pp, "layout": _layout(
+            "Peak film pressure", "rotor speed (rpm)", "p_max (MPa)")},
+    }

@@ -1,0 +1,42 @@
+"""The Celery application: Redis broker, one long CPU task at a time per process, late acks.
+
+The database holds run state; Celery results are not used. Numba kernels are warmed once per
+worker process (``worker_process_init``) from the on-disk cache.
+"""
+
+from __future__ import annotations
+
+import os
+
+from celery import Celery
+from celery.signals import worker_process_init
+
+from backend.settings import get_settings
+
+# Numba: on-disk cache, and no OpenMP threading layer under the prefork pool.
+os.environ.setdefault("NUMBA_CACHE_DIR", str((get_settings().var_dir / "numba_cache").resolve()))
+os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+
+_settings = get_settings()
+
+celery_app = Celery("ringwhirl", broker=_settings.broker_url, include=["worker.tasks"])
+celery_app.conf.update(
+    task_acks_late=True,
+    task_reject_on_worker_lost=True,
+    worker_prefetch_multiplier=1,
+    task_ignore_result=True,
+    task_time_limit=_settings.run_time_limit_s,
+    task_soft_time_limit=_settings.run_time_limit_s - 60,
+    broker_transport_options={"visibility_timeout": _settings.run_time_limit_s + 3600},
+    broker_connection_retry_on_startup=True,
+    task_default_queue="runs",
+    worker_hijack_root_logger=False,
+)
+
+
+@worker_process_init.connect
+def _warm_jit(**_kwargs: object) -> None:
+    """Load (or compile once) the engine's kernels before the first task arrives."""
+    from worker.engine.warmup import warm_up
+
+    warm_up()
