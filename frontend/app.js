@@ -1,0 +1,99 @@
+// Ringwhirl dashboard: hash router (#/, #/designs/5, #/runs/12, #/compare?runs=3,4).
+// Plain ES modules, no build step; plotly.js is loaded from /static/node_modules on first use.
+
+import { h, clear } from "./js/dom.js";
+import { api } from "./js/api.js";
+import { purgeAll } from "./js/plots.js";
+import { homePage } from "./js/pages/home.js";
+import { designPage } from "./js/pages/design.js";
+import { runPage } from "./js/pages/run.js";
+import { comparePage } from "./js/pages/compare.js";
+
+const main = document.getElementById("app");
+let current = null;
+
+/** Per-page context: timers die and late responses are dropped when the route changes. */
+function newContext() {
+  const timers = new Set();
+  const ctx = {
+    live: true,
+    alive: () => ctx.live,
+    timer(fn, ms) {
+      if (!ctx.live) return;
+      const t = setTimeout(() => { timers.delete(t); if (ctx.live) fn(); }, ms);
+      timers.add(t);
+    },
+    dispose() {
+      ctx.live = false;
+      for (const t of timers) clearTimeout(t);
+      timers.clear();
+    },
+  };
+  return ctx;
+}
+
+export function parseHash(hash) {
+  const raw = (hash || "").replace(/^#/, "") || "/";
+  const [pathPart, queryPart = ""] = raw.split("?");
+  const parts = pathPart.split("/").filter(Boolean);
+  return { parts, query: new URLSearchParams(queryPart) };
+}
+
+function route() {
+  if (current) current.dispose();
+  purgeAll(main);
+  clear(main);
+  const ctx = newContext();
+  current = ctx;
+  const { parts, query } = parseHash(location.hash);
+  const [section, id] = parts;
+  const num = id !== undefined && /^\d+$/.test(id) ? Number(id) : null;
+  let page;
+  let nav = "home";
+  if (!section) {
+    document.title = "Ringwhirl — designs & runs";
+    page = homePage(ctx, main);
+  } else if (section === "runs" && num !== null) {
+    document.title = `Ringwhirl — run #${num}`;
+    page = runPage(ctx, main, num);
+    nav = "";
+  } else if (section === "designs" && num !== null) {
+    document.title = `Ringwhirl — design #${num}`;
+    page = designPage(ctx, main, num);
+    nav = "";
+  } else if (section === "compare") {
+    document.title = "Ringwhirl — compare";
+    page = comparePage(ctx, main, query);
+    nav = "compare";
+  } else {
+    main.append(h("h1", "Not found"), h("p", "No page at ", h("code", location.hash), ". ", h("a", { href: "#/" }, "Home")));
+  }
+  for (const a of document.querySelectorAll("[data-nav]")) a.classList.toggle("active", a.dataset.nav === nav);
+  if (page && page.catch) {
+    page.catch((err) => {
+      console.error(err);
+      if (ctx.alive()) main.append(h("p.error.big", `This page failed: ${err.message}`));
+    });
+  }
+  window.scrollTo(0, 0);
+}
+
+async function health() {
+  const el = document.getElementById("health");
+  try {
+    const hs = await api.health();
+    const bad = Object.entries(hs).filter(([, v]) => v !== "ok").map(([k, v]) => `${k}: ${v}`);
+    el.textContent = bad.length ? `degraded (${bad.join(", ")})` : "API ok";
+    el.className = bad.length ? "health warn" : "health ok";
+    el.title = JSON.stringify(hs);
+  } catch (err) {
+    el.textContent = "API unreachable";
+    el.className = "health bad";
+    el.title = err.message;
+  }
+  setTimeout(health, 30000);
+}
+
+window.addEventListener("hashchange", route);
+route();
+health();

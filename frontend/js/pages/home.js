@@ -1,0 +1,79 @@
+// #/ : the demo design in the editor; below, the designs table and the runs table.
+
+import { h, clear } from "../dom.js";
+import { api } from "../api.js";
+import { workbench } from "./workbench.js";
+import { designsTable, runsTable, ACTIVE } from "../lists.js";
+
+const DRAFT = "ringwhirl.draft";
+
+export async function homePage(ctx, main) {
+  const editorSlot = h("section.panel#editor-panel", h("h2", "New design — start from the demo turbocharger"),
+    h("p.muted", "Loading the demo design…"));
+  const designsSlot = h("section.panel#designs-panel", h("h2", "Designs"), h("p.muted", "Loading…"));
+  const runsSlot = h("section.panel#runs-panel", h("h2", "Runs"), h("p.muted", "Loading…"));
+  main.append(editorSlot, h("div.two-col", designsSlot, runsSlot));
+
+  // Lists first (fast), then the editor.
+  loadLists(ctx, designsSlot, runsSlot);
+
+  let demo;
+  try {
+    demo = await api.demo();
+  } catch (err) {
+    clear(editorSlot).append(h("h2", "New design"), h("p.error", `Could not load the demo design: ${err.message}`));
+    return;
+  }
+  if (!ctx.alive()) return;
+  let initial = demo;
+  const draft = sessionStorage.getItem(DRAFT);
+  if (draft) {
+    try { initial = JSON.parse(draft); } catch { /* ignore */ }
+  }
+  const wb = workbench(ctx, { spec: initial, draftKey: DRAFT, resetLabel: "Reset to demo",
+    onReset: (editor) => editor.setSpec(demo) });
+  clear(editorSlot).append(
+    h("div.panel-head", h("h2", "New design"),
+      h("span.muted", draft ? "Restored your unsaved draft. " : "The demo turbocharger, editable. ",
+        "Units come from the field names; the API checks every rule on submit.")),
+    wb.el);
+}
+
+async function loadLists(ctx, designsSlot, runsSlot) {
+  let dTable = null;
+  let rTable = null;
+  const compareBtn = h("button#compare-selected.secondary", { type: "button", disabled: true }, "Compare selected");
+  compareBtn.addEventListener("click", () => {
+    const ids = rTable.selected().sort((a, b) => a - b);
+    if (ids.length >= 2) location.hash = `#/compare?runs=${ids.join(",")}`;
+  });
+  const onSelect = (ids) => {
+    compareBtn.disabled = ids.length < 2;
+    compareBtn.textContent = ids.length ? `Compare selected (${ids.length})` : "Compare selected";
+  };
+
+  const refresh = async () => {
+    let designs, runs;
+    try {
+      [designs, runs] = await Promise.all([api.designs(), api.runs()]);
+    } catch (err) {
+      if (!ctx.alive()) return;
+      if (!dTable) clear(designsSlot).append(h("h2", "Designs"), h("p.error", `Could not load: ${err.message}`));
+      if (!rTable) clear(runsSlot).append(h("h2", "Runs"), h("p.error", `Could not load: ${err.message}`));
+      ctx.timer(refresh, 10000);
+      return;
+    }
+    if (!ctx.alive()) return;
+    if (!dTable) {
+      dTable = designsTable(designs);
+      clear(designsSlot).append(h("h2", "Designs"), dTable.el);
+    } else dTable.update(designs);
+    if (!rTable) {
+      rTable = runsTable(runs, { onSelect, toolbar: compareBtn });
+      clear(runsSlot).append(h("h2", "Runs"), rTable.el);
+    } else rTable.update(runs);
+    // Keep the lists live while something is running.
+    ctx.timer(refresh, runs.some((r) => ACTIVE.has(r.status)) ? 2000 : 15000);
+  };
+  await refresh();
+}

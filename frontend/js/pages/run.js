@@ -1,0 +1,235 @@
+// #/runs/{id} : status, live progress (polled every second), cancel, timings; results when done.
+
+import { h, clear, fmtNum, fmtTime, fmtDuration, statusBadge } from "../dom.js";
+import { api, urls, ApiError } from "../api.js";
+import { figureCard, drawFigure, figureError } from "../plots.js";
+import { ACTIVE } from "../lists.js";
+
+const POLL_MS = 1000;
+
+export async function runPage(ctx, main, id) {
+  const head = h("div.page-head");
+  const statusPanel = h("section.panel.run-status");
+  const errorSlot = h("div#run-error-slot");
+  const results = h("section#results");
+  main.append(head, statusPanel, errorSlot, results);
+  main.append(h("p.muted#run-loading", "Loading run…"));
+
+  let run;
+  try {
+    run = await api.run(id);
+  } catch (err) {
+    clear(main).append(h("h1", `Run #${id}`), h("p.error.big", `Could not load the run: ${err.message}`));
+    return;
+  }
+  if (!ctx.alive()) return;
+  main.querySelector("#run-loading")?.remove();
+
+  // Static skeleton of the status panel; update() fills it on every poll.
+  const progress = h("progress#run-progress", { max: "1", value: "0", "aria-label": "run progress" });
+  const progressText = h("span#progress-text.progress-text");
+  const speedText = h("span#current-speed.current-speed");
+  const cancelBtn = h("button#cancel-run.danger", { type: "button" }, "Cancel run");
+  const cancelMsg = h("span.muted.small");
+  const timings = h("dl.timings");
+  const badge = h("span#run-status");
+  statusPanel.append(
+    h("div.status-line", badge, h("span.fid"), cancelBtn, cancelMsg),
+    h("div.progress-line", progress, progressText, speedText),
+    timings);
+
+  cancelBtn.addEventListener("click", async () => {
+    if (!confirm(`Cancel run #${id}? Finished speed points are kept.`)) return;
+    cancelBtn.disabled = true;
+    cancelMsg.textContent = "cancelling…";
+    try {
+      run = await api.cancel(id);
+      cancelMsg.textContent = "cancel requested (the worker stops between chunks)";
+      update();
+    } catch (err) {
+      cancelMsg.textContent = `cancel failed: ${err.message}`;
+      cancelBtn.disabled = false;
+    }
+  });
+
+  let startedPoll = Date.now();
+  let resultsShownFor = null;
+
+  function update() {
+    clear(head).append(
+      h("h1", `Run #${run.id}`, " ", h("span.muted", "of "),
+        h("a", { href: `#/designs/${run.design_id}` }, run.design_name || `design #${run.design_id}`)),
+      h("div.head-links",
+        h("a", { href: urls.run(run.id), download: `run_${run.id}.json`, class: "small" }, "run JSON"),
+        " · ", h("a", { href: `#/designs/${run.design_id}`, class: "small" }, "open design / re-run")));
+    clear(badge).append(statusBadge(run.status));
+    statusPanel.querySelector(".fid").textContent = `fidelity: ${run.fidelity || "—"}`;
+    const p = run.progress || {};
+    const frac = typeof p.fraction === "number" ? Math.max(0, Math.min(1, p.fraction)) : (run.status === "succeeded" ? 1 : 0);
+    progress.value = frac;
+    progress.setAttribute("aria-valuenow", String(Math.round(frac * 100)));
+    progress.dataset.status = run.status;
+    progressText.textContent = `${(frac * 100).toFixed(0)} %` + (p.n_points ? ` · ${p.points_done ?? 0} of ${p.n_points} speed points` : "");
+    const active = ACTIVE.has(run.status);
+    speedText.textContent = p.current_speed_rpm != null && active
+      ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
+      : active ? (run.status === "queued" ? "waiting for a worker…" : "starting…") : "";
+    cancelBtn.hidden = !active;
+    if (!active) cancelMsg.textContent = "";
+    const elapsed = run.started_at && active ? (Date.now() - new Date(run.started_at).getTime()) / 1000 : null;
+    clear(timings).append(
+      h("dt", "created"), h("dd", fmtTime(run.created_at)),
+      h("dt", "started"), h("dd", fmtTime(run.started_at)),
+      h("dt", "finished"), h("dd", fmtTime(run.finished_at)),
+      h("dt", "wall time"), h("dd", run.wall_time_s != null ? fmtDuration(run.wall_time_s) : elapsed != null ? `${fmtDuration(elapsed)} so far` : "—"));
+    clear(errorSlot);
+    if (run.status === "failed") {
+      errorSlot.append(h("div.run-error#run-error", { role: "alert" }, h("strong", "Run failed: "),
+        h("pre", run.error || "no error message recorded")));
+    } else if (run.status === "cancelled") {
+      errorSlot.append(h("div.run-note", { role: "status" }, "Run cancelled. ", run.error || "Results of finished speed points are shown where available."));
+    }
+    if (!active && resultsShownFor !== run.status) {
+      resultsShownFor = run.status;
+      showResults(ctx, results, run);
+    }
+  }
+
+  async function poll() {
+    if (!ctx.alive()) return;
+    try {
+      run = await api.run(id);
+    } catch (err) {
+      if (!ctx.alive()) return;
+      progressText.textContent = `(lost contact: ${err.message}; retrying)`;
+      ctx.timer(poll, POLL_MS * 3);
+      return;
+    }
+    if (!ctx.alive()) return;
+    update();
+    if (ACTIVE.has(run.status)) ctx.timer(poll, Date.now() - startedPoll > 10 * 60e3 ? 3000 : POLL_MS);
+  }
+
+  update();
+  if (ACTIVE.has(run.status)) ctx.timer(poll, POLL_MS);
+}
+
+async function showResults(ctx, root, run) {
+  clear(root);
+  const figSection = h("section.panel", h("h2", "Figures"));
+  const grid = h("div.figure-grid#figures");
+  figSection.append(grid);
+  const tablesSection = h("section.panel#summary-panel", h("h2", "Speed points"), h("p.muted", "Loading summary…"));
+  const dlSection = h("section.panel#downloads", h("h2", "Downloads"), h("p.muted", "Loading…"));
+  root.append(figSection, tablesSection, dlSection);
+
+  const partial = run.status !== "succeeded";
+
+  // Figures: whatever /figures lists, each in its own div[data-figure].
+  (async () => {
+    let names = [];
+    try {
+      names = (await api.figures(run.id)).names || [];
+    } catch (err) {
+      if (!ctx.alive()) return;
+      grid.append(h("p.muted", partial ? "No partial figures for this run." : `Could not list figures: ${err.message}`));
+      return;
+    }
+    if (!ctx.alive()) return;
+    if (!names.length) grid.append(h("p.muted", partial ? "No partial figures for this run." : "No figures."));
+    if (partial && names.length) figSection.querySelector("h2").textContent = "Figures (partial results)";
+    const ordered = orderFigures(names);
+    const cards = ordered.map((name) => {
+      const card = figureCard(name, h("a.small", { href: urls.figure(run.id, name), download: `run_${run.id}_${name}.json` }, "JSON"));
+      if (name.startsWith("cascade") || name.includes("waterfall")) card.classList.add("wide-fig");
+      grid.append(card);
+      return card;
+    });
+    // Draw one after another so the first figures appear early.
+    for (const card of cards) {
+      if (!ctx.alive()) return;
+      const name = card.plot.dataset.figure;
+      try {
+        const fig = await api.figure(run.id, name);
+        if (!ctx.alive()) return;
+        await drawFigure(card.plot, fig);
+      } catch (err) {
+        if (ctx.alive()) figureError(card.plot, err);
+      }
+    }
+  })();
+
+  // Summary tables.
+  (async () => {
+    let summary;
+    try {
+      summary = await api.summary(run.id);
+    } catch (err) {
+      if (!ctx.alive()) return;
+      clear(tablesSection).append(h("h2", "Speed points"),
+        h("p.muted", err instanceof ApiError && err.status === 404 ? "No summary for this run." : `Could not load the summary: ${err.message}`));
+      return;
+    }
+    if (!ctx.alive()) return;
+    clear(tablesSection).append(h("h2", "Speed points"), summaryTable(summary), h("h2", "Spectrum peaks"), peaksTable(summary));
+  })();
+
+  // Downloads.
+  (async () => {
+    let arrays = [];
+    try { arrays = (await api.arrays(run.id)).names || []; } catch { /* none */ }
+    if (!ctx.alive()) return;
+    const list = h("ul.downloads",
+      h("li", h("a#download-summary", { href: urls.summary(run.id), download: `run_${run.id}_summary.json` }, "summary.json"),
+        h("span.muted", " — per speed point: ring speed ratio, film pressures, minimum films, losses, peaks")),
+      arrays.map((n) => h("li", h("code", n), " ",
+        h("a", { href: urls.arrayCsv(run.id, n), download: `run_${run.id}_${n}.csv`, "data-array": n, "data-format": "csv" }, "CSV"), " · ",
+        h("a", { href: urls.arrayJson(run.id, n), download: `run_${run.id}_${n}.json`, "data-array": n, "data-format": "json" }, "JSON"))));
+    clear(dlSection).append(h("h2", "Downloads"), list,
+      arrays.length ? null : h("p.muted.small", "No stored arrays."));
+  })();
+}
+
+const FIG_ORDER = ["cascade_compressor", "cascade_turbine", "ring_speed_ratio", "peak_pressures"];
+function orderFigures(names) {
+  const known = FIG_ORDER.filter((n) => names.includes(n));
+  return [...known, ...names.filter((n) => !FIG_ORDER.includes(n))];
+}
+
+const pair = (a, digits = 4) => (Array.isArray(a) ? a.map((x) => fmtNum(x, digits)).join(" / ") : fmtNum(a, digits));
+
+function summaryTable(summary) {
+  const pts = summary.speed_points || [];
+  const bearings = summary.bearings || ["bearing 0", "bearing 1"];
+  const cols = [
+    ["speed", "rpm", (p) => fmtNum(p.speed_rpm)],
+    ["ring speed ratio", "–", (p) => pair(p.ring_speed_ratio, 3)],
+    ["peak p inner", "MPa", (p) => pair(p.peak_pressure_inner_MPa, 3)],
+    ["peak p outer", "MPa", (p) => pair(p.peak_pressure_outer_MPa, 3)],
+    ["h min inner", "µm", (p) => pair(p.h_min_inner_um, 3)],
+    ["h min outer", "µm", (p) => pair(p.h_min_outer_um, 3)],
+    ["power loss", "W", (p) => pair(p.power_loss_W, 3)],
+    ["housing 1X", "mm/s", (p) => fmtNum(p.housing_velocity_1x_mm_s, 3)],
+    ["housing subsync max", "mm/s", (p) => fmtNum(p.housing_velocity_subsync_max_mm_s, 3)],
+  ];
+  return h("div",
+    h("p.muted.small", `Pairs are ${bearings.join(" / ")}. Fidelity ${summary.fidelity || "—"}`,
+      summary.wall_time_s != null ? `, computed in ${fmtDuration(summary.wall_time_s)}.` : "."),
+    h("div.table-scroll", h("table.data.compact#speed-points",
+      h("thead", h("tr", cols.map(([l, u]) => h("th.num", l, h("span.unit", ` [${u}]`))))),
+      h("tbody", pts.map((p) => h("tr", cols.map(([, , f]) => h("td.num", f(p)))))))));
+}
+
+function peaksTable(summary) {
+  const rows = [];
+  for (const p of summary.speed_points || []) {
+    for (const pk of p.peaks || []) rows.push({ speed: p.speed_rpm, ...pk });
+  }
+  if (!rows.length) return h("p.muted", "No peaks reported.");
+  return h("div.table-scroll.limit", h("table.data.compact#peaks",
+    h("thead", h("tr", h("th.num", "speed", h("span.unit", " [rpm]")), h("th.num", "frequency", h("span.unit", " [Hz]")),
+      h("th.num", "amplitude", h("span.unit", " [mm/s]")), h("th", "label"), h("th", "location"))),
+    h("tbody", rows.map((r) => h("tr", { class: r.label ? `peak-${String(r.label).replace(/[^\w]/g, "")}` : "" },
+      h("td.num", fmtNum(r.speed)), h("td.num", fmtNum(r.frequency_Hz, 4)), h("td.num", fmtNum(r.amplitude_mm_s, 3)),
+      h("td", r.label || "—"), h("td", r.location || "—"))))));
+}
