@@ -5,7 +5,7 @@ SHELL := /bin/bash
 PY    := .venv/bin/python
 PIP   := .venv/bin/pip
 APT_PACKAGES_RUN  := redis-server
-APT_PACKAGES_TEST := redis-server chromium
+APT_PACKAGES_TEST := redis-server chromium docker-compose
 export NUMBA_CACHE_DIR ?= $(CURDIR)/var/numba_cache
 
 .PHONY: run stop test install apt-run apt-test npm services-test lint bench

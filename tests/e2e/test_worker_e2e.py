@@ -1,0 +1,75 @@
+"""End to end: the API, a real Celery worker process and a real Redis run a reduced demo
+(three speed points) to completion; progress is on the run row; results and figures are served."""
+
+from __future__ import annotations
+
+import time
+
+import httpx
+import pytest
+
+from tests.conftest import reduced_demo
+
+pytestmark = pytest.mark.e2e
+
+
+def _wait(client: httpx.Client, run_id: int, timeout_s: float = 240) -> dict:
+    deadline = time.monotonic() + timeout_s
+    seen_fractions = set()
+    while time.monotonic() < deadline:
+        run = client.get(f"/api/v1/runs/{run_id}").json()
+        seen_fractions.add(run["progress"]["fraction"])
+        if run["status"] not in ("queued", "running"):
+            run["_seen_fractions"] = sorted(seen_fractions)
+            return run
+        time.sleep(0.3)
+    raise AssertionError(f"run {run_id} still {run['status']} after {timeout_s} s")
+
+
+def test_reduced_demo_runs_through_the_queue(live_stack) -> None:  # type: ignore[no-untyped-def]
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        assert client.get("/health").json()["status"] == "ok"
+        d = client.post("/api/v1/designs", json={"spec": reduced_demo()}).json()
+        run = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()
+        assert run["status"] == "queued"
+        done = _wait(client, run["id"])
+        assert done["status"] == "succeeded", done["error"]
+        assert done["progress"] == {"fraction": 1.0, "points_done": 3, "n_points": 3,
+                                    "current_speed_rpm": done["progress"]["current_speed_rpm"]}
+        assert done["wall_time_s"] > 0 and done["attempts"] == 1
+
+        summary = client.get(f"/api/v1/runs/{run['id']}/summary").json()
+        points = summary["speed_points"]
+        assert [p["speed_rpm"] for p in points] == [20000.0, 100000.0, 200000.0]
+        for p in points:
+            assert len(p["ring_speed_ratio"]) == 2
+            assert all(0.05 < r < 0.95 for r in p["ring_speed_ratio"])
+            assert all(v > 0 for v in p["peak_pressure_inner_MPa"] + p["peak_pressure_outer_MPa"])
+            assert any(pk["label"] == "1X" for pk in p["peaks"])
+
+        names = client.get(f"/api/v1/runs/{run['id']}/figures").json()["names"]
+        assert {"cascade_compressor", "cascade_turbine", "ring_speed_ratio",
+                "peak_pressures"} <= set(names)
+        fig = client.get(f"/api/v1/runs/{run['id']}/figures/cascade_compressor").json()
+        assert fig["data"][0]["type"] == "heatmap" and len(fig["data"][0]["z"]) == 3
+
+        csv = client.get(f"/api/v1/runs/{run['id']}/arrays/ring_speed_ratio.csv")
+        assert csv.status_code == 200 and len(csv.text.strip().splitlines()) == 1 + 3
+
+
+def test_cancel_stops_between_speed_points(live_stack) -> None:  # type: ignore[no-untyped-def]
+    spec = reduced_demo(speeds=[20000.0 * k for k in range(1, 11)], settle=0.05, record=0.05)
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        d = client.post("/api/v1/designs", json={"spec": spec}).json()
+        run = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()
+        deadline = time.monotonic() + 120
+        while client.get(f"/api/v1/runs/{run['id']}").json()["progress"]["points_done"] < 1:
+            assert time.monotonic() < deadline, "no speed point finished"
+            time.sleep(0.2)
+        client.post(f"/api/v1/runs/{run['id']}/cancel")
+        done = _wait(client, run["id"])
+        assert done["status"] == "cancelled"
+        assert done["progress"]["points_done"] < 10
+        # what was computed before the cancel is kept
+        partial = client.get(f"/api/v1/runs/{run['id']}/summary").json()
+        assert 1 <= len(partial["speed_points"]) < 10
