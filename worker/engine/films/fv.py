@@ -1,0 +1,191 @@
+"""Finite-volume coefficients of the mass-conserving Reynolds equation (Elrod–Adams p–θ form).
+
+Cell-centred grid, x (θ R or a slider coordinate) × z. Volume flux through an x-face, from cell
+i−1 to cell i, and through a z-face (Elrod & Adams 1974; Vijayaraghavan & Keith 1989):
+
+    Q_x = U_m h_f θ_up Δz − h_f³ Δz/(12 μ Δx) (p_i − p_{i−1})       [m³/s]
+    Q_z = − h_f³ Δx/(12 μ Δz) (p_j − p_{j−1})
+
+with U_m the mean surface speed (U_in + U_out)/2 and θ_up the fluid fraction of the upwind cell
+(θ = 1 where p > 0, p = 0 where θ < 1). Cell balance (outflow positive):
+
+    Σ Q_out + s1 θ − s0 = 0
+
+steady with squeeze (``dt <= 0``): s1 = A ∂h/∂t, s0 = 0 (film content θh, ∂θ/∂t neglected);
+transient implicit Euler: s1 = A h/dt, s0 = A θ_prev (h − dt ∂h/∂t)/dt.
+
+Work array ``wk`` (NW, nx+1, nz+1) holds, by plane index (constants below), the gaps, face
+coefficients, and the per-cell coefficients used by ``relaxation.relax``:
+
+    N = b + aW p_W + aE p_E + aS p_S + aN p_N + inW θ_W + inE θ_E + sn θ_P
+    p_P ← max(0, p_P + ω((N − C)/G − p_P)),   θ_P ← min(1, N/C)
+
+Boundary vector ``bc``: [periodic_x, p_x0, p_x1, θ_x0, θ_x1, zmode (0 Dirichlet, 1 no flux),
+p_z0, p_z1] (pressures in Pa, gauge relative to the cavitation pressure).
+Fixed cells (feed holes/grooves, ``fixed`` != 0) keep p = pfix, θ = 1.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+H, HDOT, HX, HZ, GX, CX, GZ, S1, S0 = 0, 1, 2, 3, 4, 5, 6, 7, 8
+AW, AE, AS, AN, INW, INE, B, SN, C, INVG, INVC = 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19
+QX, QZ = 20, 21
+NW = 22
+
+
+def new_work(nx: int, nz: int) -> np.ndarray:
+    """Allocate the work array for an nx × nz grid."""
+    return np.zeros((NW, nx + 1, nz + 1))
+
+
+@njit(cache=True)
+def face_coefficients(
+    wk: np.ndarray,
+    nx: int,
+    nz: int,
+    mu: float,
+    dx: float,
+    dz: float,
+    u_mean: float,
+    kx: float,
+    kz: float,
+    bc: np.ndarray,
+    dt: float,
+    theta_prev: np.ndarray,
+) -> None:
+    """Conductances GX, GZ, Couette coefficients CX and storage S1, S0 from the gaps in wk.
+
+    kx, kz (1 or 0) switch the x- and z-pressure-flow terms (short-/long-bearing limits).
+    """
+    area = dx * dz
+    ax = kx * dz / (12.0 * mu * dx)
+    az = kz * dx / (12.0 * mu * dz)
+    periodic = bc[0] != 0.0
+    zmode = int(bc[5])
+    for i in range(nx + 1):
+        fb = 1.0
+        if not periodic and (i == 0 or i == nx):
+            fb = 2.0
+        for j in range(nz):
+            hf = wk[HX, i, j]
+            wk[GX, i, j] = fb * ax * hf * hf * hf
+            wk[CX, i, j] = u_mean * hf * dz
+    for i in range(nx):
+        for j in range(nz + 1):
+            hf = wk[HZ, i, j]
+            g = az * hf * hf * hf
+            if j == 0 or j == nz:
+                g = 2.0 * g if zmode == 0 else 0.0
+            wk[GZ, i, j] = g
+        for j in range(nz):
+            if dt > 0.0:
+                h = wk[H, i, j]
+                wk[S1, i, j] = area * h / dt
+                wk[S0, i, j] = area * theta_prev[i, j] * (h - dt * wk[HDOT, i, j]) / dt
+            else:
+                wk[S1, i, j] = area * wk[HDOT, i, j]
+                wk[S0, i, j] = 0.0
+
+
+@njit(cache=True)
+def cell_coefficients(
+    wk: np.ndarray, nx: int, nz: int, bc: np.ndarray, fixed: np.ndarray, pfix: np.ndarray
+) -> None:
+    """Per-cell coefficients (AW … INVC) from the face coefficients and boundary values."""
+    periodic = bc[0] != 0.0
+    for i in range(nx):
+        for j in range(nz):
+            if fixed[i, j] != 0:
+                wk[AW, i, j] = 0.0
+                wk[AE, i, j] = 0.0
+                wk[AS, i, j] = 0.0
+                wk[AN, i, j] = 0.0
+                wk[INW, i, j] = 0.0
+                wk[INE, i, j] = 0.0
+                wk[SN, i, j] = 0.0
+                wk[C, i, j] = 1.0
+                wk[INVC, i, j] = 1.0
+                wk[INVG, i, j] = 1.0
+                wk[B, i, j] = pfix[i, j] + 1.0
+                continue
+            gw = wk[GX, i, j]
+            ge = wk[GX, i + 1, j]
+            gs = wk[GZ, i, j]
+            gn = wk[GZ, i, j + 1]
+            cw = wk[CX, i, j]
+            ce = wk[CX, i + 1, j]
+            s1 = wk[S1, i, j]
+            b = wk[S0, i, j]
+            g = gw + ge + gs + gn
+            cc = max(ce, 0.0) + max(-cw, 0.0) + max(s1, 0.0)
+            aw, ae, inw, ine = gw, ge, max(cw, 0.0), max(-ce, 0.0)
+            if not periodic:
+                if i == 0:
+                    b += gw * bc[1] + inw * bc[3]
+                    aw = 0.0
+                    inw = 0.0
+                if i == nx - 1:
+                    b += ge * bc[2] + ine * bc[4]
+                    ae = 0.0
+                    ine = 0.0
+            a_s, a_n = gs, gn
+            if j == 0:
+                b += gs * bc[6]
+                a_s = 0.0
+            if j == nz - 1:
+                b += gn * bc[7]
+                a_n = 0.0
+            wk[AW, i, j] = aw
+            wk[AE, i, j] = ae
+            wk[AS, i, j] = a_s
+            wk[AN, i, j] = a_n
+            wk[INW, i, j] = inw
+            wk[INE, i, j] = ine
+            wk[SN, i, j] = -min(s1, 0.0)
+            wk[B, i, j] = b
+            wk[C, i, j] = cc
+            wk[INVG, i, j] = 1.0 / g if g > 0.0 else 0.0
+            tiny = 1e-300
+            wk[INVC, i, j] = 1.0 / cc if cc > tiny else 1.0 / tiny
+
+
+@njit(cache=True)
+def face_fluxes(
+    wk: np.ndarray,
+    nx: int,
+    nz: int,
+    bc: np.ndarray,
+    p: np.ndarray,
+    th: np.ndarray,
+    qx: np.ndarray,
+    qz: np.ndarray,
+) -> None:
+    """Volume fluxes [m³/s] through every x-face qx (nx+1, nz; + along x) and z-face qz
+    (nx, nz+1; + along z), using the same upwinding as the cell balance."""
+    periodic = bc[0] != 0.0
+    for i in range(nx + 1):
+        for j in range(nz):
+            if periodic:
+                iw = i - 1 if i > 0 else nx - 1
+                ie = i if i < nx else 0
+                pw, tw, pe, te = p[iw, j], th[iw, j], p[ie, j], th[ie, j]
+            else:
+                if i == 0:
+                    pw, tw = bc[1], bc[3]
+                else:
+                    pw, tw = p[i - 1, j], th[i - 1, j]
+                if i == nx:
+                    pe, te = bc[2], bc[4]
+                else:
+                    pe, te = p[i, j], th[i, j]
+            cx = wk[CX, i, j]
+            tup = tw if cx >= 0.0 else te
+            qx[i, j] = cx * tup - wk[GX, i, j] * (pe - pw)
+    for i in range(nx):
+        for j in range(nz + 1):
+            ps = p[i, j - 1] if j > 0 else bc[6]
+            pn = p[i, j] if j < nz else bc[7]
+            qz[i, j] = -wk[GZ, i, j] * (pn - ps)

@@ -1,0 +1,448 @@
+"""Stateful oil-film solver for one film of a (floating-ring) journal bearing.
+
+Conventions
+-----------
+* x, y: fixed (housing) frame axes; z: axial, from the film's mid-plane, −L/2 … L/2.
+* θ: angle measured from the x axis in the direction of rotation (positive Ω turns +θ).
+  Cell centres θ_i = i·2π/n_θ (cell 0 is centred on the x axis), z_j = −L/2 + (j + ½)L/n_z.
+* e = (e_x, e_y): centre of the INNER surface relative to the OUTER surface [m]; de its rate
+  [m/s]; tilt a = (a_x, a_y) = de/dz [rad] (misalignment), tilt_rate its rate [rad/s].
+  h = c − (e_x + a_x z) cos θ − (e_y + a_y z) sin θ + δ(θ, z), so h_min lies in the direction
+  of e.
+* Ω_in, Ω_out: angular speeds of the inner and outer surfaces [rad/s], same sign convention.
+  Inner film of a floating ring bearing: inner = journal, outer = ring; outer film: inner =
+  ring, outer = housing (Ω_out = 0). Feed holes in the ring rotate with it: pass the ring's
+  angle as ``feed_rotation``.
+* Pressures are gauge, relative to the cavitation pressure (0) [Pa].
+* Outputs are loads ON THE INNER SURFACE: F = −∫ (p + p_c) n dA, n = (cos θ, sin θ); the outer
+  surface receives −F. Moments M = −∫ z (p + p_c) n dA are conjugate to the tilt slopes.
+  Torques about each surface's own centre, positive along +θ (see ``loads``).
+
+Method: finite-volume Reynolds equation with both surfaces moving (Couette speed
+U_m = R(Ω_in + Ω_out)/2, squeeze ∂h/∂t from the relative centre velocity), cavitation by the
+mass-conserving Elrod–Adams p–θ formulation (JFO, default), Swift–Stieber (Reynolds) or
+half-Sommerfeld; solved by Numba SOR / Gauss–Seidel sweeps warm-started from the last solution.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..contact import GreenwoodTripp, gt_table
+from . import loads as ld
+from .fv import new_work
+from .step import (
+    NP,
+    P_AX,
+    P_AY,
+    P_C,
+    P_DAX,
+    P_DAY,
+    P_DEX,
+    P_DEY,
+    P_DT,
+    P_DX,
+    P_DZ,
+    P_EX,
+    P_EY,
+    P_FULLSHEAR,
+    P_HFLOOR,
+    P_KX,
+    P_KZ,
+    P_LEN,
+    P_MAXIT,
+    P_MODE,
+    P_MU,
+    P_OMEGA,
+    P_R,
+    P_TOL,
+    P_UIN,
+    P_UOUT,
+    journal_step,
+)
+
+MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 2}
+
+
+@dataclass(frozen=True)
+class FilmGeometry:
+    """Film geometry [m]: surface radius R, radial clearance c, axial length L."""
+
+    radius: float
+    clearance: float
+    length: float
+
+    def __post_init__(self) -> None:
+        for k in ("radius", "clearance", "length"):
+            v = getattr(self, k)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{k} = {v}: must be a positive finite number")
+
+
+@dataclass(frozen=True)
+class FilmGrid:
+    """Number of cells around (n_theta) and along (n_z) the film."""
+
+    n_theta: int
+    n_z: int
+
+    def __post_init__(self) -> None:
+        if self.n_theta < 4 or self.n_z < 1:
+            raise ValueError(f"grid {self.n_theta}x{self.n_z}: need n_theta >= 4, n_z >= 1")
+
+
+@dataclass(frozen=True)
+class Feed:
+    """A feed hole or groove held at ``pressure`` [Pa gauge].
+
+    angle [rad] (θ of its centre, in the solver frame before ``feed_rotation``); width [rad]
+    (angular extent); z [m] axial centre; axial_length [m] (None: the full length, i.e. an
+    axial groove). Cells whose centres fall in the rectangle are fixed (at least one cell in
+    each direction): a round hole of diameter d is approximated by width d/R × length d.
+    """
+
+    angle: float
+    pressure: float = 0.0
+    width: float = 0.0
+    z: float = 0.0
+    axial_length: float | None = None
+
+
+@dataclass(frozen=True)
+class Supply:
+    """Oil supply: pressures at the film ends [Pa] (``ends='ambient'``) or sealed ends
+    (``ends='sealed'``, no axial flux), plus feed holes/grooves."""
+
+    p_end_lo: float = 0.0
+    p_end_hi: float = 0.0
+    ends: str = "ambient"
+    feeds: tuple[Feed, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.ends not in ("ambient", "sealed"):
+            raise ValueError(f"ends = {self.ends!r}: must be 'ambient' or 'sealed'")
+
+
+class FilmResult:
+    """Result of one film evaluation (SI). Scalars are copied; ``pressure``, ``fluid_fraction``
+    and ``gap`` are views of the solver's arrays (valid until its next solve) unless the solve
+    was called with ``copy_fields=True``."""
+
+    __slots__ = ("out", "pressure", "fluid_fraction", "gap", "power_loss")
+
+    def __init__(
+        self, out: np.ndarray, p: np.ndarray, th: np.ndarray, h: np.ndarray, power: float
+    ) -> None:
+        self.out = out
+        self.pressure = p
+        self.fluid_fraction = th
+        self.gap = h
+        self.power_loss = power
+
+    force_x = property(lambda s: float(s.out[ld.FX]), doc="F_x on the inner surface [N]")
+    force_y = property(lambda s: float(s.out[ld.FY]), doc="F_y on the inner surface [N]")
+    moment_x = property(lambda s: float(s.out[ld.MX]), doc="−∫ z p cos θ dA [N·m]")
+    moment_y = property(lambda s: float(s.out[ld.MY]), doc="−∫ z p sin θ dA [N·m]")
+    contact_force_x = property(lambda s: float(s.out[ld.FCX]), doc="asperity part of F_x [N]")
+    contact_force_y = property(lambda s: float(s.out[ld.FCY]), doc="asperity part of F_y [N]")
+    torque_inner = property(lambda s: float(s.out[ld.TIN]), doc="torque on inner surface [N·m]")
+    torque_outer = property(lambda s: float(s.out[ld.TOUT]), doc="torque on outer surface [N·m]")
+    p_max = property(lambda s: float(s.out[ld.PMAX]), doc="max film pressure [Pa]")
+    h_min = property(lambda s: float(s.out[ld.HMIN]), doc="min film thickness [m]")
+    p_contact_max = property(lambda s: float(s.out[ld.PCMAX]), doc="max contact pressure [Pa]")
+    side_flow = property(lambda s: float(s.out[ld.QSIDE]), doc="net outflow at the ends [m³/s]")
+    end_inflow = property(lambda s: float(s.out[ld.QEND_IN]), doc="inflow at the ends [m³/s]")
+    feed_inflow = property(lambda s: float(s.out[ld.QFEED]), doc="net feed inflow [m³/s]")
+    storage = property(lambda s: float(s.out[ld.STORE]), doc="d/dt ∫θh dA [m³/s]")
+    cavitated_fraction = property(lambda s: float(s.out[ld.CAVF]), doc="cavitated cell share")
+    iterations = property(lambda s: int(s.out[ld.ITERS]), doc="sweeps (<0: not converged)")
+
+    @property
+    def converged(self) -> bool:
+        return self.out[ld.ITERS] > 0
+
+    @property
+    def force(self) -> tuple[float, float]:
+        return float(self.out[ld.FX]), float(self.out[ld.FY])
+
+
+@dataclass
+class StiffnessDamping:
+    """K_ij = −∂F_i/∂e_j [N/m], C_ij = −∂F_i/∂ė_j [N·s/m] (i, j ∈ {x, y}) and the base force."""
+
+    K: np.ndarray
+    C: np.ndarray
+    force: tuple[float, float]
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class FilmSolver:
+    """Keeps work arrays and the last p, θ for warm starts; see the module docstring.
+
+    cavitation: 'jfo' (Elrod–Adams, default), 'reynolds' (Swift–Stieber), 'half_sommerfeld'
+    (full-film solve, negative pressures set to 0 in the loads) or 'full_film' (same solve;
+    ``pressure`` keeps negative values, loads still integrate max(p, 0)).
+    full_film_shear: Couette shear over the whole film (True; the Raimondi–Boyd convention) or
+    weighted by the fluid fraction (False); default False for JFO, True otherwise.
+    short_bearing / long_bearing switch off the θ- / z-pressure-flow terms (Ocvirk / Sommerfeld
+    limits). omega: SOR factor; tol: convergence on the per-sweep change (relative to the
+    pressure scale 6μU_mR/c², and absolute on θ).
+    """
+
+    def __init__(
+        self,
+        geometry: FilmGeometry,
+        grid: FilmGrid,
+        cavitation: str = "jfo",
+        supply: Supply | None = None,
+        contact: GreenwoodTripp | None = None,
+        *,
+        omega: float = 1.6,
+        tol: float = 1e-6,
+        max_sweeps: int = 20000,
+        full_film_shear: bool | None = None,
+        short_bearing: bool = False,
+        long_bearing: bool = False,
+        h_floor: float | None = None,
+    ) -> None:
+        if cavitation not in MODES:
+            raise ValueError(f"cavitation = {cavitation!r}: must be one of {sorted(MODES)}")
+        self.geometry = geometry
+        self.grid = grid
+        self.cavitation = cavitation
+        self.supply = supply if supply is not None else Supply()
+        self.contact = contact
+        nx, nz = grid.n_theta, grid.n_z
+        R, c, Lz = geometry.radius, geometry.clearance, geometry.length
+        dth = 2.0 * math.pi / nx
+        self.theta = np.arange(nx) * dth
+        theta_f = (np.arange(nx + 1) - 0.5) * dth
+        self.z = -0.5 * Lz + (np.arange(nz) + 0.5) * Lz / nz
+        z_f = -0.5 * Lz + np.arange(nz + 1) * Lz / nz
+        self._trig = np.zeros((4, nx + 1))
+        self._trig[0, :nx] = np.cos(self.theta)
+        self._trig[1, :nx] = np.sin(self.theta)
+        self._trig[2] = np.cos(theta_f)
+        self._trig[3] = np.sin(theta_f)
+        self._zz = np.zeros((2, nz + 1))
+        self._zz[0, :nz] = self.z
+        self._zz[1] = z_f
+        self._extra0 = np.zeros((nx, nz))
+        self._wk = new_work(nx, nz)
+        self._p = np.zeros((nx, nz))
+        self._th = np.ones((nx, nz))
+        self._th_prev = np.ones((nx, nz))
+        self._out = np.zeros(ld.NOUT)
+        self._bc = np.array(
+            [
+                1.0,
+                0.0,
+                0.0,
+                1.0,
+                1.0,
+                0.0 if self.supply.ends == "ambient" else 1.0,
+                self.supply.p_end_lo,
+                self.supply.p_end_hi,
+            ]
+        )
+        self._fixed = np.zeros((nx, nz), dtype=np.int8)
+        self._pfix = np.zeros((nx, nz))
+        self._feed_rotation = math.nan
+        self._set_feeds(0.0)
+        if contact is not None:
+            self._cp = contact.kernel_params()
+            self._logf52 = np.ascontiguousarray(gt_table()[1])
+        else:
+            self._cp = np.zeros(6)
+            self._logf52 = np.zeros(2)
+        P = np.zeros(NP)
+        P[P_C] = c
+        P[P_R] = R
+        P[P_DX] = R * dth
+        P[P_DZ] = Lz / nz
+        P[P_LEN] = Lz
+        P[P_KX] = 0.0 if short_bearing else 1.0
+        P[P_KZ] = 0.0 if long_bearing else 1.0
+        P[P_OMEGA] = omega
+        P[P_TOL] = tol
+        P[P_MAXIT] = max_sweeps
+        P[P_MODE] = MODES[cavitation]
+        if full_film_shear is None:
+            full_film_shear = cavitation != "jfo"
+        P[P_FULLSHEAR] = 1.0 if full_film_shear else 0.0
+        P[P_HFLOOR] = h_floor if h_floor is not None else 1e-4 * c
+        self._P = P
+
+    # -- state -------------------------------------------------------------------------
+    def _set_feeds(self, rotation: float) -> None:
+        if rotation == self._feed_rotation:
+            return
+        self._feed_rotation = rotation
+        nx, nz = self.grid.n_theta, self.grid.n_z
+        self._fixed[:] = 0
+        self._pfix[:] = 0.0
+        Lz = self.geometry.length
+        for f in self.supply.feeds:
+            d = np.angle(np.exp(1j * (self.theta - (f.angle + rotation))))
+            ii = np.flatnonzero(np.abs(d) <= 0.5 * f.width + 1e-12)
+            if ii.size == 0:
+                ii = np.array([int(np.argmin(np.abs(d)))])
+            if f.axial_length is None or f.axial_length >= Lz:
+                jj = np.arange(nz)
+            else:
+                dz = np.abs(self.z - f.z)
+                jj = np.flatnonzero(dz <= 0.5 * f.axial_length + 1e-15)
+                if jj.size == 0:
+                    jj = np.array([int(np.argmin(dz))])
+            self._fixed[np.ix_(ii, jj)] = 1
+            self._pfix[np.ix_(ii, jj)] = f.pressure
+        _ = nx
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Current pressure field p[θ_i, z_j] [Pa] (view)."""
+        return self._p
+
+    @property
+    def fluid_fraction(self) -> np.ndarray:
+        """Current fluid fraction θ[θ_i, z_j] [–] (view; 1 for non-JFO models)."""
+        return self._th
+
+    @property
+    def gap(self) -> np.ndarray:
+        """Film thickness of the last solve h[θ_i, z_j] [m] (view)."""
+        nx, nz = self.grid.n_theta, self.grid.n_z
+        return self._wk[0, :nx, :nz]
+
+    @property
+    def feed_mask(self) -> np.ndarray:
+        """Cells held at feed pressure (int8, 1 = fixed)."""
+        return self._fixed
+
+    def reset(self) -> None:
+        """Forget the warm start and the transient history (p = 0, θ = 1)."""
+        self._p[:] = 0.0
+        self._th[:] = 1.0
+        self._th_prev[:] = 1.0
+
+    def accept(self) -> None:
+        """Accept the last solve as the new time level (θ_prev ← θ) for transient solves."""
+        self._th_prev[:] = self._th
+
+    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Copies of (p, θ, θ_prev) for checkpointing / rejected steps."""
+        return self._p.copy(), self._th.copy(), self._th_prev.copy()
+
+    def set_state(self, state: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        self._p[:], self._th[:], self._th_prev[:] = state
+
+    # -- solve --------------------------------------------------------------------------
+    def solve(
+        self,
+        e_x: float,
+        e_y: float,
+        de_x: float,
+        de_y: float,
+        omega_in: float,
+        omega_out: float,
+        viscosity: float,
+        tilt: tuple[float, float] = (0.0, 0.0),
+        tilt_rate: tuple[float, float] = (0.0, 0.0),
+        extra_gap: np.ndarray | None = None,
+        *,
+        dt: float | None = None,
+        feed_rotation: float = 0.0,
+        copy_fields: bool = False,
+    ) -> FilmResult:
+        """Solve the film for one state (SI units: m, m/s, rad, rad/s, Pa·s).
+
+        dt: None → steady film with squeeze (∂θ/∂t neglected); dt > 0 → implicit-Euler
+        transient of the film content θh from the accepted level (see ``accept``).
+        """
+        P = self._P
+        P[P_EX] = e_x
+        P[P_EY] = e_y
+        P[P_DEX] = de_x
+        P[P_DEY] = de_y
+        P[P_AX] = tilt[0]
+        P[P_AY] = tilt[1]
+        P[P_DAX] = tilt_rate[0]
+        P[P_DAY] = tilt_rate[1]
+        R = P[P_R]
+        P[P_UIN] = omega_in * R
+        P[P_UOUT] = omega_out * R
+        P[P_MU] = viscosity
+        P[P_DT] = dt if dt is not None else 0.0
+        if feed_rotation != self._feed_rotation:
+            self._set_feeds(feed_rotation)
+        extra = self._extra0 if extra_gap is None else extra_gap
+        out = self._out
+        journal_step(
+            P,
+            self._bc,
+            self._trig,
+            self._zz,
+            extra,
+            self._fixed,
+            self._pfix,
+            self._th_prev,
+            self._p,
+            self._th,
+            self._wk,
+            self._cp,
+            self._logf52,
+            out,
+        )
+        o = out.copy()
+        power = -(o[ld.TIN] * omega_in + o[ld.TOUT] * omega_out) - (
+            o[ld.FX] * de_x + o[ld.FY] * de_y + o[ld.MX] * tilt_rate[0] + o[ld.MY] * tilt_rate[1]
+        )
+        if copy_fields:
+            return FilmResult(o, self._p.copy(), self._th.copy(), self.gap.copy(), power)
+        return FilmResult(o, self._p, self._th, self.gap, power)
+
+    def stiffness_damping(
+        self,
+        e_x: float,
+        e_y: float,
+        omega_in: float,
+        omega_out: float,
+        viscosity: float,
+        de_x: float = 0.0,
+        de_y: float = 0.0,
+        *,
+        rel_step: float = 2e-3,
+        tol: float = 1e-9,
+        **kw: object,
+    ) -> StiffnessDamping:
+        """The 8 coefficients by central differences about (e, ė) (steady film with squeeze):
+        δe = rel_step·c, δė = rel_step·c·max(|Ω_in + Ω_out|/2, 1 rad/s). The solver's warm
+        start state is restored afterwards."""
+        state = self.get_state()
+        tol0 = self._P[P_TOL]
+        self._P[P_TOL] = tol
+        c = self.geometry.clearance
+        de = rel_step * c
+        dv = de * max(abs(omega_in + omega_out) / 2.0, 1.0)
+        x0 = np.array([e_x, e_y, de_x, de_y], dtype=float)
+
+        def force(x: np.ndarray) -> np.ndarray:
+            r = self.solve(x[0], x[1], x[2], x[3], omega_in, omega_out, viscosity, **kw)  # type: ignore[arg-type]
+            return np.array(r.force)
+
+        try:
+            f0 = force(x0)
+            J = np.zeros((2, 4))
+            for k, step in enumerate((de, de, dv, dv)):
+                xp = x0.copy()
+                xm = x0.copy()
+                xp[k] += step
+                xm[k] -= step
+                J[:, k] = (force(xp) - force(xm)) / (2.0 * step)
+        finally:
+            self._P[P_TOL] = tol0
+            self.set_state(state)
+        return StiffnessDamping(K=-J[:, :2], C=-J[:, 2:], force=(float(f0[0]), float(f0[1])))

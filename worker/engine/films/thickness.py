@@ -1,0 +1,70 @@
+"""Film thickness of a journal-type film on the cell-centred (θ, z) grid.
+
+    h(θ, z) = c − (e_x + a_x z) cos θ − (e_y + a_y z) sin θ + δ(θ, z)              [m]
+    ∂h/∂t   = −(ė_x + ȧ_x z) cos θ − (ė_y + ȧ_y z) sin θ                           [m/s]
+
+e = centre of the inner surface relative to the outer one [m]; a = (a_x, a_y) = de/dz, the tilt
+(misalignment) slopes [rad]; z from the film's mid-plane [m]; δ an optional additive field
+(deformation, grooves, measured bore) given at cell centres and averaged to faces.
+Thin-film (first-order in e/R) geometry: h_min at θ = atan2(e_y, e_x).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def journal_thickness(
+    c: float,
+    ex: float,
+    ey: float,
+    ax: float,
+    ay: float,
+    dex: float,
+    dey: float,
+    dax: float,
+    day: float,
+    trig: np.ndarray,
+    zz: np.ndarray,
+    extra: np.ndarray,
+    h: np.ndarray,
+    hdot: np.ndarray,
+    hx: np.ndarray,
+    hz: np.ndarray,
+    h_floor: float,
+    nx: int,
+    nz: int,
+) -> None:
+    """Fill h, ∂h/∂t at cells (nx, nz), h at θ-faces hx (nx+1, nz) and z-faces hz (nx, nz+1).
+
+    trig rows: cos θ_i, sin θ_i (cells), cos θ_{i−1/2}, sin θ_{i−1/2} (faces, nx+1 entries).
+    zz rows: z_j (cells, nz entries), z_{j−1/2} (faces, nz+1 entries). Face gaps used for the
+    flow coefficients are floored at ``h_floor`` (the cell gap ``h`` is not).
+    """
+    for i in range(nx):
+        ci = trig[0, i]
+        si = trig[1, i]
+        for j in range(nz):
+            z = zz[0, j]
+            h[i, j] = c - (ex + ax * z) * ci - (ey + ay * z) * si + extra[i, j]
+            hdot[i, j] = -(dex + dax * z) * ci - (dey + day * z) * si
+    for i in range(nx + 1):
+        cf = trig[2, i]
+        sf = trig[3, i]
+        iw = i - 1 if i > 0 else nx - 1
+        ie = i if i < nx else 0
+        for j in range(nz):
+            z = zz[0, j]
+            v = c - (ex + ax * z) * cf - (ey + ay * z) * sf + 0.5 * (extra[iw, j] + extra[ie, j])
+            hx[i, j] = v if v > h_floor else h_floor
+    for i in range(nx):
+        ci = trig[0, i]
+        si = trig[1, i]
+        for j in range(nz + 1):
+            z = zz[1, j]
+            js = j - 1 if j > 0 else 0
+            jn = j if j < nz else nz - 1
+            v = c - (ex + ax * z) * ci - (ey + ay * z) * si + 0.5 * (extra[i, js] + extra[i, jn])
+            hz[i, j] = v if v > h_floor else h_floor
