@@ -107,11 +107,24 @@ def damped_modes(
     Rigid-body and overdamped roots (|Im lambda| / 2 pi < f_min_Hz) are dropped.
     """
     n = M.shape[0]
-    A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -D]])
-    B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
-    lam, vec = sla.eig(A, B)
+    dm = np.diag(M).copy()
+    if np.all(dm > 0):
+        # Mass-diagonal scaling q = S p (S = diag(M)^-1/2) before a standard eigensolve: keeps
+        # translations and rotations (and stiff supports) in a well-conditioned state matrix.
+        s = 1.0 / np.sqrt(dm)
+        Ms, Ds, Ks = (s[:, None] * X * s[None, :] for X in (M, D, K))
+        MiK = np.linalg.solve(Ms, Ks)
+        MiD = np.linalg.solve(Ms, Ds)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-MiK, -MiD]])
+        lam, vec = sla.eig(A)
+        vec = s[:, None] * vec[:n]
+    else:
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-K, -D]])
+        B = np.block([[np.eye(n), np.zeros((n, n))], [np.zeros((n, n)), M]])
+        lam, vec = sla.eig(A, B)
+        vec = vec[:n]
     ok = np.isfinite(lam) & (lam.imag > 2 * np.pi * f_min_Hz)
-    lam, vec = lam[ok], vec[:n, ok]
+    lam, vec = lam[ok], vec[:, ok]
     order = np.argsort(lam.imag)
     modes = []
     for j in order[: n_modes if n_modes else None]:

@@ -40,15 +40,13 @@ def rotor_modes(
         raise RotorSpecError(
             "rotor.supports", [], "must list at least one support for --supports linear"
         )
-    res = campbell(model, speeds, n_modes=n_modes, include_supports=supports == "linear",
-                   find_critical=False)
+    res = campbell(
+        model, speeds, n_modes=n_modes, include_supports=supports == "linear", find_critical=False
+    )
     return {
         "speeds_rpm": speeds,
         "modes": [
-            [
-                {"frequency_Hz": m.frequency_Hz, "whirl": m.whirl, "log_dec": m.log_dec}
-                for m in ms
-            ]
+            [{"frequency_Hz": m.frequency_Hz, "whirl": m.whirl, "log_dec": m.log_dec} for m in ms]
             for ms in res.modes
         ],
     }

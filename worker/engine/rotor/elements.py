@@ -40,7 +40,9 @@ def shear_coefficient(outer_diameter: float, inner_diameter: float, poisson: flo
         return 6.0 * (1.0 + nu) ** 2 / (7.0 + 12.0 * nu + 4.0 * nu**2)
     m2 = m * m
     num = 6.0 * (m2 + 1.0) ** 2 * (1.0 + nu) ** 2
-    den = (7.0 + 12.0 * nu + 4.0 * nu**2) * (1.0 + m2) ** 2 + 4.0 * m2 * (5.0 + 6.0 * nu + 2.0 * nu**2)
+    den = (7.0 + 12.0 * nu + 4.0 * nu**2) * (1.0 + m2) ** 2 + 4.0 * m2 * (
+        5.0 + 6.0 * nu + 2.0 * nu**2
+    )
     return num / den
 
 

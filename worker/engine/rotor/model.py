@@ -117,5 +117,6 @@ class RotorModel:
         """Shaft plus disk mass (kg)."""
         m = sum(d.mass for d in self.disks)
         for e in self.elements:
-            m += self.material.density * np.pi / 4 * (e.outer_diameter**2 - e.inner_diameter**2) * e.length
+            area = np.pi / 4 * (e.outer_diameter**2 - e.inner_diameter**2)
+            m += self.material.density * area * e.length
         return float(m)

@@ -95,8 +95,11 @@ def rotor_model_from_spec(
         do = _positive(e, "outer_diameter_mm", p)
         di = _nonneg(e, "inner_diameter_mm", p, default=0.0)
         if di >= do:
-            raise RotorSpecError(f"{p}.inner_diameter_mm", e["inner_diameter_mm"],
-                                 f"must be < outer_diameter_mm ({do:g})")
+            raise RotorSpecError(
+                f"{p}.inner_diameter_mm",
+                e["inner_diameter_mm"],
+                f"must be < outer_diameter_mm ({do:g})",
+            )
         els.append(ShaftElement(L * 1e-3, do * 1e-3, di * 1e-3))
     n_nodes = len(els) + 1
 
