@@ -1,0 +1,1 @@
+"""Fidelity "quick": rigid rotor on two floating ring bearings with short-bearing films."""

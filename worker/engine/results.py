@@ -1,0 +1,168 @@
+"""Run-up results: per speed point and whole run; JSON summary + array blobs (a contract).
+
+``RunupResult.summary()`` keys and ``RunupResult.arrays()`` names are relied on by the API,
+worker and CLI; see docs/engine_quick.md. Units are in the names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+PER_BEARING = ("ring_speed_ratio", "peak_pressure_inner_MPa", "peak_pressure_outer_MPa",
+               "h_min_inner_um", "h_min_outer_um", "power_loss_W",
+               "eccentricity_inner_mean", "eccentricity_inner_max",
+               "eccentricity_outer_mean", "eccentricity_outer_max")
+POINT_ARRAYS = ("spectrum_compressor_mm_s", "spectrum_turbine_mm_s", "time_s",
+                "velocity_compressor_mm_s", "velocity_turbine_mm_s",
+                "orbit_compressor_um", "orbit_turbine_um", "orbit_journal_um", "orbit_ring_um")
+
+
+@dataclass
+class SpeedPointResult:
+    """One held speed point (recording window only). Per-bearing lists are [bearing 0, 1]."""
+
+    speed_rpm: float
+    ring_speed_ratio: list[float]  # mean Ω_R/Ω_J over the recording
+    peak_pressure_inner_MPa: list[float]  # max over the recording
+    peak_pressure_outer_MPa: list[float]
+    h_min_inner_um: list[float]  # min over the recording, c (1 − ε)
+    h_min_outer_um: list[float]
+    power_loss_W: list[float]  # mean film dissipation, inner + outer film
+    eccentricity_inner_mean: list[float]  # journal in ring
+    eccentricity_inner_max: list[float]
+    eccentricity_outer_mean: list[float]  # ring in housing
+    eccentricity_outer_max: list[float]
+    rotor_velocity_1x_mm_s: dict[str, float]  # {"compressor", "turbine"}
+    peaks: list[dict[str, Any]]  # frequency_Hz, amplitude_mm_s, label, location
+    frequencies_Hz: np.ndarray
+    spectrum_compressor_mm_s: np.ndarray  # max(|X_x|, |X_y|), Hann, amplitude-corrected
+    spectrum_turbine_mm_s: np.ndarray
+    time_s: np.ndarray  # decimated time signals (fs ≥ 2.5 max_frequency_Hz)
+    velocity_compressor_mm_s: np.ndarray  # n_t × 2 (x, y), node 0
+    velocity_turbine_mm_s: np.ndarray  # n_t × 2, last node
+    orbit_compressor_um: np.ndarray  # n_o × 2, last samples at the integrator rate
+    orbit_turbine_um: np.ndarray
+    orbit_journal_um: np.ndarray  # 2 × n_o × 2, journal centre (absolute)
+    orbit_ring_um: np.ndarray  # 2 × n_o × 2, ring centre
+    housing_velocity_1x_mm_s: float | None = None  # rigid housing in "quick"
+    housing_velocity_subsync_max_mm_s: float | None = None
+    stats: dict[str, float] = field(default_factory=dict)
+
+    def summary(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"speed_rpm": float(self.speed_rpm)}
+        for k in PER_BEARING:
+            d[k] = [float(v) for v in getattr(self, k)]
+        d["housing_velocity_1x_mm_s"] = self.housing_velocity_1x_mm_s
+        d["housing_velocity_subsync_max_mm_s"] = self.housing_velocity_subsync_max_mm_s
+        d["rotor_velocity_1x_mm_s"] = {k: float(v) for k, v in
+                                       self.rotor_velocity_1x_mm_s.items()}
+        d["peaks"] = [dict(p) for p in self.peaks]
+        d["stats"] = {k: float(v) for k, v in self.stats.items()}
+        return d
+
+
+def _pad(arrs: list[np.ndarray]) -> np.ndarray:
+    """Stack arrays of differing first dimension, NaN-padded."""
+    n = max(a.shape[0] for a in arrs)
+    out = np.full((len(arrs), n) + arrs[0].shape[1:], np.nan)
+    for i, a in enumerate(arrs):
+        out[i, : a.shape[0]] = a
+    return out
+
+
+def _pad_axis1(arrs: list[np.ndarray]) -> np.ndarray:
+    n = max(a.shape[1] for a in arrs)
+    out = np.full((len(arrs), arrs[0].shape[0], n) + arrs[0].shape[2:], np.nan)
+    for i, a in enumerate(arrs):
+        out[i, :, : a.shape[1]] = a
+    return out
+
+
+@dataclass
+class RunupResult:
+    fidelity: str
+    bearings: list[str]
+    points: list[SpeedPointResult]
+    wall_time_s: float
+    engine_version: str
+    design_name: str = ""
+    mode: str = "stepped"
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-serialisable summary (the contract listed in docs/engine_quick.md)."""
+        return {
+            "design_name": self.design_name,
+            "fidelity": self.fidelity,
+            "mode": self.mode,
+            "bearings": list(self.bearings),
+            "wall_time_s": float(self.wall_time_s),
+            "engine_version": self.engine_version,
+            "speed_points": [p.summary() for p in self.points],
+        }
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Arrays for an .npz blob: cascades (n_s × n_f), per-bearing (n_s × 2), signals."""
+        pts = self.points
+        if not pts:
+            return {"speeds_rpm": np.zeros(0), "frequencies_Hz": np.zeros(0)}
+        out: dict[str, np.ndarray] = {
+            "speeds_rpm": np.array([p.speed_rpm for p in pts], dtype=float),
+            "frequencies_Hz": np.asarray(pts[0].frequencies_Hz, dtype=float),
+            "cascade_compressor_mm_s": np.stack([p.spectrum_compressor_mm_s for p in pts]),
+            "cascade_turbine_mm_s": np.stack([p.spectrum_turbine_mm_s for p in pts]),
+        }
+        for k in PER_BEARING:
+            out[k] = np.array([getattr(p, k) for p in pts], dtype=float)
+        out["time_s"] = _pad([p.time_s for p in pts])
+        for k in ("velocity_compressor_mm_s", "velocity_turbine_mm_s",
+                  "orbit_compressor_um", "orbit_turbine_um"):
+            out[k] = _pad([getattr(p, k) for p in pts])
+        for k in ("orbit_journal_um", "orbit_ring_um"):
+            out[k] = _pad_axis1([getattr(p, k) for p in pts])
+        return out
+
+    @classmethod
+    def from_arrays(cls, summary: dict[str, Any], arrays: dict[str, np.ndarray]) -> RunupResult:
+        """Rebuild from :meth:`summary` and :meth:`arrays` (e.g. after an .npz round trip)."""
+        pts: list[SpeedPointResult] = []
+        freqs = np.asarray(arrays["frequencies_Hz"])
+        for i, sp in enumerate(summary["speed_points"]):
+            t = np.asarray(arrays["time_s"][i])
+            nt = int(np.sum(~np.isnan(t)))
+
+            def rows(key: str, i: int = i) -> np.ndarray:
+                a = np.asarray(arrays[key][i])
+                keep = ~np.isnan(a.reshape(a.shape[0], -1)).all(axis=1)
+                return a[keep]
+
+            def rows1(key: str, i: int = i) -> np.ndarray:
+                a = np.asarray(arrays[key][i])
+                keep = ~np.isnan(a[0].reshape(a.shape[1], -1)).all(axis=1)
+                return a[:, keep]
+
+            pts.append(SpeedPointResult(
+                speed_rpm=sp["speed_rpm"],
+                **{k: list(sp[k]) for k in PER_BEARING},
+                rotor_velocity_1x_mm_s=dict(sp["rotor_velocity_1x_mm_s"]),
+                peaks=[dict(p) for p in sp["peaks"]],
+                frequencies_Hz=freqs,
+                spectrum_compressor_mm_s=np.asarray(arrays["cascade_compressor_mm_s"][i]),
+                spectrum_turbine_mm_s=np.asarray(arrays["cascade_turbine_mm_s"][i]),
+                time_s=t[:nt],
+                velocity_compressor_mm_s=rows("velocity_compressor_mm_s"),
+                velocity_turbine_mm_s=rows("velocity_turbine_mm_s"),
+                orbit_compressor_um=rows("orbit_compressor_um"),
+                orbit_turbine_um=rows("orbit_turbine_um"),
+                orbit_journal_um=rows1("orbit_journal_um"),
+                orbit_ring_um=rows1("orbit_ring_um"),
+                housing_velocity_1x_mm_s=sp.get("housing_velocity_1x_mm_s"),
+                housing_velocity_subsync_max_mm_s=sp.get("housing_velocity_subsync_max_mm_s"),
+                stats=dict(sp.get("stats", {})),
+            ))
+        return cls(fidelity=summary["fidelity"], bearings=list(summary["bearings"]), points=pts,
+                   wall_time_s=summary["wall_time_s"], engine_version=summary["engine_version"],
+                   design_name=summary.get("design_name", ""),
+                   mode=summary.get("mode", "stepped"))

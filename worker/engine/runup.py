@@ -1,0 +1,236 @@
+"""Run-up driver: speed point after speed point, each integrated past its transient and recorded.
+
+Public API (the service depends on it):
+    run_runup(design, *, on_point=None, should_cancel=None) -> RunupResult
+    simulate_speed_point(model, speed_rpm, state0) -> (SpeedPointResult, state_end)
+    EngineFailure(reason, completed), RunCancelled(completed)
+
+Per speed point (stepped run-up): dt = min(2π/(Ω · steps_per_revolution), 1/(2.5 f_max)),
+shrunk so that an integer number of steps spans record_time_s exactly (common frequency axis
+k / record_time_s for all points); settle_time_s is integrated and discarded, then every
+integrator step of the recording is kept for the spectra (no aliasing); time signals are
+decimated to ≥ 2.5 f_max.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from backend.spec.design import Design
+from worker.engine import spectra
+from worker.engine.integrate import STATUS_MODEL, STATUS_NEWTON, STATUS_NONFINITE, bdf2_run
+from worker.engine.params import from_design
+from worker.engine.quick import kernels as K  # noqa: N812
+from worker.engine.quick.model import QuickModel, QuickState
+from worker.engine.results import RunupResult, SpeedPointResult
+
+ENGINE_VERSION = "quick-0.1.0"
+RTOL = 1e-6
+N_ORBIT = 512
+
+
+class EngineFailure(RuntimeError):  # noqa: N818 - public name (contract)
+    """Numerical/physical failure of a run; ``reason`` says why, ``completed`` what was done."""
+
+    def __init__(self, reason: str, completed: list[SpeedPointResult] | None = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.completed: list[SpeedPointResult] = list(completed or [])
+
+
+class RunCancelled(RuntimeError):  # noqa: N818 - public name (contract)
+    """``should_cancel()`` returned True between speed points; ``completed`` holds the points."""
+
+    def __init__(self, completed: list[SpeedPointResult] | None = None) -> None:
+        super().__init__("run cancelled")
+        self.completed: list[SpeedPointResult] = list(completed or [])
+
+
+def _time_grid(model: QuickModel, speed_rpm: float) -> tuple[float, int, int]:
+    a = model.inputs.analysis
+    om = speed_rpm * math.pi / 30.0
+    dt = min(2.0 * math.pi / (om * a.steps_per_revolution), 1.0 / (2.5 * a.max_frequency_Hz))
+    n_record = max(int(math.ceil(a.record_time_s / dt - 1e-9)), 8)
+    dt = a.record_time_s / n_record
+    n_settle = int(round(a.settle_time_s / dt))
+    return dt, n_settle, n_record
+
+
+def _eps(model: QuickModel, y: np.ndarray, speed_rpm: float) -> list[tuple[float, float]]:
+    """(ε_inner, ε_outer) per bearing of a state vector."""
+    p = model.param_vector(speed_rpm)
+    row = np.zeros(K.N_OBS)
+    K.quick_obs(0.0, np.ascontiguousarray(y, dtype=np.float64), p, row)
+    out = []
+    for k in range(2):
+        o = K.O_B0 + K.O_STRIDE * k
+        out.append((float(row[o + K.OB_EPSI]), float(row[o + K.OB_EPSO])))
+    return out
+
+
+def _failure_reason(model: QuickModel, status: int, info: np.ndarray, y: np.ndarray,
+                    speed_rpm: float) -> str:
+    names = model.bearing_names
+    t_fail = float(info[2])
+    where = f"at {speed_rpm:.0f} rpm, t = {t_fail * 1e3:.3f} ms into the speed point"
+    try:
+        eps = _eps(model, y, speed_rpm)
+        eps_txt = "; ".join(f"{names[k]}: ε_inner = {eps[k][0]:.3f}, ε_outer = {eps[k][1]:.3f}"
+                            for k in range(2))
+    except Exception:  # pragma: no cover - diagnostics only
+        eps_txt = "eccentricities unavailable"
+    if status == STATUS_MODEL or (status == STATUS_NEWTON and int(info[1]) > 0):
+        code = int(info[1])
+        k, film = (code - 1) // 2, (code - 1) % 2
+        what = ("journal touches the ring bore (inner film)" if film == 0
+                else "ring touches the housing bore (outer film)")
+        return (f"film rupture / contact {where}: {names[k]} — {what}, eccentricity ratio "
+                f"reached 1 ({eps_txt}). The clearance is too small or the unbalance/load too "
+                "large for a hydrodynamic film.")
+    if status == STATUS_NONFINITE:
+        return f"state became non-finite {where} ({eps_txt}): the simulation blew up."
+    return (f"implicit integrator (Newton) did not converge {where} ({eps_txt}). Near-rupture "
+            "films (ε → 1: clearance too small or unbalance too large) make the system "
+            "extremely stiff; if the eccentricities are moderate, raise "
+            "analysis.steps_per_revolution.")
+
+
+def simulate_speed_point(model: QuickModel, speed_rpm: float,
+                         state0: QuickState | None) -> tuple[SpeedPointResult, QuickState]:
+    """Integrate one held speed point (settle, then record) and reduce it to results.
+
+    ``state0`` None starts centred with the rings at the Petroff ratio; otherwise the previous
+    end state is continued with the ring speeds scaled by the speed ratio. Raises
+    :class:`EngineFailure` (``completed`` empty) on a numerical/physical failure.
+    """
+    t_wall = time.perf_counter()
+    if state0 is None:
+        st = model.initial_state(speed_rpm)
+    elif state0.speed_rpm != speed_rpm:
+        st = model.continue_state(state0, speed_rpm)
+    else:
+        st = state0
+    om = speed_rpm * math.pi / 30.0
+    dt, n_settle, n_record = _time_grid(model, speed_rpm)
+    p = model.param_vector(speed_rpm)
+    atol, typ = model.scales(speed_rpm)
+    status, y_end, rec, info = bdf2_run(
+        K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), 0.0, dt,
+        n_settle, n_record, p, atol, typ, RTOL, K.N_OBS)
+    if status != 0:
+        raise EngineFailure(_failure_reason(model, status, info, y_end, speed_rpm))
+    res = _reduce(model, speed_rpm, om, dt, rec)
+    res.stats = {"dt_s": dt, "n_steps": float(n_settle + n_record), "n_rhs": float(info[3]),
+                 "n_jacobians": float(info[4]), "n_newton_iterations": float(info[5]),
+                 "n_substepped_steps": float(info[6]),
+                 "wall_time_s": time.perf_counter() - t_wall}
+    return res, QuickState(y_end, speed_rpm)
+
+
+def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
+            rec: np.ndarray) -> SpeedPointResult:
+    a = model.inputs.analysis
+    bearings = model.inputs.bearings
+    n = rec.shape[0]
+    fs = 1.0 / dt
+    t_rec = n * dt
+    n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
+    freqs = np.arange(n_f) / t_rec
+    df = 1.0 / t_rec
+    v0 = rec[:, K.O_END0 + 2:K.O_END0 + 4] * 1e3
+    vn = rec[:, K.O_ENDN + 2:K.O_ENDN + 4] * 1e3
+    spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
+    spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
+
+    per: dict[str, list[float]] = {k: [] for k in (
+        "rsr", "pi", "po", "hi", "ho", "pw", "eim", "eix", "eom", "eox")}
+    for k, b in enumerate(bearings):
+        o = K.O_B0 + K.O_STRIDE * k
+        per["rsr"].append(float(np.mean(rec[:, o + K.OB_OMR]) / om))
+        per["pi"].append(float(rec[:, o + K.OB_PI].max()) * 1e-6)
+        per["po"].append(float(rec[:, o + K.OB_PO].max()) * 1e-6)
+        per["hi"].append(b.c_i * (1.0 - float(rec[:, o + K.OB_EPSI].max())) * 1e6)
+        per["ho"].append(b.c_o * (1.0 - float(rec[:, o + K.OB_EPSO].max())) * 1e6)
+        per["pw"].append(float(np.mean(rec[:, o + K.OB_POWI] + rec[:, o + K.OB_POWO])))
+        per["eim"].append(float(rec[:, o + K.OB_EPSI].mean()))
+        per["eix"].append(float(rec[:, o + K.OB_EPSI].max()))
+        per["eom"].append(float(rec[:, o + K.OB_EPSO].mean()))
+        per["eox"].append(float(rec[:, o + K.OB_EPSO].max()))
+
+    f1 = om / (2.0 * math.pi)
+    f_in = [0.5 * (1.0 + r) * f1 for r in per["rsr"]]
+    f_out = [0.5 * r * f1 for r in per["rsr"]]
+    peaks = []
+    for loc, amp in (("compressor", spec_c), ("turbine", spec_t)):
+        for i in spectra.find_peaks(amp):
+            f = float(freqs[i])
+            peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
+                          "label": spectra.label_frequency(f, f1, df, f_in, f_out),
+                          "location": loc})
+
+    k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
+    sl = slice(None, None, k_dec)
+    no = min(N_ORBIT, n)
+    tail = slice(n - no, n)
+    oj = np.stack([rec[tail, K.O_B0 + K.O_STRIDE * k + K.OB_XJ:
+                       K.O_B0 + K.O_STRIDE * k + K.OB_YJ + 1] for k in range(2)]) * 1e6
+    orr = np.stack([rec[tail, K.O_B0 + K.O_STRIDE * k + K.OB_XR:
+                        K.O_B0 + K.O_STRIDE * k + K.OB_YR + 1] for k in range(2)]) * 1e6
+    return SpeedPointResult(
+        speed_rpm=float(speed_rpm),
+        ring_speed_ratio=per["rsr"],
+        peak_pressure_inner_MPa=per["pi"], peak_pressure_outer_MPa=per["po"],
+        h_min_inner_um=per["hi"], h_min_outer_um=per["ho"], power_loss_W=per["pw"],
+        eccentricity_inner_mean=per["eim"], eccentricity_inner_max=per["eix"],
+        eccentricity_outer_mean=per["eom"], eccentricity_outer_max=per["eox"],
+        rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
+                                "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
+        peaks=peaks,
+        frequencies_Hz=freqs,
+        spectrum_compressor_mm_s=spec_c, spectrum_turbine_mm_s=spec_t,
+        time_s=(np.arange(n) * dt)[sl],
+        velocity_compressor_mm_s=np.ascontiguousarray(v0[sl]),
+        velocity_turbine_mm_s=np.ascontiguousarray(vn[sl]),
+        orbit_compressor_um=rec[tail, K.O_END0:K.O_END0 + 2] * 1e6,
+        orbit_turbine_um=rec[tail, K.O_ENDN:K.O_ENDN + 2] * 1e6,
+        orbit_journal_um=oj, orbit_ring_um=orr,
+    )
+
+
+def run_runup(design: Design, *,
+              on_point: Callable[[int, int, SpeedPointResult], None] | None = None,
+              should_cancel: Callable[[], bool] | None = None) -> RunupResult:
+    """Run the design's run-up with its fidelity; see the module docstring.
+
+    Raises NotImplementedError for fidelity "full" and for ramp run-ups, :class:`RunCancelled`
+    when ``should_cancel()`` is true between points, :class:`EngineFailure` on failure.
+    """
+    t0 = time.perf_counter()
+    if design.analysis.fidelity == "full":
+        raise NotImplementedError("fidelity 'full' is not implemented yet (issue 4); "
+                                  "use fidelity 'quick'")
+    inputs = from_design(design)
+    if inputs.mode != "stepped":
+        raise NotImplementedError("operating.mode 'ramp' (RampRunup with order tracking) is not "
+                                  "implemented in the quick engine yet; use a stepped run-up")
+    model = QuickModel.build(inputs)
+    speeds = inputs.speeds_rpm
+    done: list[SpeedPointResult] = []
+    state: QuickState | None = None
+    for i, s in enumerate(speeds):
+        if should_cancel is not None and should_cancel():
+            raise RunCancelled(done)
+        try:
+            res, state = simulate_speed_point(model, s, state)
+        except EngineFailure as exc:
+            raise EngineFailure(exc.reason, done) from None
+        done.append(res)
+        if on_point is not None:
+            on_point(i, len(speeds), res)
+    return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
+                       wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
+                       design_name=design.name, mode="stepped")

@@ -1,0 +1,84 @@
+"""Amplitude spectra and peak labelling of rotor vibration velocity.
+
+Spectrum: mean removed, Hann window w, single-sided amplitude |X_k| · 2 / Σw (DC: / Σw), so a
+pure sine of amplitude A on a bin reads A (off-bin Hann scalloping: up to −1.42 dB / 15 % low).
+Per location the reported spectrum is max(|X_x|, |X_y|) bin by bin: what the worse of two
+orthogonal probes would read (a circular orbit of velocity amplitude V reads V).
+
+Labels (per peak, frequency f, 1X frequency f₁ = Ω/2π, bin width Δf):
+    "1X"           |f − f₁| ≤ 2 Δf
+    "<k>X"         |f − k f₁| ≤ 2 Δf, k = 2…8
+    "inner_whirl"  within ±15 % of ½(Ω_J + Ω_R)/2π for either bearing
+    "outer_whirl"  within ±15 % of ½ Ω_R/2π for either bearing
+    "other"        otherwise
+(The first matching rule wins in the order above; whirl bands are wide on purpose: the film
+whirl ratio of a loaded short bearing falls below ½.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+WHIRL_TOL = 0.15
+
+
+def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Hann-windowed, amplitude-corrected single-sided spectrum of ``x`` sampled at ``fs`` Hz."""
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    w = np.hanning(n) if n > 1 else np.ones(1)
+    X = np.fft.rfft((x - x.mean()) * w)
+    amp = np.abs(X) * (2.0 / w.sum())
+    amp[0] *= 0.5
+    return np.fft.rfftfreq(n, 1.0 / fs), amp
+
+
+def location_spectrum(vx: np.ndarray, vy: np.ndarray, fs: float,
+                      n_f: int) -> np.ndarray:
+    """max(|X_x|, |X_y|) of two orthogonal velocity signals, the first ``n_f`` bins."""
+    _, ax = amplitude_spectrum(vx, fs)
+    _, ay = amplitude_spectrum(vy, fs)
+    out = np.zeros(n_f)
+    m = min(n_f, ax.size)
+    out[:m] = np.maximum(ax[:m], ay[:m])
+    return out
+
+
+def find_peaks(amp: np.ndarray, *, rel: float = 0.03, floor: float = 1e-3,
+               max_peaks: int = 8) -> list[int]:
+    """Indices of local maxima ≥ max(rel · max(amp), floor), largest first (DC excluded)."""
+    if amp.size < 3:
+        return []
+    thr = max(rel * float(amp[1:].max()), floor)
+    a = amp
+    idx = [i for i in range(1, a.size - 1) if a[i] >= thr and a[i] >= a[i - 1] and a[i] > a[i + 1]]
+    idx.sort(key=lambda i: -a[i])
+    return idx[:max_peaks]
+
+
+def label_frequency(f: float, f1x: float, df: float, inner_whirl_Hz: list[float],
+                    outer_whirl_Hz: list[float]) -> str:
+    """Label of a spectral peak at ``f`` (rules in the module docstring)."""
+    tol = 2.0 * df
+    if abs(f - f1x) <= tol:
+        return "1X"
+    for k in range(2, 9):
+        if abs(f - k * f1x) <= tol:
+            return f"{k}X"
+    for fw in inner_whirl_Hz:
+        if abs(f - fw) <= WHIRL_TOL * fw:
+            return "inner_whirl"
+    for fw in outer_whirl_Hz:
+        if abs(f - fw) <= WHIRL_TOL * fw:
+            return "outer_whirl"
+    return "other"
+
+
+def amplitude_near(freqs: np.ndarray, amp: np.ndarray, f: float, n_bins: int = 1) -> float:
+    """Largest amplitude within ± ``n_bins`` bins of ``f``."""
+    if freqs.size == 0:
+        return 0.0
+    df = freqs[1] - freqs[0] if freqs.size > 1 else 1.0
+    k = int(round(f / df))
+    lo, hi = max(k - n_bins, 0), min(k + n_bins + 1, amp.size)
+    return float(amp[lo:hi].max()) if hi > lo else 0.0
