@@ -37,10 +37,41 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64)
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True)
+def _g_over_h3(th: float, A: float, B: float, ex: float, ey: float, c: float) -> float:
+    ct = math.cos(th)
+    st = math.sin(th)
+    h = c - ex * ct - ey * st
+    return (A * st + B * ct) / (h * h * h)
+
+
+@njit(cache=True)
+def _golden_min(lo: float, hi: float, A: float, B: float, ex: float, ey: float,
+                c: float) -> float:
+    """Minimum of G/h³ on [lo, hi] by golden-section search (40 iterations)."""
+    r = 0.6180339887498949
+    a, b = lo, hi
+    x1 = b - r * (b - a)
+    x2 = a + r * (b - a)
+    f1 = _g_over_h3(x1, A, B, ex, ey, c)
+    f2 = _g_over_h3(x2, A, B, ex, ey, c)
+    for _ in range(40):
+        if f1 < f2:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - r * (b - a)
+            f1 = _g_over_h3(x1, A, B, ex, ey, c)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + r * (b - a)
+            f2 = _g_over_h3(x2, A, B, ex, ey, c)
+    return min(f1, f2)
+
+
+@njit(cache=True)
 def short_bearing_film(
     ex: float, ey: float, dex: float, dey: float, om_in: float, om_out: float,
     R: float, L: float, c: float, mu: float, xg: np.ndarray, wg: np.ndarray,
+    refine_peak: bool = False,
 ) -> tuple[float, float, float, float, float, float]:
     """Film forces and torques of one short-bearing film.
 
@@ -50,7 +81,8 @@ def short_bearing_film(
 
     Returns ``(Fx, Fy, T_in, T_out, p_max, eps)``: force on the inner surface (N), torques on the
     inner and outer surfaces about their own centres (N m, positive in the rotation direction),
-    peak film pressure at mid-plane (Pa, over the quadrature nodes) and eccentricity ratio ε.
+    peak film pressure at mid-plane (Pa; the largest quadrature node, or with ``refine_peak``
+    golden-section refined between its neighbours) and eccentricity ratio ε.
     ε ≥ ``EPS_CONTACT`` means rupture/contact: the caller must check ``eps``; the forces are then
     evaluated at ε clipped to ``EPS_CONTACT`` so that they stay finite.
     """
@@ -69,6 +101,8 @@ def short_bearing_film(
     Is = 0.0
     It = 0.0
     gmin = 0.0
+    kmin = -1
+    th0 = 0.0
     if M > 0.0:
         # A sin θ + B cos θ = M sin(θ + ψ) < 0  for  θ + ψ ∈ (π, 2π)
         psi = math.atan2(B, A)
@@ -86,6 +120,11 @@ def short_bearing_film(
             It += wk * g * (exc * st - eyc * ct)
             if g < gmin:
                 gmin = g
+                kmin = k
+        if refine_peak and kmin >= 0:
+            lo = th0 + half * (1.0 + (xg[kmin - 1] if kmin > 0 else -1.0))
+            hi = th0 + half * (1.0 + (xg[kmin + 1] if kmin < xg.size - 1 else 1.0))
+            gmin = min(gmin, _golden_min(lo, hi, A, B, exc, eyc, c))
     k3 = mu * R * L * L * L
     Fx = k3 * Ic
     Fy = k3 * Is

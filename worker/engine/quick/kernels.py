@@ -157,10 +157,10 @@ def quick_obs(t, y, p, row):  # type: ignore[no-untyped-def]
         omr = y[r0 + 4]
         fix, fiy, tij, tir, pi, epsi = short_bearing_film(
             xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
-            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n)
+            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, True)
         fox, foy, tor, _tho, po, epso = short_bearing_film(
             xr, yr, vxr, vyr, omr, 0.0,
-            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n)
+            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, True)
         o = O_B0 + O_STRIDE * k
         row[o + OB_XJ] = xj
         row[o + OB_YJ] = yj
