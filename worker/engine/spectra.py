@@ -1,6 +1,6 @@
 """Amplitude spectra and peak labelling of rotor vibration velocity.
 
-Spectrum: mean removed, Hann window w, single-sided amplitude |X_k| · 2 / Σw (DC: / Σw), so a
+Spectrum: mean removed, periodic Hann window w, single-sided amplitude |X_k| · 2 / Σw (DC: / Σw), so a
 pure sine of amplitude A on a bin reads A (off-bin Hann scalloping: up to −1.42 dB / 15 % low).
 Per location the reported spectrum is max(|X_x|, |X_y|) bin by bin: what the worse of two
 orthogonal probes would read (a circular orbit of velocity amplitude V reads V).
@@ -26,7 +26,9 @@ def amplitude_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray
     """Hann-windowed, amplitude-corrected single-sided spectrum of ``x`` sampled at ``fs`` Hz."""
     x = np.asarray(x, dtype=float)
     n = x.size
-    w = np.hanning(n) if n > 1 else np.ones(1)
+    w = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(n) / n)  # periodic (DFT-even) Hann
+    if n == 1:
+        w = np.ones(1)
     X = np.fft.rfft((x - x.mean()) * w)
     amp = np.abs(X) * (2.0 / w.sum())
     amp[0] *= 0.5
