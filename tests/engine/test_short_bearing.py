@@ -46,7 +46,8 @@ def test_static_forces_match_ocvirk(eps, alpha):
     assert math.atan2(Wt, Wr) == pytest.approx(phi_ref, rel=1e-9)
     W = math.hypot(Wr, Wt)
     S = (R / C) ** 2 * MU * (OM / (2 * math.pi)) / (W / (L * 2 * R))
-    assert S * (L / (2 * R)) ** 2 == pytest.approx(SLD2_ref, rel=1e-9)
+    s_ld2 = S * (L / (2 * R)) ** 2
+    assert s_ld2 == pytest.approx(SLD2_ref, rel=1e-9)
 
 
 @pytest.mark.parametrize("eps", [0.1, 0.5, 0.9])

@@ -1,7 +1,8 @@
 """Amplitude spectra and peak labelling of rotor vibration velocity.
 
-Spectrum: mean removed, periodic Hann window w, single-sided amplitude |X_k| · 2 / Σw (DC: / Σw), so a
-pure sine of amplitude A on a bin reads A (off-bin Hann scalloping: up to −1.42 dB / 15 % low).
+Spectrum: mean removed, periodic Hann window w, single-sided amplitude |X_k| · 2 / Σw
+(DC: / Σw), so a pure sine of amplitude A on a bin reads A (off-bin Hann scalloping: up to
+−1.42 dB / 15 % low).
 Per location the reported spectrum is max(|X_x|, |X_y|) bin by bin: what the worse of two
 orthogonal probes would read (a circular orbit of velocity amplitude V reads V).
 
