@@ -48,6 +48,11 @@ export async function drawFigure(div, fig) {
   const Plotly = await loadPlotly();
   const data = (fig.data || []).map((t) => (GL_FALLBACK[t.type] ? { ...t, type: GL_FALLBACK[t.type] } : t));
   const layout = { ...(fig.layout || {}) };
+  // Template names ("plotly_white") are resolved by Python plotly only; plotly.js wants objects.
+  if (typeof layout.template === "string") delete layout.template;
+  const card = div.closest(".figure-card");
+  const caption = card && card.querySelector("figcaption > span");
+  if (caption && layout.title) caption.classList.add("sr-only");
   if (layout.width === undefined) layout.autosize = true;
   if (layout.height === undefined) layout.height = 380;
   layout.margin = { l: 60, r: 20, t: layout.title ? 40 : 20, b: 50, ...(layout.margin || {}) };

@@ -145,12 +145,13 @@ async function showResults(ctx, root, run) {
       grid.append(card);
       return card;
     });
-    // Draw one after another so the first figures appear early.
-    for (const card of cards) {
+    // Fetch all at once, draw one after another (in order) so the first figures appear early.
+    const pending = cards.map((card) => api.figure(run.id, card.plot.dataset.figure));
+    pending.forEach((p) => p.catch(() => {}));
+    for (const [i, card] of cards.entries()) {
       if (!ctx.alive()) return;
-      const name = card.plot.dataset.figure;
       try {
-        const fig = await api.figure(run.id, name);
+        const fig = await pending[i];
         if (!ctx.alive()) return;
         await drawFigure(card.plot, fig);
       } catch (err) {
@@ -185,8 +186,8 @@ async function showResults(ctx, root, run) {
       arrays.map((n) => h("li", h("code", n), " ",
         h("a", { href: urls.arrayCsv(run.id, n), download: `run_${run.id}_${n}.csv`, "data-array": n, "data-format": "csv" }, "CSV"), " · ",
         h("a", { href: urls.arrayJson(run.id, n), download: `run_${run.id}_${n}.json`, "data-array": n, "data-format": "json" }, "JSON"))));
-    clear(dlSection).append(h("h2", "Downloads"), list,
-      arrays.length ? null : h("p.muted.small", "No stored arrays."));
+    clear(dlSection).append(h("h2", "Downloads"), list);
+    if (!arrays.length) dlSection.append(h("p.muted.small", "No stored arrays."));
   })();
 }
 

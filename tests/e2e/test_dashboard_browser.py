@@ -1,0 +1,132 @@
+"""The dashboard in a real browser (Debian chromium via Playwright) against the live stack.
+
+Submits a reduced demo through the design form, follows the live progress bar to the results and
+checks that the compressor-end cascade is drawn; an invalid clearance shows the API's message next
+to its field. A screenshot of the run page lands in ``var/screenshots/run_page.png``.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.browser, pytest.mark.e2e]
+
+sync_api = pytest.importorskip("playwright.sync_api")
+
+ROOT = Path(__file__).resolve().parents[2]
+SCREENSHOTS = ROOT / "var" / "screenshots"
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+RUN_TIMEOUT_MS = 120_000
+
+
+def _base_url(stack: object) -> str:
+    url = getattr(stack, "url", None) or getattr(stack, "api_url", None)
+    assert url, "live_stack has no url"
+    return str(url).rstrip("/")
+
+
+@pytest.fixture(scope="module")
+def browser() -> Iterator[object]:
+    if not Path(CHROMIUM).exists():
+        pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+@pytest.fixture
+def page(browser, live_stack):  # type: ignore[no-untyped-def]
+    context = browser.new_context(viewport={"width": 1280, "height": 800})
+    pg = context.new_page()
+    errors: list[str] = []
+    pg.on("pageerror", lambda e: errors.append(str(e)))
+    pg.base = _base_url(live_stack)  # type: ignore[attr-defined]
+    pg.js_errors = errors  # type: ignore[attr-defined]
+    yield pg
+    context.close()
+
+
+def _open_home(page) -> None:  # type: ignore[no-untyped-def]
+    page.goto(page.base + "/")
+    page.wait_for_selector('[name="operating.speeds_rpm"]', timeout=20_000)
+
+
+def test_submit_reduced_demo_and_see_cascade(page) -> None:  # type: ignore[no-untyped-def]
+    expect = sync_api.expect
+    _open_home(page)
+    # Reduce the demo through the form: three speed points, short settle/record windows.
+    page.fill("#design-name", "browser test: reduced demo")
+    page.fill('[name="operating.speeds_rpm"]', "20000, 100000, 200000")
+    page.fill('[name="analysis.settle_time_s"]', "0.02")
+    page.fill('[name="analysis.record_time_s"]', "0.02")
+    # Units come from the field-name suffixes.
+    expect(page.locator('[data-field="analysis.settle_time_s"] .unit')).to_have_text("s")
+    expect(page.locator('[data-field="operating.speeds_rpm"] .unit')).to_have_text("rpm")
+
+    page.click("#submit-run")
+    page.wait_for_url(re.compile(r".*#/runs/\d+$"), timeout=20_000)
+    run_id = int(page.url.rsplit("/", 1)[1])
+
+    progress = page.locator("#run-progress")
+    expect(progress).to_be_visible()
+    assert 0.0 <= float(progress.evaluate("el => el.value")) <= 1.0
+    expect(page.locator("#progress-text")).to_contain_text("%")
+
+    # Wait for the cascade, or for the run to end some other way (then say why).
+    page.wait_for_selector("[data-figure=cascade_compressor].drawn, #run-error, .run-note",
+                           timeout=RUN_TIMEOUT_MS)
+    if page.locator("#run-error, .run-note").count():
+        pytest.fail(f"run {run_id} did not succeed: "
+                    f"{page.locator('#run-error, .run-note').first.inner_text()}")
+    fig = page.locator("[data-figure=cascade_compressor].drawn")
+    expect(page.locator("#run-status")).to_have_text("succeeded")
+    assert float(progress.evaluate("el => el.value")) == pytest.approx(1.0)
+    expect(page.locator("#progress-text")).to_contain_text("3 of 3 speed points")
+    # A real plot: Plotly's SVG with a heatmap layer holding the colour map image.
+    assert fig.locator(".main-svg").count() >= 1
+    assert fig.locator(".heatmaplayer .hm").count() >= 1
+    assert fig.locator(".heatmaplayer image").count() >= 1
+    # Every figure the API lists gets its own div and gets drawn.
+    names = page.evaluate(f"fetch('/api/v1/runs/{run_id}/figures').then(r => r.json())")["names"]
+    assert "cascade_compressor" in names
+    for name in names:
+        page.locator(f'[data-figure="{name}"].drawn').wait_for(timeout=30_000)
+    # Download links and the speed-point table.
+    expect(page.locator("#download-summary")).to_have_attribute(
+        "href", f"/api/v1/runs/{run_id}/summary")
+    expect(page.locator("#speed-points tbody tr")).to_have_count(3)
+
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    page.screenshot(path=str(SCREENSHOTS / "run_page.png"), full_page=True)
+
+    # The URL is a deep link: reloading it shows the same run with its figures.
+    page.reload()
+    page.locator("[data-figure=cascade_compressor].drawn").wait_for(timeout=30_000)
+    # The home page lists the run; the runs table links to it.
+    page.goto(page.base + "/#/")
+    link = page.locator(f'#runs-panel a[href="#/runs/{run_id}"]')
+    expect(link).to_be_visible(timeout=10_000)
+    assert not page.js_errors, page.js_errors
+
+
+def test_invalid_clearance_shows_field_error(page) -> None:  # type: ignore[no-untyped-def]
+    expect = sync_api.expect
+    _open_home(page)
+    page.fill('[name="bearings.0.inner_clearance_um"]', "-5")
+    page.click("#submit-run")
+    error = page.locator('[data-field="bearings.0.inner_clearance_um"] .field-error')
+    expect(error).to_contain_text("greater than 0", timeout=15_000)
+    expect(page.locator("#form-errors")).to_contain_text("bearings.0.inner_clearance_um")
+    expect(page.locator("#submit-status")).to_contain_text("validation error")
+    assert "#/runs/" not in page.url
+    # Fixing the field clears its message.
+    page.fill('[name="bearings.0.inner_clearance_um"]', "15")
+    expect(error).to_have_text("")
+    assert not page.js_errors, page.js_errors
