@@ -18,7 +18,7 @@ processes):
 The whole time loop runs inside Numba. Status codes of :func:`bdf2_run`: 0 ok, 1 Newton did not
 converge, 2 the model flagged a failure at a converged state (code in ``info[1]``), 3 non-finite
 state. ``info`` = [step index of failure (or n_steps), model code, t_fail (or t_end), n_rhs, n_jac,
-n_newton_iter, n_substepped_steps].
+n_newton_iter, n_substepped_steps, then (status 1) the rejected Newton iterate y].
 """
 
 from __future__ import annotations
@@ -200,7 +200,7 @@ def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs
     ctl[1] = -1.0
     f = ws[0]
     rec = np.zeros((max(n_record, 1), n_obs))
-    info = np.zeros(7)
+    info = np.zeros(7 + n)
     n_total = n_settle + n_record
     n_substepped = 0
     for k in range(n_total):
@@ -237,6 +237,7 @@ def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs
             info[2] = t_new
             info[3:6] = ctl[2:5]
             info[6] = n_substepped
+            info[7:] = y  # the last (rejected) Newton iterate, for diagnostics
             return STATUS_NEWTON, y_n.copy(), rec, info
         for i in range(n):
             if not abs(y[i]) < 1e300:

@@ -31,6 +31,7 @@ from worker.engine.results import RunupResult, SpeedPointResult
 ENGINE_VERSION = "quick-0.1.0"
 RTOL = 1e-6
 N_ORBIT = 512
+NEAR_CONTACT = 0.9  # ε above which a Newton failure is reported as film rupture
 
 
 class EngineFailure(RuntimeError):  # noqa: N818 - public name (contract)
@@ -77,25 +78,40 @@ def _failure_reason(model: QuickModel, status: int, info: np.ndarray, y: np.ndar
     names = model.bearing_names
     t_fail = float(info[2])
     where = f"at {speed_rpm:.0f} rpm, t = {t_fail * 1e3:.3f} ms into the speed point"
-    try:
-        eps = _eps(model, y, speed_rpm)
-        eps_txt = "; ".join(f"{names[k]}: ε_inner = {eps[k][0]:.3f}, ε_outer = {eps[k][1]:.3f}"
-                            for k in range(2))
-    except Exception:  # pragma: no cover - diagnostics only
-        eps_txt = "eccentricities unavailable"
-    if status == STATUS_MODEL or (status == STATUS_NEWTON and int(info[1]) > 0):
-        code = int(info[1])
+
+    def eps_text(state: np.ndarray) -> tuple[str, float]:
+        eps = _eps(model, state, speed_rpm)
+        txt = "; ".join(f"{names[k]}: ε_inner = {eps[k][0]:.3f}, ε_outer = {eps[k][1]:.3f}"
+                        for k in range(2))
+        return txt, max(max(e) for e in eps)
+
+    last_txt, last_max = eps_text(y)
+    code = int(info[1])
+    tried_txt, tried_max = "", 0.0
+    if status == STATUS_NEWTON and code == 0 and info.size >= 7 + K.N_STATE:
+        tried = np.ascontiguousarray(info[7:7 + K.N_STATE])
+        if np.all(np.isfinite(tried)):
+            tried_txt, tried_max = eps_text(tried)
+            tried_txt = f"; rejected Newton iterate: {tried_txt}"
+    if status == STATUS_MODEL or (status == STATUS_NEWTON and code > 0):
         k, film = (code - 1) // 2, (code - 1) % 2
         what = ("journal touches the ring bore (inner film)" if film == 0
                 else "ring touches the housing bore (outer film)")
         return (f"film rupture / contact {where}: {names[k]} — {what}, eccentricity ratio "
-                f"reached 1 ({eps_txt}). The clearance is too small or the unbalance/load too "
-                "large for a hydrodynamic film.")
+                f"reached 1 (last converged state: {last_txt}). The clearance is too small or "
+                "the unbalance/load too large for a hydrodynamic film.")
     if status == STATUS_NONFINITE:
-        return f"state became non-finite {where} ({eps_txt}): the simulation blew up."
-    return (f"implicit integrator (Newton) did not converge {where} ({eps_txt}). Near-rupture "
-            "films (ε → 1: clearance too small or unbalance too large) make the system "
-            "extremely stiff; if the eccentricities are moderate, raise "
+        return f"state became non-finite {where} ({last_txt}): the simulation blew up."
+    eps_max = max(last_max, tried_max)
+    if eps_max >= NEAR_CONTACT:
+        return (f"film rupture / contact {where}: a film reaches eccentricity ratio "
+                f"{eps_max:.3f} (minimum film thickness {100 * max(1 - eps_max, 0):.1f} % of its "
+                f"clearance; last converged state: {last_txt}{tried_txt}) and the implicit "
+                "integrator (Newton) cannot follow it further. The clearance is too small or "
+                "the unbalance/load too large for a hydrodynamic film.")
+    return (f"implicit integrator (Newton) did not converge {where} (last converged state: "
+            f"{last_txt}). Near-rupture films (ε → 1: clearance too small or unbalance too "
+            "large) make the system extremely stiff; if the eccentricities are moderate, raise "
             "analysis.steps_per_revolution.")
 
 
