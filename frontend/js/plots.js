@@ -56,6 +56,20 @@ export async function drawFigure(div, fig) {
   if (layout.width === undefined) layout.autosize = true;
   if (layout.height === undefined) layout.height = 380;
   layout.margin = { l: 60, r: 20, t: layout.title ? 40 : 20, b: 50, ...(layout.margin || {}) };
+  // A horizontal legend below the plot: pin it to the bottom of the figure (container coords,
+  // so it never covers the x-axis title) and give the figure the height its rows need.
+  const lg = layout.legend;
+  if (lg && lg.orientation === "h" && typeof lg.y === "number" && lg.y < 0 && !lg.yanchor) {
+    const names = data.filter((t) => t.showlegend !== false && t.name).map((t) => String(t.name));
+    const widthPx = Math.max(300, (div.clientWidth || 560) - 40);
+    const entryPx = 48 + 6.6 * Math.max(0, ...names.map((n) => n.length));
+    const perRow = Math.max(1, Math.floor(widthPx / entryPx));
+    const rows = Math.ceil(names.length / perRow);
+    const legendPx = rows * 19 + 8;
+    layout.legend = { ...lg, yref: "container", y: 0, yanchor: "bottom" };
+    layout.margin = { ...layout.margin, b: 64 + legendPx };
+    if (fig.layout.height === undefined) layout.height += legendPx;
+  }
   layout.font = { family: "system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif", size: 12,
     ...(layout.font || {}) };
   await Plotly.newPlot(div, data, layout, { responsive: true, displaylogo: false,

@@ -31,8 +31,8 @@ export function prettyUnit(u) {
   return UNIT_WORDS[u] || u;
 }
 
-const SPECIAL = { Ip: "Ip (polar)", Id: "Id (diametral)", E: "E (Young's modulus)",
-  G: "G (shear modulus)", n_theta: "grid n θ", n_z: "grid n z" };
+const SPECIAL = { Ip: "Ip (polar)", Id: "Id (diam.)", E: "E (Young's modulus)",
+  G: "G (shear modulus)", n_theta: "grid n θ", n_z: "grid n z", unbalance_phase: "unb. phase" };
 
 export function labelOf(key) {
   const { base } = splitUnit(key);

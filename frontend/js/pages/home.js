@@ -35,7 +35,9 @@ export async function homePage(ctx, main) {
   clear(editorSlot).append(
     h("div.panel-head", h("h2", "New design"),
       h("span.muted", draft ? "Restored your unsaved draft. " : "The demo turbocharger, editable. ",
-        "Units come from the field names; the API checks every rule on submit.")),
+        "Units come from the field names; the API checks every rule on submit."),
+      h("a.small.jump", { href: "#/", onclick: (e) => { e.preventDefault(); designsSlot.scrollIntoView({ behavior: "smooth" }); } },
+        "↓ designs & runs")),
     wb.el);
 }
 
