@@ -15,10 +15,8 @@ steady with squeeze (``dt <= 0``): s1 = A ∂h/∂t, s0 = 0 (film content θh, �
 transient implicit Euler: s1 = A h/dt, s0 = A θ_prev (h − dt ∂h/∂t)/dt.
 
 Work array ``wk`` (NW, nx+1, nz+1) holds, by plane index (constants below), the gaps, face
-coefficients, and the per-cell coefficients used by ``relaxation.relax``:
-
-    N = b + aW p_W + aE p_E + aS p_S + aN p_N + inW θ_W + inE θ_E + sn θ_P
-    p_P ← max(0, p_P + ω((N − C)/G − p_P)),   θ_P ← min(1, N/C)
+coefficients and face fluxes; ``cell_coefficients`` turns them into the normalised per-cell
+coefficients ``co`` (nx, nz, NK) used by ``relaxation.relax``.
 
 Boundary vector ``bc``: [periodic_x, p_x0, p_x1, θ_x0, θ_x1, zmode (0 Dirichlet, 1 no flux),
 p_z0, p_z1] (pressures in Pa, gauge relative to the cavitation pressure).
@@ -30,18 +28,18 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-H, HDOT, HX, HZ, GX, CX, GZ, S1, S0 = 0, 1, 2, 3, 4, 5, 6, 7, 8
-AW, AE, AS, AN, INW, INE, B, SN, C, INVG, INVC = 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19
-QX, QZ = 20, 21
-NW = 22
+from .relaxation import K_B, K_R, K_SN, K_VE, K_VW, K_WE, K_WN, K_WS, K_WW, NK
+
+H, HDOT, HX, HZ, GX, CX, GZ, S1, S0, QX, QZ = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
+NW = 11
 
 
-def new_work(nx: int, nz: int) -> np.ndarray:
-    """Allocate the work array for an nx × nz grid."""
-    return np.zeros((NW, nx + 1, nz + 1))
+def new_work(nx: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
+    """Allocate the work arrays (wk, co) for an nx × nz grid."""
+    return np.zeros((NW, nx + 1, nz + 1)), np.zeros((nx, nz, NK))
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def face_coefficients(
     wk: np.ndarray,
     nx: int,
@@ -90,26 +88,25 @@ def face_coefficients(
                 wk[S0, i, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def cell_coefficients(
-    wk: np.ndarray, nx: int, nz: int, bc: np.ndarray, fixed: np.ndarray, pfix: np.ndarray
+    wk: np.ndarray,
+    co: np.ndarray,
+    nx: int,
+    nz: int,
+    bc: np.ndarray,
+    fixed: np.ndarray,
+    pfix: np.ndarray,
 ) -> None:
-    """Per-cell coefficients (AW … INVC) from the face coefficients and boundary values."""
+    """Normalised per-cell coefficients co[i, j, :] (see ``relaxation``) from the face
+    coefficients and boundary values. G = Σ face conductances, C = θ_P outflow coefficient."""
     periodic = bc[0] != 0.0
     for i in range(nx):
         for j in range(nz):
             if fixed[i, j] != 0:
-                wk[AW, i, j] = 0.0
-                wk[AE, i, j] = 0.0
-                wk[AS, i, j] = 0.0
-                wk[AN, i, j] = 0.0
-                wk[INW, i, j] = 0.0
-                wk[INE, i, j] = 0.0
-                wk[SN, i, j] = 0.0
-                wk[C, i, j] = 1.0
-                wk[INVC, i, j] = 1.0
-                wk[INVG, i, j] = 1.0
-                wk[B, i, j] = pfix[i, j] + 1.0
+                for k in range(NK):
+                    co[i, j, k] = 0.0
+                co[i, j, K_B] = pfix[i, j]
                 continue
             gw = wk[GX, i, j]
             ge = wk[GX, i + 1, j]
@@ -138,21 +135,19 @@ def cell_coefficients(
             if j == nz - 1:
                 b += gn * bc[7]
                 a_n = 0.0
-            wk[AW, i, j] = aw
-            wk[AE, i, j] = ae
-            wk[AS, i, j] = a_s
-            wk[AN, i, j] = a_n
-            wk[INW, i, j] = inw
-            wk[INE, i, j] = ine
-            wk[SN, i, j] = -min(s1, 0.0)
-            wk[B, i, j] = b
-            wk[C, i, j] = cc
-            wk[INVG, i, j] = 1.0 / g if g > 0.0 else 0.0
-            tiny = 1e-300
-            wk[INVC, i, j] = 1.0 / cc if cc > tiny else 1.0 / tiny
+            ig = 1.0 / g if g > 0.0 else 0.0
+            co[i, j, K_WW] = aw * ig
+            co[i, j, K_WE] = ae * ig
+            co[i, j, K_WS] = a_s * ig
+            co[i, j, K_WN] = a_n * ig
+            co[i, j, K_VW] = inw * ig
+            co[i, j, K_VE] = ine * ig
+            co[i, j, K_B] = (b - cc) * ig
+            co[i, j, K_SN] = -min(s1, 0.0) * ig
+            co[i, j, K_R] = g / cc if cc * 1e30 > g else 1e30
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def face_fluxes(
     wk: np.ndarray,
     nx: int,

@@ -30,7 +30,7 @@ QSIDE, QFEED, STORE, CAVF, QX0, QXN, PCMAX, ITERS, QEND_IN = 10, 11, 12, 13, 14,
 NOUT = 20
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def journal_outputs(
     wk: np.ndarray,
     nx: int,
@@ -156,7 +156,7 @@ def journal_outputs(
     out[QEND_IN] = qend_in
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
 def reference_pressure(
     mu: float, radius: float, c: float, u_mean: float, vdot: float, p_bc: float
 ) -> float:

@@ -47,6 +47,7 @@ from .step import (
     P_DX,
     P_DZ,
     P_EX,
+    P_EXTRAP,
     P_EY,
     P_FULLSHEAR,
     P_HFLOOR,
@@ -58,6 +59,7 @@ from .step import (
     P_MU,
     P_OMEGA,
     P_R,
+    P_ROT,
     P_TOL,
     P_UIN,
     P_UOUT,
@@ -231,10 +233,14 @@ class FilmSolver:
         self._zz[0, :nz] = self.z
         self._zz[1] = z_f
         self._extra0 = np.zeros((nx, nz))
-        self._wk = new_work(nx, nz)
-        self._p = np.zeros((nx, nz))
-        self._th = np.ones((nx, nz))
-        self._th_prev = np.ones((nx, nz))
+        self._wk, self._co = new_work(nx, nz)
+        self._st = np.zeros((nx, nz + 2, 2))  # p, θ interleaved; ghost z-columns stay 0
+        self._st[:, 1 : nz + 1, 1] = 1.0
+        self._acc = self._st.copy()  # last accepted time level
+        self._acc2 = self._st.copy()  # the one before
+        self._n_accepted = 0
+        self._p = self._st[:, 1 : nz + 1, 0]
+        self._th = self._st[:, 1 : nz + 1, 1]
         self._out = np.zeros(ld.NOUT)
         self._bc = np.array(
             [
@@ -250,8 +256,18 @@ class FilmSolver:
         )
         self._fixed = np.zeros((nx, nz), dtype=np.int8)
         self._pfix = np.zeros((nx, nz))
-        self._feed_rotation = math.nan
-        self._set_feeds(0.0)
+        self._feeds = np.array(
+            [
+                [
+                    f.angle,
+                    0.5 * f.width,
+                    f.z,
+                    -1.0 if f.axial_length is None else 0.5 * f.axial_length,
+                    f.pressure,
+                ]
+                for f in self.supply.feeds
+            ]
+        ).reshape(-1, 5)
         if contact is not None:
             self._cp = contact.kernel_params()
             self._logf52 = np.ascontiguousarray(gt_table()[1])
@@ -277,30 +293,6 @@ class FilmSolver:
         self._P = P
 
     # -- state -------------------------------------------------------------------------
-    def _set_feeds(self, rotation: float) -> None:
-        if rotation == self._feed_rotation:
-            return
-        self._feed_rotation = rotation
-        nx, nz = self.grid.n_theta, self.grid.n_z
-        self._fixed[:] = 0
-        self._pfix[:] = 0.0
-        Lz = self.geometry.length
-        for f in self.supply.feeds:
-            d = np.angle(np.exp(1j * (self.theta - (f.angle + rotation))))
-            ii = np.flatnonzero(np.abs(d) <= 0.5 * f.width + 1e-12)
-            if ii.size == 0:
-                ii = np.array([int(np.argmin(np.abs(d)))])
-            if f.axial_length is None or f.axial_length >= Lz:
-                jj = np.arange(nz)
-            else:
-                dz = np.abs(self.z - f.z)
-                jj = np.flatnonzero(dz <= 0.5 * f.axial_length + 1e-15)
-                if jj.size == 0:
-                    jj = np.array([int(np.argmin(dz))])
-            self._fixed[np.ix_(ii, jj)] = 1
-            self._pfix[np.ix_(ii, jj)] = f.pressure
-        _ = nx
-
     @property
     def pressure(self) -> np.ndarray:
         """Current pressure field p[θ_i, z_j] [Pa] (view)."""
@@ -324,20 +316,40 @@ class FilmSolver:
 
     def reset(self) -> None:
         """Forget the warm start and the transient history (p = 0, θ = 1)."""
-        self._p[:] = 0.0
-        self._th[:] = 1.0
-        self._th_prev[:] = 1.0
+        for a in (self._st, self._acc, self._acc2):
+            a[:] = 0.0
+            a[:, 1:-1, 1] = 1.0
+        self._n_accepted = 0
+        self._P[P_EXTRAP] = 0.0
 
     def accept(self) -> None:
-        """Accept the last solve as the new time level (θ_prev ← θ) for transient solves."""
-        self._th_prev[:] = self._th
+        """Accept the last solve as the new time level (θ_prev ← θ) of a transient. The next
+        solve then starts from the linear extrapolation of the last two accepted levels."""
+        self._acc2[:] = self._acc
+        self._acc[:] = self._st
+        self._n_accepted += 1
+        self._P[P_EXTRAP] = 1.0 if self._n_accepted >= 2 else 0.0
 
-    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Copies of (p, θ, θ_prev) for checkpointing / rejected steps."""
-        return self._p.copy(), self._th.copy(), self._th_prev.copy()
+    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
+        """A copy of the solver state (current and accepted fields) for checkpoints and
+        rejected steps."""
+        return (
+            self._st.copy(),
+            self._acc.copy(),
+            self._acc2.copy(),
+            self._n_accepted,
+            float(self._P[P_EXTRAP]),
+        )
 
-    def set_state(self, state: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
-        self._p[:], self._th[:], self._th_prev[:] = state
+    def set_state(self, state: tuple[np.ndarray, np.ndarray, np.ndarray, int, float]) -> None:
+        self._st[:], self._acc[:], self._acc2[:] = state[0], state[1], state[2]
+        self._n_accepted = state[3]
+        self._P[P_EXTRAP] = state[4]
+
+    @property
+    def fluid_fraction_prev(self) -> np.ndarray:
+        """Fluid fraction of the last accepted time level (view)."""
+        return self._acc[:, 1:-1, 1]
 
     # -- solve --------------------------------------------------------------------------
     def solve(
@@ -376,26 +388,14 @@ class FilmSolver:
         P[P_UOUT] = omega_out * R
         P[P_MU] = viscosity
         P[P_DT] = dt if dt is not None else 0.0
-        if feed_rotation != self._feed_rotation:
-            self._set_feeds(feed_rotation)
+        P[P_ROT] = feed_rotation
         extra = self._extra0 if extra_gap is None else extra_gap
         out = self._out
         journal_step(
-            P,
-            self._bc,
-            self._trig,
-            self._zz,
-            extra,
-            self._fixed,
-            self._pfix,
-            self._th_prev,
-            self._p,
-            self._th,
-            self._wk,
-            self._cp,
-            self._logf52,
-            out,
-        )
+            P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed, self._pfix,
+            self._st, self._acc, self._acc2, self._wk, self._co, self._cp, self._logf52, out,
+        )  # fmt: skip
+        P[P_EXTRAP] = 0.0
         o = out.copy()
         power = -(o[ld.TIN] * omega_in + o[ld.TOUT] * omega_out) - (
             o[ld.FX] * de_x + o[ld.FY] * de_y + o[ld.MX] * tilt_rate[0] + o[ld.MY] * tilt_rate[1]

@@ -1,10 +1,15 @@
-"""One journal-film evaluation in a single Numba call: gap → coefficients → sweeps → loads.
+"""One journal-film evaluation in a single Numba call: feeds → gap → coefficients → sweeps →
+loads.
 
 Keeping the whole evaluation in one compiled call avoids per-call NumPy overhead; the arrays
-are the solver's persistent work arrays (allocated once) and p, θ are updated in place, so the
-next call warm-starts from this one's solution.
+are the solver's persistent work arrays (allocated once) and the state ``st`` (p, θ) is updated
+in place, so the next call warm-starts from this one's solution. On the first solve of a new
+time level (``P[P_EXTRAP]`` = 1) the start is extrapolated linearly from the two last accepted
+levels (error O(Δt²) instead of O(Δt)).
 
-Parameter vector ``P`` (float64, SI units), indices below.
+Parameter vector ``P`` (float64, SI units), indices below. Feed table ``feeds`` (n_f, 5):
+[angle (rad), half width (rad), z centre (m), half axial length (m, < 0: full length),
+pressure (Pa)].
 """
 
 from __future__ import annotations
@@ -20,54 +25,82 @@ from .relaxation import relax
 from .thickness import journal_thickness
 
 (
-    P_C,
-    P_EX,
-    P_EY,
-    P_AX,
-    P_AY,
-    P_DEX,
-    P_DEY,
-    P_DAX,
-    P_DAY,
-    P_MU,
-    P_R,
-    P_DX,
-    P_DZ,
-    P_UIN,
-    P_UOUT,
-    P_DT,
-    P_KX,
-    P_KZ,
-    P_OMEGA,
-    P_TOL,
-    P_MAXIT,
-    P_MODE,
-    P_HFLOOR,
-    P_FULLSHEAR,
-    P_LEN,
-) = range(25)
-NP = 25
+    P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
+    P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
+    P_ROT, P_EXTRAP,
+) = range(27)  # fmt: skip
+NP = 27
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)
+def feed_cells(
+    feeds: np.ndarray,
+    rotation: float,
+    nx: int,
+    nz: int,
+    zz: np.ndarray,
+    fixed: np.ndarray,
+    pfix: np.ndarray,
+) -> None:
+    """Mark the cells of each feed (rotated by ``rotation``): centres inside the feed's
+    rectangle, at least the nearest cell in each direction."""
+    dth = 2.0 * math.pi / nx
+    dz = zz[1, 1] - zz[1, 0]
+    for i in range(nx):
+        for j in range(nz):
+            fixed[i, j] = 0
+            pfix[i, j] = 0.0
+    for f in range(feeds.shape[0]):
+        a = feeds[f, 0] + rotation
+        hw = feeds[f, 1]
+        lo = int(math.ceil((a - hw) / dth - 1e-9))
+        hi = int(math.floor((a + hw) / dth + 1e-9))
+        if hi < lo:
+            lo = int(math.floor(a / dth + 0.5))
+            hi = lo
+        if hi - lo + 1 > nx:
+            hi = lo + nx - 1
+        hl = feeds[f, 3]
+        if hl < 0.0:
+            j0, j1 = 0, nz - 1
+        else:
+            z0 = zz[1, 0]
+            j0 = int(math.ceil((feeds[f, 2] - hl - z0) / dz - 0.5 - 1e-9))
+            j1 = int(math.floor((feeds[f, 2] + hl - z0) / dz - 0.5 + 1e-9))
+            if j1 < j0:
+                j0 = int(math.floor((feeds[f, 2] - z0) / dz))
+                j1 = j0
+            j0 = max(j0, 0)
+            j1 = min(j1, nz - 1)
+        for k in range(lo, hi + 1):
+            i = k % nx
+            for j in range(j0, j1 + 1):
+                fixed[i, j] = 1
+                pfix[i, j] = feeds[f, 4]
+
+
+@njit(cache=True, fastmath=True)
 def journal_step(
     P: np.ndarray,
     bc: np.ndarray,
     trig: np.ndarray,
     zz: np.ndarray,
     extra: np.ndarray,
+    feeds: np.ndarray,
     fixed: np.ndarray,
     pfix: np.ndarray,
-    theta_prev: np.ndarray,
-    p: np.ndarray,
-    th: np.ndarray,
+    st: np.ndarray,
+    acc: np.ndarray,
+    acc2: np.ndarray,
     wk: np.ndarray,
+    co: np.ndarray,
     cp: np.ndarray,
     logf52: np.ndarray,
     out: np.ndarray,
 ) -> int:
     """Solve one film state; returns sweeps used (negative if the sweep limit was hit)."""
-    nx, nz = p.shape
+    nx = st.shape[0]
+    nz = st.shape[1] - 2
     c = P[P_C]
     mu = P[P_MU]
     radius = P[P_R]
@@ -78,80 +111,42 @@ def journal_step(
     u_mean = 0.5 * (u_in + u_out)
     mode = int(P[P_MODE])
     h_floor = P[P_HFLOOR]
+    if feeds.shape[0] > 0:
+        feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
     journal_thickness(
-        c,
-        P[P_EX],
-        P[P_EY],
-        P[P_AX],
-        P[P_AY],
-        P[P_DEX],
-        P[P_DEY],
-        P[P_DAX],
-        P[P_DAY],
-        trig,
-        zz,
-        extra,
-        wk[H],
-        wk[HDOT],
-        wk[HX],
-        wk[HZ],
-        h_floor,
-        nx,
-        nz,
-    )
+        c, P[P_EX], P[P_EY], P[P_AX], P[P_AY], P[P_DEX], P[P_DEY], P[P_DAX], P[P_DAY],
+        trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], h_floor, nx, nz,
+    )  # fmt: skip
+    theta_prev = acc[:, 1 : nz + 1, 1]
     face_coefficients(wk, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev)
-    cell_coefficients(wk, nx, nz, bc, fixed, pfix)
+    cell_coefficients(wk, co, nx, nz, bc, fixed, pfix)
+    if P[P_EXTRAP] != 0.0:
+        for i in range(nx):
+            for j in range(1, nz + 1):
+                pe = 2.0 * acc[i, j, 0] - acc2[i, j, 0]
+                st[i, j, 0] = pe if (mode == 2 or pe > 0.0) else 0.0
+                st[i, j, 1] = min(max(2.0 * acc[i, j, 1] - acc2[i, j, 1], 0.0), 1.0)
     half_l = 0.5 * P[P_LEN]
     vdot = math.hypot(P[P_DEX], P[P_DEY]) + half_l * math.hypot(P[P_DAX], P[P_DAY])
     pbc = max(abs(bc[1]), abs(bc[2]), abs(bc[6]), abs(bc[7]))
     for i in range(nx):
         for j in range(nz):
             if fixed[i, j] != 0:
-                p[i, j] = pfix[i, j]
-                th[i, j] = 1.0
-                if abs(pfix[i, j]) > pbc:
-                    pbc = abs(pfix[i, j])
+                st[i, j + 1, 0] = pfix[i, j]
+                st[i, j + 1, 1] = 1.0
+                pbc = max(pbc, abs(pfix[i, j]))
+            if mode != 0:
+                st[i, j + 1, 1] = 1.0
     p_scale = reference_pressure(mu, radius, c, u_mean, vdot, pbc)
-    if mode != 0:
-        for i in range(nx):
-            for j in range(nz):
-                th[i, j] = 1.0
     its = relax(
-        wk,
-        nx,
-        nz,
-        bc[0] != 0.0,
-        p,
-        th,
-        mode,
-        P[P_OMEGA],
-        P[P_TOL],
-        p_scale,
-        int(P[P_MAXIT]),
-        u_mean < 0.0,
-    )
+        co, st, nx, nz, bc[0] != 0.0, mode, P[P_OMEGA], P[P_TOL], p_scale,
+        int(P[P_MAXIT]), u_mean < 0.0,
+    )  # fmt: skip
+    p = st[:, 1 : nz + 1, 0]
+    th = st[:, 1 : nz + 1, 1]
     journal_outputs(
-        wk,
-        nx,
-        nz,
-        bc,
-        p,
-        th,
-        fixed,
-        trig,
-        zz,
-        mu,
-        radius,
-        dx,
-        dz,
-        u_in,
-        u_out,
-        mode,
-        P[P_FULLSHEAR] != 0.0,
-        h_floor,
-        cp,
-        logf52,
-        out,
-    )
+        wk, nx, nz, bc, p, th, fixed, trig, zz, mu, radius, dx, dz, u_in, u_out, mode,
+        P[P_FULLSHEAR] != 0.0, h_floor, cp, logf52, out,
+    )  # fmt: skip
     out[ITERS] = its
     return its

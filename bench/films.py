@@ -1,0 +1,169 @@
+"""Film solver benchmark: warm-started transient sequence (journal orbiting in the ring).
+
+Inner film of the representative passenger-car FRB (reference/frb_parameter_ranges.csv):
+R = 4 mm, c = 15 µm, L = 5 mm, μ = 6 mPa·s, journal 100 krpm, ring 0.35 of it, four Ø1 mm
+feed holes at 3 bar turning with the ring, ambient ends. The journal orbits at the inner-film
+whirl frequency ½(Ω_J + Ω_R) with ε = 0.45 ± 0.15 (1.3 whirl cycles per orbit), 50 time steps
+per journal revolution; each solve is a transient (dt) step started from the previous solution.
+
+Prints the machine, then per grid and model: median warm solve time (the whole
+``FilmSolver.solve`` call), median sweeps, cold solve time (fresh solver, p = 0); plus the
+first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in subprocesses.
+
+    .venv/bin/python bench/films.py            # table
+    .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+GRIDS = ((32, 8), (64, 16), (128, 24))
+MODELS = ("jfo", "reynolds")
+
+R, C, LEN, MU = 4e-3, 15e-6, 5e-3, 6e-3
+OMEGA_J = 100e3 * 2 * math.pi / 60
+OMEGA_R = 0.35 * OMEGA_J
+STEPS_PER_REV = 50
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown"
+
+
+def make_solver(nx: int, nz: int, model: str):  # type: ignore[no-untyped-def]
+    from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+
+    feeds = tuple(
+        Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3)
+        for k in range(4)
+    )
+    return FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds))
+
+
+def orbit(n: int) -> list[tuple[float, ...]]:
+    """(e_x, e_y, ė_x, ė_y, ring angle) for n steps."""
+    dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
+    w = 0.5 * (OMEGA_J + OMEGA_R)
+    wa = w / 1.3
+    seq = []
+    for k in range(n):
+        t = k * dt
+        eps = 0.45 + 0.15 * math.sin(wa * t)
+        deps = 0.15 * wa * math.cos(wa * t)
+        ex, ey = eps * C * math.cos(w * t), eps * C * math.sin(w * t)
+        dex = deps * C * math.cos(w * t) - w * ey
+        dey = deps * C * math.sin(w * t) + w * ex
+        seq.append((ex, ey, dex, dey, OMEGA_R * t))
+    return seq
+
+
+def run_grid(nx: int, nz: int, model: str, n_steps: int = 600) -> dict[str, object]:
+    dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
+    seq = orbit(n_steps)
+    s = make_solver(nx, nz, model)
+    ex, ey, dex, dey, rot = seq[0]
+    t0 = time.perf_counter()
+    r = s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
+    cold = time.perf_counter() - t0
+    cold_its = r.iterations
+    s.accept()
+    times, its = [], []
+    for k, (ex, ey, dex, dey, rot) in enumerate(seq[1:]):
+        t0 = time.perf_counter()
+        r = s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
+        t1 = time.perf_counter()
+        s.accept()
+        if k >= STEPS_PER_REV:  # skip the first revolution (start-up transient)
+            times.append(t1 - t0)
+            its.append(abs(r.iterations))
+    return {
+        "grid": f"{nx}x{nz}",
+        "cavitation": model,
+        "warm_median_us": round(statistics.median(times) * 1e6, 2),
+        "warm_p90_us": round(float(np.percentile(times, 90)) * 1e6, 2),
+        "cold_us": round(cold * 1e6, 1),
+        "cold_iterations": cold_its,
+        "iterations_median": statistics.median(its),
+        "ns_per_node_sweep": round(
+            statistics.median(times) * 1e9 / (nx * nz * max(statistics.median(its), 1)), 2
+        ),
+    }
+
+
+_COMPILE_SNIPPET = (
+    "import time;t=time.perf_counter();"
+    "import bench.films as b;s=b.make_solver(32,8,'jfo');"
+    "s.solve(-5e-6,0,0,0,b.OMEGA_J,b.OMEGA_R,b.MU);print(time.perf_counter()-t)"
+)
+
+
+def compile_times() -> tuple[float, float]:
+    """(first call with an empty cache, first call with the cache filled) [s]."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, NUMBA_CACHE_DIR=d)
+        res = []
+        for _ in range(2):
+            out = subprocess.run(
+                [sys.executable, "-c", _COMPILE_SNIPPET],
+                env=env,
+                cwd=root,
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            res.append(float(out.stdout.strip().splitlines()[-1]))
+    return res[0], res[1]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print a JSON list")
+    ap.add_argument("--steps", type=int, default=600)
+    ap.add_argument("--no-compile", action="store_true", help="skip the compile-time runs")
+    a = ap.parse_args()
+    run_grid(32, 8, "jfo", 60)  # load/compile outside the timings
+    rows = [run_grid(nx, nz, m, a.steps) for nx, nz in GRIDS for m in MODELS]
+    comp = None if a.no_compile else compile_times()
+    if a.json:
+        for r in rows:
+            if comp:
+                r["compile_first_call_s"] = round(comp[0], 2)
+                r["cached_first_call_s"] = round(comp[1], 2)
+        print(json.dumps(rows))
+        return
+    print(f"machine: {cpu_model()} ({os.cpu_count()} cpus)")
+    print(
+        f"{'grid':>8} {'model':>9} {'warm µs':>9} {'p90 µs':>8} {'sweeps':>7} {'ns/node/sw':>10}"
+        f" {'cold µs':>10} {'cold sw':>8}"
+    )
+    for r in rows:
+        print(
+            f"{r['grid']:>8} {r['cavitation']:>9} {r['warm_median_us']:>9} {r['warm_p90_us']:>8}"
+            f" {r['iterations_median']:>7} {r['ns_per_node_sweep']:>10} {r['cold_us']:>10}"
+            f" {r['cold_iterations']:>8}"
+        )
+    if comp:
+        print(f"first-call compile (empty cache): {comp[0]:.2f} s; with cache: {comp[1]:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
