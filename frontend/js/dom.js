@@ -49,9 +49,16 @@ export function fmtNum(v, digits = 4) {
   return Number(v.toPrecision(digits)).toLocaleString("en-US", { maximumFractionDigits: 6 });
 }
 
+/** API timestamps without a zone are UTC. */
+export function parseTime(iso) {
+  if (!iso) return null;
+  const s = String(iso);
+  return new Date(/T\d\d:\d\d(:\d\d(\.\d+)?)?$/.test(s) ? `${s}Z` : s);
+}
+
 export function fmtTime(iso) {
   if (!iso) return "—";
-  const d = new Date(iso);
+  const d = parseTime(iso);
   if (Number.isNaN(d.getTime())) return String(iso);
   const pad = (n) => String(n).padStart(2, "0");
   return `${d.getFullYear()}-${pad(d.getMonth() + 1)}-${pad(d.getDate())} `

@@ -1,9 +1,10 @@
 // #/runs/{id} : status, live progress (polled every second), cancel, timings; results when done.
 
-import { h, clear, fmtNum, fmtTime, fmtDuration, statusBadge } from "../dom.js";
+import { h, clear, fmtNum, fmtTime, fmtDuration, statusBadge, parseTime } from "../dom.js";
 import { api, urls, ApiError } from "../api.js";
 import { figureCard, drawFigure, figureError } from "../plots.js";
 import { ACTIVE } from "../lists.js";
+import { dataTable } from "../table.js";
 
 const POLL_MS = 1000;
 
@@ -76,7 +77,7 @@ export async function runPage(ctx, main, id) {
       : active ? (run.status === "queued" ? "waiting for a worker…" : "starting…") : "";
     cancelBtn.hidden = !active;
     if (!active) cancelMsg.textContent = "";
-    const elapsed = run.started_at && active ? (Date.now() - new Date(run.started_at).getTime()) / 1000 : null;
+    const elapsed = run.started_at && active ? Math.max(0, (Date.now() - parseTime(run.started_at).getTime()) / 1000) : null;
     clear(timings).append(
       h("dt", "created"), h("dd", fmtTime(run.created_at)),
       h("dt", "started"), h("dd", fmtTime(run.started_at)),
@@ -224,13 +225,17 @@ function summaryTable(summary) {
 function peaksTable(summary) {
   const rows = [];
   for (const p of summary.speed_points || []) {
-    for (const pk of p.peaks || []) rows.push({ speed: p.speed_rpm, ...pk });
+    for (const pk of p.peaks || []) rows.push({ speed_rpm: p.speed_rpm, ...pk, _i: rows.length });
   }
   if (!rows.length) return h("p.muted", "No peaks reported.");
-  return h("div.table-scroll.limit", h("table.data.compact#peaks",
-    h("thead", h("tr", h("th.num", "speed", h("span.unit", " [rpm]")), h("th.num", "frequency", h("span.unit", " [Hz]")),
-      h("th.num", "amplitude", h("span.unit", " [mm/s]")), h("th", "label"), h("th", "location"))),
-    h("tbody", rows.map((r) => h("tr", { class: r.label ? `peak-${String(r.label).replace(/[^\w]/g, "")}` : "" },
-      h("td.num", fmtNum(r.speed)), h("td.num", fmtNum(r.frequency_Hz, 4)), h("td.num", fmtNum(r.amplitude_mm_s, 3)),
-      h("td", r.label || "—"), h("td", r.location || "—"))))));
+  const table = dataTable([
+    { key: "speed_rpm", label: "speed", unit: "rpm", numeric: true, render: (r) => fmtNum(r.speed_rpm) },
+    { key: "frequency_Hz", label: "frequency", unit: "Hz", numeric: true, render: (r) => fmtNum(r.frequency_Hz, 4) },
+    { key: "amplitude_mm_s", label: "amplitude", unit: "mm/s", numeric: true, render: (r) => fmtNum(r.amplitude_mm_s, 3) },
+    { key: "label", label: "label" },
+    { key: "location", label: "location" },
+  ], rows, { rowKey: (r) => r._i, filterPlaceholder: "Filter peaks (e.g. 1X turbine, 100000)…" });
+  table.el.id = "peaks";
+  table.el.querySelector(".table-scroll").classList.add("limit");
+  return table.el;
 }
