@@ -33,7 +33,7 @@ import numpy as np
 
 from ..contact import GreenwoodTripp, gt_table
 from . import loads as ld
-from .fv import new_work
+from .fv import QX, new_work
 from .step import (
     NP,
     P_AX,
@@ -164,7 +164,7 @@ class FilmResult:
 
     @property
     def converged(self) -> bool:
-        return self.out[ld.ITERS] > 0
+        return bool(self.out[ld.ITERS] > 0)
 
     @property
     def force(self) -> tuple[float, float]:
@@ -308,6 +308,11 @@ class FilmSolver:
         """Film thickness of the last solve h[θ_i, z_j] [m] (view)."""
         nx, nz = self.grid.n_theta, self.grid.n_z
         return self._wk[0, :nx, :nz]
+
+    def circumferential_flow(self, face: int) -> float:
+        """Volume flow [m³/s] along +θ through θ-face ``face`` (between cells face − 1 and
+        face, θ = (face − ½)Δθ) in the last solve."""
+        return float(self._wk[QX, face, : self.grid.n_z].sum())
 
     @property
     def feed_mask(self) -> np.ndarray:
