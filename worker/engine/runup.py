@@ -74,9 +74,9 @@ def _eps(model: QuickModel, y: np.ndarray, speed_rpm: float) -> list[tuple[float
 
 
 def _failure_reason(model: QuickModel, status: int, info: np.ndarray, y: np.ndarray,
-                    speed_rpm: float) -> str:
+                    speed_rpm: float, t0: float = 0.0) -> str:
     names = model.bearing_names
-    t_fail = float(info[2])
+    t_fail = float(info[2]) - t0
     where = f"at {speed_rpm:.0f} rpm, t = {t_fail * 1e3:.3f} ms into the speed point"
 
     def eps_text(state: np.ndarray) -> tuple[str, float]:
@@ -134,17 +134,19 @@ def simulate_speed_point(model: QuickModel, speed_rpm: float,
     dt, n_settle, n_record = _time_grid(model, speed_rpm)
     p = model.param_vector(speed_rpm)
     atol, typ = model.scales(speed_rpm)
+    t0 = st.angle_rad / om  # unbalance phase Ωt continuous across speed points
     status, y_end, rec, info = bdf2_run(
-        K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), 0.0, dt,
+        K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), t0, dt,
         n_settle, n_record, p, atol, typ, RTOL, K.N_OBS)
     if status != 0:
-        raise EngineFailure(_failure_reason(model, status, info, y_end, speed_rpm))
+        raise EngineFailure(_failure_reason(model, status, info, y_end, speed_rpm, t0))
     res = _reduce(model, speed_rpm, om, dt, rec)
     res.stats = {"dt_s": dt, "n_steps": float(n_settle + n_record), "n_rhs": float(info[3]),
                  "n_jacobians": float(info[4]), "n_newton_iterations": float(info[5]),
                  "n_substepped_steps": float(info[6]),
                  "wall_time_s": time.perf_counter() - t_wall}
-    return res, QuickState(y_end, speed_rpm)
+    angle = math.fmod(om * (t0 + (n_settle + n_record) * dt), 2.0 * math.pi)
+    return res, QuickState(y_end, speed_rpm, angle)
 
 
 def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,

@@ -15,10 +15,12 @@ from worker.engine.quick.rigid_rotor import RigidRotor, rigid_rotor
 
 @dataclass
 class QuickState:
-    """State between speed points: the 18-vector y (see kernels) and the speed it belongs to."""
+    """State between speed points: the 18-vector y (see kernels), the speed it belongs to and
+    the rotor angle Ωt mod 2π (keeps the unbalance phase continuous across speed steps)."""
 
     y: np.ndarray
     speed_rpm: float
+    angle_rad: float = 0.0
 
 
 @dataclass
@@ -103,4 +105,4 @@ class QuickModel:
         ratio = speed_rpm / prev.speed_rpm
         for k in range(2):
             y[8 + 5 * k + 4] *= ratio
-        return QuickState(y, speed_rpm)
+        return QuickState(y, speed_rpm, prev.angle_rad)
