@@ -11,26 +11,26 @@ from worker.engine.integrate import OBS_SIG, RHS_SIG, STATUS_NEWTON, STATUS_OK, 
 
 
 @njit(RHS_SIG)
-def _oscillator(t, y, dy, p):  # type: ignore[no-untyped-def]
+def _oscillator(t, y, dy, p):
     dy[0] = y[1]
     dy[1] = -p[0] * p[0] * y[0] - p[1] * y[1]
     return 0
 
 
 @njit(RHS_SIG)
-def _prothero_robinson(t, y, dy, p):  # type: ignore[no-untyped-def]
+def _prothero_robinson(t, y, dy, p):
     dy[0] = p[0] * (y[0] - math.cos(t)) - math.sin(t)
     return 0
 
 
 @njit(RHS_SIG)
-def _blow_up(t, y, dy, p):  # type: ignore[no-untyped-def]
+def _blow_up(t, y, dy, p):
     dy[0] = y[0] * y[0]
     return 1 if y[0] > 1e3 else 0
 
 
 @njit(OBS_SIG)
-def _obs(t, y, p, row):  # type: ignore[no-untyped-def]
+def _obs(t, y, p, row):
     row[0] = t
     row[1] = y[0]
     return 0

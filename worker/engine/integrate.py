@@ -95,7 +95,7 @@ def lu_solve(lu: np.ndarray, piv: np.ndarray, b: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def fd_jacobian(rhs, t, y, f0, p, typ, jac, work, fwork) -> int:  # type: ignore[no-untyped-def]
+def fd_jacobian(rhs, t, y, f0, p, typ, jac, work, fwork) -> int:
     """Forward-difference Jacobian J_ij = ∂f_i/∂y_j, step 1e-7 max(|y_j|, typ_j)."""
     n = y.size
     for j in range(n):
@@ -114,7 +114,7 @@ def fd_jacobian(rhs, t, y, f0, p, typ, jac, work, fwork) -> int:  # type: ignore
 
 
 @njit(cache=True)
-def newton_solve(rhs, t, y, psi, gh, p, atol, typ, rtol, ws, ctl):  # type: ignore[no-untyped-def]
+def newton_solve(rhs, t, y, psi, gh, p, atol, typ, rtol, ws, ctl):
     """Solve y − ψ − gh f(t, y) = 0 in place (y holds the predictor on entry).
 
     ``ws`` = (f, r, jac, lu, piv, work, fwork) work arrays; ``ctl`` = [have_jac, lu_gh,
@@ -182,7 +182,7 @@ _RUN_SIG = types.Tuple((types.int64, types.float64[::1], types.float64[:, ::1],
 
 
 @njit(_RUN_SIG, cache=True)
-def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs):  # type: ignore[no-untyped-def]
+def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs):
     """Integrate ``n_settle + n_record`` BDF2 steps of size ``dt`` from ``(t0, y0)``.
 
     Records ``obs`` after each of the last ``n_record`` steps. A step whose Newton iteration

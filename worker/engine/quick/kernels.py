@@ -51,7 +51,7 @@ def _gauss(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(RHS_SIG, cache=True)
-def quick_rhs(t, y, dy, p):  # type: ignore[no-untyped-def]
+def quick_rhs(t, y, dy, p):
     """dy = f(t, y) of the quick model; returns 0 or a film-contact code."""
     om = p[P_OMEGA]
     m = p[P_M]
@@ -128,7 +128,7 @@ def quick_rhs(t, y, dy, p):  # type: ignore[no-untyped-def]
 
 
 @njit(OBS_SIG, cache=True)
-def quick_obs(t, y, p, row):  # type: ignore[no-untyped-def]
+def quick_obs(t, y, p, row):
     """One row of observables (see the O_* / OB_* column constants); SI units."""
     om = p[P_OMEGA]
     xg_n, wg_n = _gauss(p)
