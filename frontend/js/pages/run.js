@@ -181,6 +181,10 @@ async function showResults(ctx, root, run) {
     let arrays = [];
     try { arrays = (await api.arrays(run.id)).names || []; } catch { /* none */ }
     if (!ctx.alive()) return;
+    if (!arrays.length && partial) {
+      clear(dlSection).append(h("h2", "Downloads"), h("p.muted", "No results stored for this run."));
+      return;
+    }
     const list = h("ul.downloads",
       h("li", h("a#download-summary", { href: urls.summary(run.id), download: `run_${run.id}_summary.json` }, "summary.json"),
         h("span.muted", " — per speed point: ring speed ratio, film pressures, minimum films, losses, peaks")),
