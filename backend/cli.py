@@ -46,10 +46,9 @@ def load_design(path: str, fidelity: str | None = None) -> Design:
 def cmd_run(args: argparse.Namespace) -> int:
     design = load_design(args.design, args.fidelity)
 
-    from worker.engine.runup import EngineFailure, RunCancelled, run_runup
-
     from backend.figures.runup import build_all
     from backend.report import render_report
+    from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -67,11 +66,14 @@ def cmd_run(args: argparse.Namespace) -> int:
     except NotImplementedError as exc:
         _fail(f"not available: {exc}", 3)
     except (EngineFailure, RunCancelled) as exc:
+        from worker.partial import partial_result
+
         print(f"ringwhirl: run failed: {exc}", file=sys.stderr)
-        result = getattr(exc, "partial_result", None)
+        partial = partial_result(design, exc, time.perf_counter() - t0)
         code = 1
-        if result is None or not result.points:
+        if partial is None:
             return code
+        result = partial
     summary, arrays = result.summary(), result.arrays()
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     np.savez_compressed(out / "arrays.npz", **arrays)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import socket
+import time
 import traceback
 
 from celery import Task
@@ -14,6 +15,7 @@ from backend.db.session import session_factory
 from backend.settings import get_settings
 from backend.spec import Design, format_errors
 from worker.celery_app import celery_app
+from worker.partial import partial_result
 
 log = logging.getLogger(__name__)
 
@@ -51,14 +53,15 @@ def _execute(session, run, design: Design) -> str:  # type: ignore[no-untyped-de
         return bool(run.cancel_requested)
 
     repo.heartbeat(session, run, 0, design.speed_points_rpm()[0])
+    t0 = time.perf_counter()
     try:
         result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
     except EngineFailure as exc:
-        _store_partial(session, run, exc)
+        _store_partial(session, run, design, exc, time.perf_counter() - t0)
         repo.finish(session, run, "failed", exc.reason)
         return "failed"
     except RunCancelled as exc:
-        _store_partial(session, run, exc)
+        _store_partial(session, run, design, exc, time.perf_counter() - t0)
         repo.finish(session, run, "cancelled", "cancelled by user")
         return "cancelled"
     except NotImplementedError as exc:
@@ -74,8 +77,9 @@ def _execute(session, run, design: Design) -> str:  # type: ignore[no-untyped-de
     return "succeeded"
 
 
-def _store_partial(session, run, exc) -> None:  # type: ignore[no-untyped-def]
+def _store_partial(session, run, design: Design, exc: BaseException,  # type: ignore[no-untyped-def]
+                   wall_time_s: float) -> None:
     """Keep the speed points completed before a failure or a cancel."""
-    partial = getattr(exc, "partial_result", None)
-    if partial is not None and partial.points:
+    partial = partial_result(design, exc, wall_time_s)
+    if partial is not None:
         repo.store_result(session, run, partial.summary(), partial.arrays(), complete=False)
