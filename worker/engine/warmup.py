@@ -1,7 +1,7 @@
 """Compile (or load from the Numba cache) every quick-engine kernel on a tiny problem.
 
 The Celery worker calls :func:`warm_up` at process start so that the first job does not pay
-the JIT cost (~10 s cold, ~1 s from the on-disk cache).
+the JIT cost (~15 s CPU cold, ~1–3 s from the on-disk ``__pycache__`` Numba cache).
 """
 
 from __future__ import annotations
@@ -32,11 +32,11 @@ _TINY = {
 
 
 def warm_up() -> float:
-    """Run a 1.5 ms one-point quick run-up; returns the wall time (s)."""
+    """Run a 1.5 ms one-point quick run-up; returns the wall time (s) incl. imports/JIT."""
+    t0 = time.perf_counter()
     from backend.spec.design import Design
     from worker.engine.runup import run_runup
 
-    t0 = time.perf_counter()
     run_runup(Design.model_validate(_TINY))
     return time.perf_counter() - t0
 
