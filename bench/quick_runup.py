@@ -29,7 +29,8 @@ def main() -> None:
     args = ap.parse_args()
     design = Design.model_validate(json.loads(Path(args.design).read_text()))
     print(f"machine: {platform.node()} {platform.machine()} {platform.processor() or ''} "
-          f"cpus={os.cpu_count()} python={platform.python_version()}")
+          f"cpus={os.cpu_count()} python={platform.python_version()} "
+          f"loadavg(1 min)={os.getloadavg()[0]:.2f}")
     print(f"warm_up (JIT compile or cache load): {warm_up():.2f} s")
     totals: list[float] = []
     per_point: list[list[float]] = []
@@ -51,6 +52,8 @@ def main() -> None:
         print(f"{p.speed_rpm:10.0f} {med:8.3f} {s['n_steps']:7.0f} {s['n_rhs']:8.0f} "
               f"{s['n_jacobians']:6.0f} {s['n_newton_iterations']:7.0f} "
               f"{s['n_substepped_steps']:7.0f}")
+    print(f"loadavg(1 min) after: {os.getloadavg()[0]:.2f} (other jobs on the 2 cores inflate "
+          "the wall time)")
     print(f"total wall time, median of {args.repeats}: {statistics.median(totals):.2f} s "
           f"(runs: {', '.join(f'{t:.2f}' for t in totals)})")
 
