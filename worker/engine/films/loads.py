@@ -54,7 +54,8 @@ def journal_outputs(
     logf52: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Fill ``out`` (indices above). Mode 2 (full film) integrates max(p, 0) (half-Sommerfeld)."""
+    """Fill ``out`` (indices above). Mode 2 (half-Sommerfeld) integrates max(p, 0); mode 3 (full
+    film) the raw pressure, negative values included."""
     area = dx * dz
     qx = wk[QX]
     qz = wk[QZ]
@@ -105,7 +106,7 @@ def journal_outputs(
             phi = th[i, j] if (mode == 0 and not full_shear) else 1.0
             hs = h if h > h_floor else h_floor
             tc += phi * mu * du / hs * area
-            if p[i, j] <= 0.0 and (mode != 0 or th[i, j] < 1.0 - 1e-12):
+            if p[i, j] <= 0.0 and (mode != 0 or th[i, j] < 1.0 - 1e-12) and mode != 3:
                 ncav += 1
             s = wk[S1, i, j] * th[i, j] - wk[S0, i, j]
             store += s

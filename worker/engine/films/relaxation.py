@@ -12,7 +12,7 @@ Elrod–Adams complementarity (p > 0, θ = 1) or (p = 0, θ < 1) gives the branc
 
     p ← max(0, p + ω(p* − p)),   θ ← clamp(1 + r p*, 0, 1),   r = G/C       (mode 0, JFO)
     p ← max(0, p + ω(p* − p)),   θ ≡ 1                                     (mode 1, Swift–Stieber)
-    p ← p + ω(p* − p),           θ ≡ 1                                     (mode 2, full film)
+    p ← p + ω(p* − p),           θ ≡ 1                                     (modes 2, 3: full film)
 
 (C: the cell's outflow coefficient of θ_P; see ``fv``). Converged when, over one sweep,
 max|Δp| ≤ tol·p_scale and max|Δθ| ≤ tol. State ``st`` is (nx, nz + 2, 2): p and θ interleaved,
@@ -50,7 +50,7 @@ def relax(
     """Sweep until converged or max_sweeps; returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
-    clamp = mode != 2
+    clamp = mode < 2
     q = st.reshape(-1)  # flat views: explicit index arithmetic, no per-access stride loads
     cf = co.reshape(-1)
     sj = 2  # stride of j in st

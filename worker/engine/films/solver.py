@@ -66,7 +66,7 @@ from .step import (
     journal_step,
 )
 
-MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 2}
+MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 3}
 
 
 @dataclass(frozen=True)
@@ -186,7 +186,7 @@ class FilmSolver:
 
     cavitation: 'jfo' (Elrod–Adams, default), 'reynolds' (Swift–Stieber), 'half_sommerfeld'
     (full-film solve, negative pressures set to 0 in the loads) or 'full_film' (same solve;
-    ``pressure`` keeps negative values, loads still integrate max(p, 0)).
+    loads integrate the raw pressure, negative values included: the Sommerfeld film).
     full_film_shear: Couette shear over the whole film (True; the Raimondi–Boyd convention) or
     weighted by the fluid fraction (False); default False for JFO, True otherwise.
     short_bearing / long_bearing switch off the θ- / z-pressure-flow terms (Ocvirk / Sommerfeld

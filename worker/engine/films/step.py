@@ -124,7 +124,7 @@ def journal_step(
         for i in range(nx):
             for j in range(1, nz + 1):
                 pe = 2.0 * acc[i, j, 0] - acc2[i, j, 0]
-                st[i, j, 0] = pe if (mode == 2 or pe > 0.0) else 0.0
+                st[i, j, 0] = pe if (mode >= 2 or pe > 0.0) else 0.0
                 st[i, j, 1] = min(max(2.0 * acc[i, j, 1] - acc2[i, j, 1], 0.0), 1.0)
     half_l = 0.5 * P[P_LEN]
     vdot = math.hypot(P[P_DEX], P[P_DEY]) + half_l * math.hypot(P[P_DAX], P[P_DAY])
