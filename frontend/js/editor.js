@@ -157,7 +157,7 @@ export function designEditor(initialSpec, opts = {}) {
     const paint = () => {
       clear(wrap);
       const head = h("tr", h("th.idx", { title: key === "shaft_elements" ? "element i spans nodes i..i+1" : "index" }, "#"),
-        cols.map((c) => h("th", { title: c }, labelOf(c), splitUnit(c).unit ? h("span.unit", ` [${splitUnit(c).unit}]`) : null)),
+        cols.map((c) => h("th", { title: c }, labelOf(c), splitUnit(c).unit ? [" ", h("span.unit", `[${splitUnit(c).unit}]`)] : null)),
         h("th.act"));
       const body = h("tbody");
       rows.forEach((row, i) => {
@@ -167,7 +167,8 @@ export function designEditor(initialSpec, opts = {}) {
           cols.map((c) => {
             const v = row[c] === undefined ? (typeof template[c] === "string" ? "" : null) : row[c];
             const cpath = `${rpath}.${c}`;
-            const input = bindInput(cpath, v, c, { "aria-label": `${key} ${i} ${c}`, placeholder: row[c] === undefined ? "default" : null });
+            const input = bindInput(cpath, v, c, { "aria-label": `${key} ${i} ${c}`, size: typeof v === "string" ? 10 : 5,
+              placeholder: row[c] === undefined ? "default" : null });
             return h("td", { "data-field": cpath }, input, h("div.field-error"));
           }),
           h("td.act", h("button.icon", { type: "button", title: "remove row", "aria-label": `remove ${key} ${i}`,

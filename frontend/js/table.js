@@ -26,7 +26,7 @@ export function dataTable(columns, rows, options = {}) {
   const headCells = columns.map((col) => {
     const th = h("th", { scope: "col", "data-key": col.key, class: col.numeric ? "num" : "",
       title: col.title || "Click to sort", tabindex: "0" },
-      col.label, col.unit ? h("span.unit", ` [${col.unit}]`) : null);
+      col.label, col.unit ? [" ", h("span.unit", `[${col.unit}]`)] : null);
     const activate = () => {
       if (state.sortKey === col.key) state.sortDir = -state.sortDir;
       else { state.sortKey = col.key; state.sortDir = 1; }

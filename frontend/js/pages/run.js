@@ -85,7 +85,8 @@ export async function runPage(ctx, main, id) {
       h("dt", "wall time"), h("dd", run.wall_time_s != null ? fmtDuration(run.wall_time_s) : elapsed != null ? `${fmtDuration(elapsed)} so far` : "—"));
     clear(errorSlot);
     if (run.status === "failed") {
-      errorSlot.append(h("div.run-error#run-error", { role: "alert" }, h("strong", "Run failed: "),
+      const where = p.n_points ? ` after ${p.points_done ?? 0} of ${p.n_points} speed points` : "";
+      errorSlot.append(h("div.run-error#run-error", { role: "alert" }, h("strong", `Run failed${where}:`),
         h("pre", run.error || "no error message recorded")));
     } else if (run.status === "cancelled") {
       errorSlot.append(h("div.run-note", { role: "status" }, "Run cancelled. ", run.error || "Results of finished speed points are shown where available."));
@@ -222,7 +223,7 @@ function summaryTable(summary) {
     h("p.muted.small", `Pairs are ${bearings.join(" / ")}. Fidelity ${summary.fidelity || "—"}`,
       summary.wall_time_s != null ? `, computed in ${fmtDuration(summary.wall_time_s)}.` : "."),
     h("div.table-scroll", h("table.data.compact#speed-points",
-      h("thead", h("tr", cols.map(([l, u]) => h("th.num", l, h("span.unit", ` [${u}]`))))),
+      h("thead", h("tr", cols.map(([l, u]) => h("th.num", l, " ", h("span.unit", `[${u}]`))))),
       h("tbody", pts.map((p) => h("tr", cols.map(([, , f]) => h("td.num", f(p)))))))));
 }
 
