@@ -132,9 +132,9 @@ def simulate_speed_point(model: QuickModel, speed_rpm: float,
         st = state0
     om = speed_rpm * math.pi / 30.0
     dt, n_settle, n_record = _time_grid(model, speed_rpm)
-    p = model.param_vector(speed_rpm)
+    p = model.param_vector(speed_rpm, angle_rad=st.angle_rad)  # continuous unbalance phase
     atol, typ = model.scales(speed_rpm)
-    t0 = st.angle_rad / om  # unbalance phase Ωt continuous across speed points
+    t0 = 0.0
     status, y_end, rec, info = bdf2_run(
         K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), t0, dt,
         n_settle, n_record, p, atol, typ, RTOL, K.N_OBS)
@@ -145,7 +145,7 @@ def simulate_speed_point(model: QuickModel, speed_rpm: float,
                  "n_jacobians": float(info[4]), "n_newton_iterations": float(info[5]),
                  "n_substepped_steps": float(info[6]),
                  "wall_time_s": time.perf_counter() - t_wall}
-    angle = math.fmod(om * (t0 + (n_settle + n_record) * dt), 2.0 * math.pi)
+    angle = math.fmod(st.angle_rad + om * (n_settle + n_record) * dt, 2.0 * math.pi)
     return res, QuickState(y_end, speed_rpm, angle)
 
 

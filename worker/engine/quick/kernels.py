@@ -7,7 +7,8 @@ State y (18): rotor [x_g, y_g, a, b, ẋ_g, ẏ_g, ȧ, ḃ], then per bearing k 
     I_d ä = Σ s_i F_x,i − I_p Ω ḃ ;  I_d b̈ = Σ s_i F_y,i + I_p Ω ȧ     (s_i from the CG)
     m_R r̈_R = F_outer,on ring − F_inner,on journal − m_R g ŷ
     J_R Ω̇_R = T_inner film,on ring bore + T_outer film,on ring
-Unbalance on disk d: u Ω² (cos(Ωt + φ), sin(Ωt + φ)).
+Spin on a ramp: Ω(t) = Ω₀ + Ω̇ τ, rotor angle ϑ = ϑ₀ + Ω₀ τ + ½ Ω̇ τ², τ = t − t₀ (Ω̇ = 0 when
+held). Unbalance on disk d: u Ω² (cos(ϑ + φ), sin(ϑ + φ)) + u Ω̇ (−sin, cos).
 Inner film: inner surface = journal (rotor at the bearing node, Ω), outer = ring bore (Ω_R).
 Outer film: inner surface = ring outer surface (Ω_R), outer = rigid housing at rest.
 rhs returns 1 + 2k + f (f = 0 inner, 1 outer) when a film reaches ε ≥ EPS_CONTACT.
@@ -24,8 +25,8 @@ from worker.engine.films.short_bearing import EPS_CONTACT, short_bearing_film
 from worker.engine.integrate import OBS_SIG, RHS_SIG
 
 # ---- parameter vector layout
-P_OMEGA, P_M, P_ID, P_IP, P_G, P_ND, P_NG, P_S0, P_SN, P_OMDOT = range(10)
-P_B0 = 10
+P_OMEGA, P_M, P_ID, P_IP, P_G, P_ND, P_NG, P_S0, P_SN, P_OMDOT, P_T0, P_PHI0 = range(12)
+P_B0 = 12
 B_STRIDE = 12
 B_S, B_RI, B_LI, B_CI, B_MUI, B_RO, B_LO, B_CO, B_MUO, B_MR, B_JR = range(11)
 P_D0 = P_B0 + 2 * B_STRIDE
@@ -39,7 +40,9 @@ O_B0 = 8
 O_STRIDE = 14
 (OB_XJ, OB_YJ, OB_XR, OB_YR, OB_OMR, OB_EPSI, OB_EPSO, OB_PI, OB_PO, OB_POWI, OB_POWO,
  OB_TJ, OB_TRI, OB_TRO) = range(14)
-N_OBS = O_B0 + 2 * O_STRIDE
+O_ANGLE = O_B0 + 2 * O_STRIDE  # rotor angle ϑ (rad, unwrapped), then spin Ω (rad/s)
+O_OMEGA = O_ANGLE + 1
+N_OBS = O_OMEGA + 1
 
 
 @njit(cache=True)
@@ -53,7 +56,9 @@ def _gauss(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 @njit(RHS_SIG, cache=True)
 def quick_rhs(t, y, dy, p):
     """dy = f(t, y) of the quick model; returns 0 or a film-contact code."""
-    om = p[P_OMEGA]
+    tau = t - p[P_T0]
+    omdot = p[P_OMDOT]
+    om = p[P_OMEGA] + omdot * tau
     m = p[P_M]
     Id = p[P_ID]
     Ip = p[P_IP]
@@ -65,8 +70,7 @@ def quick_rhs(t, y, dy, p):
     Mb = 0.0
     nd = int(p[P_ND])
     om2 = om * om
-    omdot = p[P_OMDOT]
-    phi0 = om * t
+    phi0 = p[P_PHI0] + (p[P_OMEGA] + 0.5 * omdot * tau) * tau
     for d in range(nd):
         q = P_D0 + D_STRIDE * d
         s = p[q]
@@ -130,7 +134,10 @@ def quick_rhs(t, y, dy, p):
 @njit(OBS_SIG, cache=True)
 def quick_obs(t, y, p, row):
     """One row of observables (see the O_* / OB_* column constants); SI units."""
-    om = p[P_OMEGA]
+    tau = t - p[P_T0]
+    om = p[P_OMEGA] + p[P_OMDOT] * tau
+    row[O_ANGLE] = p[P_PHI0] + (p[P_OMEGA] + 0.5 * p[P_OMDOT] * tau) * tau
+    row[O_OMEGA] = om
     xg_n, wg_n = _gauss(p)
     s0 = p[P_S0]
     sn = p[P_SN]

@@ -36,13 +36,19 @@ class QuickModel:
     def bearing_names(self) -> list[str]:
         return [b.name for b in self.inputs.bearings]
 
-    def param_vector(self, speed_rpm: float) -> np.ndarray:
-        """Flat float64 parameter vector in the layout of ``kernels`` (positions from the CG)."""
+    def param_vector(self, speed_rpm: float, *, angle_rad: float = 0.0,
+                     accel_rad_s2: float = 0.0) -> np.ndarray:
+        """Flat float64 parameter vector in the layout of ``kernels`` (positions from the CG).
+
+        Spin Ω(t) = Ω(speed_rpm) + accel_rad_s2 · t, rotor angle at t = 0 ``angle_rad``.
+        """
         inp, rot = self.inputs, self.rotor
         nd = len(inp.disks)
         ng = inp.analysis.n_gauss
         p = np.zeros(K.P_D0 + K.D_STRIDE * nd + 2 * ng)
         p[K.P_OMEGA] = speed_rpm * math.pi / 30.0
+        p[K.P_OMDOT] = accel_rad_s2
+        p[K.P_PHI0] = angle_rad
         p[K.P_M] = rot.mass_kg
         p[K.P_ID] = rot.Id_kgm2
         p[K.P_IP] = rot.Ip_kgm2
