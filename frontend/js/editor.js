@@ -395,7 +395,9 @@ export function designEditor(initialSpec, opts = {}) {
   }
 
   function showErrors(items, heading) {
-    lastErrors = items || [];
+    // Paths are relative to the spec; tolerate "spec." / "body.spec." prefixes all the same.
+    lastErrors = (items || []).map((it) => ({ ...it,
+      field: String(it.field ?? (Array.isArray(it.loc) ? it.loc.join(".") : "<root>")).replace(/^(body\.)?spec\./, "") }));
     clear(errorBox);
     if (!lastErrors.length && !heading) { errorBox.hidden = true; markFields([]); return; }
     errorBox.hidden = false;

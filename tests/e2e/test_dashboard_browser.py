@@ -7,11 +7,16 @@ to its field. A screenshot of the run page lands in ``var/screenshots/run_page.p
 
 from __future__ import annotations
 
+import json
 import re
+import time
+import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+
+from tests.conftest import reduced_demo
 
 pytestmark = [pytest.mark.browser, pytest.mark.e2e]
 
@@ -129,4 +134,42 @@ def test_invalid_clearance_shows_field_error(page) -> None:  # type: ignore[no-u
     # Fixing the field clears its message.
     page.fill('[name="bearings.0.inner_clearance_um"]', "15")
     expect(error).to_have_text("")
+    assert not page.js_errors, page.js_errors
+
+
+def _api(base: str, method: str, path: str, body: dict | None = None) -> dict:
+    req = urllib.request.Request(base + "/api/v1" + path, method=method,
+                                 data=None if body is None else json.dumps(body).encode(),
+                                 headers={"Content-Type": "application/json"})
+    with urllib.request.urlopen(req, timeout=30) as r:
+        return json.loads(r.read())
+
+
+def test_compare_page_differences_and_overlays(page) -> None:  # type: ignore[no-untyped-def]
+    expect = sync_api.expect
+    ids = []
+    for outer in (45.0, 30.0):
+        spec = reduced_demo(speeds=(50000.0, 150000.0))
+        spec["name"] = f"outer clearance {outer:g} um"
+        for b in spec["bearings"]:
+            b["outer_clearance_um"] = outer
+        design = _api(page.base, "POST", "/designs", {"name": spec["name"], "spec": spec})
+        ids.append(_api(page.base, "POST", f"/designs/{design['id']}/runs", {})["id"])
+    deadline = time.monotonic() + RUN_TIMEOUT_MS / 1000
+    for rid in ids:
+        while (run := _api(page.base, "GET", f"/runs/{rid}"))["status"] in ("queued", "running"):
+            assert time.monotonic() < deadline, f"run {rid} did not finish"
+            time.sleep(0.5)
+        assert run["status"] == "succeeded", run
+
+    page.goto(page.base + f"/#/compare?runs={ids[0]},{ids[1]}")
+    row = page.locator("#differences tbody tr", has_text="bearings.0.outer_clearance_um")
+    expect(row).to_be_visible(timeout=20_000)
+    expect(row.locator("td")).to_have_text(["bearings.0.outer_clearance_um", "µm", "45", "30"])
+    # Only differences: an unchanged field is not listed.
+    expect(page.locator("#differences tbody tr", has_text="inner_clearance_um")).to_have_count(0)
+    for name in ("ring_speed_ratio", "peak_pressures"):
+        fig = page.locator(f'[data-figure="{name}"].drawn')
+        fig.wait_for(timeout=30_000)
+        assert fig.locator(".scatterlayer .trace").count() >= 2
     assert not page.js_errors, page.js_errors

@@ -34,6 +34,11 @@ export function workbench(ctx, opts) {
     h("div.actionbar", submit, fidelity, editor.toggle, reset, status),
     editor.el);
 
+  // Enter in a value field must not submit a run.
+  form.addEventListener("keydown", (e) => {
+    if (e.key === "Enter" && e.target instanceof HTMLInputElement && e.target.type !== "submit") e.preventDefault();
+  });
+
   form.addEventListener("submit", async (e) => {
     e.preventDefault();
     let spec;
