@@ -188,12 +188,32 @@ def test_huge_unbalance_raises_physical_failure_with_completed_points():
     assert [p.speed_rpm for p in err.completed] == [20_000.0]
 
 
-def test_full_fidelity_and_ramp_are_not_implemented():
+def test_full_fidelity_is_not_implemented():
     d = _design([20_000.0])
     full = d.model_copy(update={"analysis": d.analysis.model_copy(update={"fidelity": "full"})})
     with pytest.raises(NotImplementedError, match="issue 4"):
         run_runup(full)
+
+
+def test_short_ramp_runup_with_order_tracking():
+    """Ramp 40 → 80 krpm in 20 ms, windows of 10 ms: two segments, order-tracked 1X, round trip.
+    Reference for the ring: during a fast ramp the ring lags its Petroff ratio (τ ≈ 50 ms)."""
     ramp = copy.deepcopy(DEMO)
-    ramp["operating"] = {"mode": "ramp", "start_rpm": 20_000, "end_rpm": 40_000, "duration_s": 0.1}
-    with pytest.raises(NotImplementedError, match="ramp"):
-        run_runup(Design.model_validate(ramp))
+    ramp["operating"] = {"mode": "ramp", "start_rpm": 40_000, "end_rpm": 80_000,
+                         "duration_s": 0.02}
+    ramp["analysis"].update(settle_time_s=0.005, record_time_s=0.01)
+    res = run_runup(Design.model_validate(ramp))
+    s = res.summary()
+    assert s["mode"] == "ramp"
+    assert [p["speed_rpm"] for p in s["speed_points"]] == [50_000.0, 70_000.0]
+    a = res.arrays()
+    n_rev = int(40_000 / 60 * 0.01)
+    assert a["orders"][n_rev] == pytest.approx(1.0)
+    assert a["order_cascade_compressor_mm_s"].shape == (2, 8 * n_rev + 1)
+    for sp, oc in zip(s["speed_points"], a["order_cascade_compressor_mm_s"], strict=True):
+        assert sp["rotor_velocity_1x_mm_s"]["compressor"] == oc[n_rev] > 0
+        rsr = 0.3263  # Petroff ratio of the demo films
+        assert all(0.5 * rsr < r < 1.05 * rsr for r in sp["ring_speed_ratio"])
+    back = type(res).from_arrays(json.loads(json.dumps(s)), a)
+    np.testing.assert_array_equal(back.arrays()["order_cascade_turbine_mm_s"],
+                                  a["order_cascade_turbine_mm_s"])

@@ -52,3 +52,17 @@ def test_peaks_and_labels():
     amp = np.zeros(200)
     amp[[20, 65, 100]] = [1.0, 3.0, 0.01]
     assert spectra.find_peaks(amp) == [65, 20]
+
+
+def test_order_tracking_of_a_chirp():
+    """Reference: v = A cos ϑ(t), ϑ = Ω₀t + ½αt² (speed doubling in the window) reads A at
+    order 1 after angle resampling, although its frequency spectrum is smeared."""
+    om0, alpha, T, A = 2000.0, 2000.0 / 0.05, 0.05, 4.0
+    t = np.linspace(0.0, T, 20001)
+    th = om0 * t + 0.5 * alpha * t**2
+    n_rev = int(om0 * T / (2 * math.pi))
+    orders, amp = spectra.order_spectrum(th, A * np.cos(th + 0.3), n_rev)
+    assert orders[n_rev] == pytest.approx(1.0)
+    assert amp[n_rev] == pytest.approx(A, rel=1e-3)
+    _, famp = spectra.amplitude_spectrum(A * np.cos(th + 0.3), 1.0 / (t[1] - t[0]))
+    assert famp.max() < 0.7 * A

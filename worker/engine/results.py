@@ -47,6 +47,9 @@ class SpeedPointResult:
     orbit_turbine_um: np.ndarray
     orbit_journal_um: np.ndarray  # 2 × n_o × 2, journal centre (absolute)
     orbit_ring_um: np.ndarray  # 2 × n_o × 2, ring centre
+    orders: np.ndarray | None = None  # ramp only: order axis and order-tracked spectra
+    order_spectrum_compressor_mm_s: np.ndarray | None = None
+    order_spectrum_turbine_mm_s: np.ndarray | None = None
     housing_velocity_1x_mm_s: float | None = None  # rigid housing in "quick"
     housing_velocity_subsync_max_mm_s: float | None = None
     stats: dict[str, float] = field(default_factory=dict)
@@ -122,6 +125,12 @@ class RunupResult:
             out[k] = _pad([getattr(p, k) for p in pts])
         for k in ("orbit_journal_um", "orbit_ring_um"):
             out[k] = _pad_axis1([getattr(p, k) for p in pts])
+        if all(p.orders is not None for p in pts):
+            out["orders"] = np.asarray(pts[0].orders, dtype=float)
+            out["order_cascade_compressor_mm_s"] = np.stack(
+                [np.asarray(p.order_spectrum_compressor_mm_s) for p in pts])
+            out["order_cascade_turbine_mm_s"] = np.stack(
+                [np.asarray(p.order_spectrum_turbine_mm_s) for p in pts])
         return out
 
     @classmethod
@@ -129,6 +138,7 @@ class RunupResult:
         """Rebuild from :meth:`summary` and :meth:`arrays` (e.g. after an .npz round trip)."""
         pts: list[SpeedPointResult] = []
         freqs = np.asarray(arrays["frequencies_Hz"])
+        has_orders = "orders" in arrays
         for i, sp in enumerate(summary["speed_points"]):
             t = np.asarray(arrays["time_s"][i])
             nt = int(np.sum(~np.isnan(t)))
@@ -158,6 +168,11 @@ class RunupResult:
                 orbit_turbine_um=rows("orbit_turbine_um"),
                 orbit_journal_um=rows1("orbit_journal_um"),
                 orbit_ring_um=rows1("orbit_ring_um"),
+                orders=np.asarray(arrays["orders"]) if has_orders else None,
+                order_spectrum_compressor_mm_s=(
+                    np.asarray(arrays["order_cascade_compressor_mm_s"][i]) if has_orders else None),
+                order_spectrum_turbine_mm_s=(
+                    np.asarray(arrays["order_cascade_turbine_mm_s"][i]) if has_orders else None),
                 housing_velocity_1x_mm_s=sp.get("housing_velocity_1x_mm_s"),
                 housing_velocity_subsync_max_mm_s=sp.get("housing_velocity_subsync_max_mm_s"),
                 stats=dict(sp.get("stats", {})),

@@ -168,7 +168,7 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
         "rsr", "pi", "po", "hi", "ho", "pw", "eim", "eix", "eom", "eox")}
     for k, b in enumerate(bearings):
         o = K.O_B0 + K.O_STRIDE * k
-        per["rsr"].append(float(np.mean(rec[:, o + K.OB_OMR]) / om))
+        per["rsr"].append(float(np.mean(rec[:, o + K.OB_OMR] / rec[:, K.O_OMEGA])))
         per["pi"].append(float(rec[:, o + K.OB_PI].max()) * 1e-6)
         per["po"].append(float(rec[:, o + K.OB_PO].max()) * 1e-6)
         per["hi"].append(b.c_i * (1.0 - float(rec[:, o + K.OB_EPSI].max())) * 1e6)
@@ -232,10 +232,9 @@ def run_runup(design: Design, *,
         raise NotImplementedError("fidelity 'full' is not implemented yet (issue 4); "
                                   "use fidelity 'quick'")
     inputs = from_design(design)
-    if inputs.mode != "stepped":
-        raise NotImplementedError("operating.mode 'ramp' (RampRunup with order tracking) is not "
-                                  "implemented in the quick engine yet; use a stepped run-up")
     model = QuickModel.build(inputs)
+    if inputs.mode == "ramp":
+        return _run_ramp(model, design, t0, on_point, should_cancel)
     speeds = inputs.speeds_rpm
     done: list[SpeedPointResult] = []
     state: QuickState | None = None
@@ -252,3 +251,98 @@ def run_runup(design: Design, *,
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
                        design_name=design.name, mode="stepped")
+
+
+# --------------------------------------------------------------------------- ramp run-up
+MAX_ORDER = 8
+
+
+def simulate_ramp_segment(model: QuickModel, rpm_start: float, rpm_end: float,
+                          duration_s: float, state0: QuickState | None, *,
+                          n_rev_orders: int) -> tuple[SpeedPointResult, QuickState]:
+    """Integrate a constant-acceleration segment rpm_start → rpm_end and reduce it.
+
+    Everything is recorded (no settling); the result's ``speed_rpm`` is the mean speed, its
+    spectra are smeared over the segment's speed range, and ``orders`` /
+    ``order_spectrum_*`` are order-tracked over the last ``n_rev_orders`` revolutions
+    (resampled at 32 per revolution; the 1X amplitude is read there).
+    """
+    t_wall = time.perf_counter()
+    a = model.inputs.analysis
+    om0, om1 = rpm_start * math.pi / 30.0, rpm_end * math.pi / 30.0
+    st = state0 if state0 is not None else model.initial_state(rpm_start)
+    alpha = (om1 - om0) / duration_s
+    om_max = max(om0, om1)
+    dt = min(2.0 * math.pi / (om_max * a.steps_per_revolution), 1.0 / (2.5 * a.max_frequency_Hz))
+    n = max(int(math.ceil(duration_s / dt - 1e-9)), 8)
+    dt = duration_s / n
+    p = model.param_vector(rpm_start, angle_rad=st.angle_rad, accel_rad_s2=alpha)
+    atol, typ = model.scales(max(rpm_start, rpm_end))
+    status, y_end, rec, info = bdf2_run(
+        K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), 0.0, dt, 0, n,
+        p, atol, typ, RTOL, K.N_OBS)
+    rpm_mean = 0.5 * (rpm_start + rpm_end)
+    if status != 0:
+        raise EngineFailure(_failure_reason(model, status, info, y_end, rpm_mean).replace(
+            f"at {rpm_mean:.0f} rpm", f"on the ramp {rpm_start:.0f} → {rpm_end:.0f} rpm"))
+    res = _reduce(model, rpm_mean, 0.5 * (om0 + om1), dt, rec)
+    ang = rec[:, K.O_ANGLE]
+    n_ord = MAX_ORDER * n_rev_orders + 1
+    oc = spectra.location_order_spectrum(ang, rec[:, K.O_END0 + 2] * 1e3,
+                                         rec[:, K.O_END0 + 3] * 1e3, n_rev_orders, n_ord)
+    ot = spectra.location_order_spectrum(ang, rec[:, K.O_ENDN + 2] * 1e3,
+                                         rec[:, K.O_ENDN + 3] * 1e3, n_rev_orders, n_ord)
+    res.orders = np.arange(n_ord) / n_rev_orders
+    res.order_spectrum_compressor_mm_s = oc
+    res.order_spectrum_turbine_mm_s = ot
+    res.rotor_velocity_1x_mm_s = {"compressor": float(oc[n_rev_orders]),
+                                  "turbine": float(ot[n_rev_orders])}
+    res.stats = {"dt_s": dt, "n_steps": float(n), "n_rhs": float(info[3]),
+                 "n_jacobians": float(info[4]), "n_newton_iterations": float(info[5]),
+                 "n_substepped_steps": float(info[6]),
+                 "speed_start_rpm": rpm_start, "speed_end_rpm": rpm_end,
+                 "wall_time_s": time.perf_counter() - t_wall}
+    angle = math.fmod(float(ang[-1]), 2.0 * math.pi)
+    y = y_end.copy()
+    return res, QuickState(y, rpm_end, angle)
+
+
+def _run_ramp(model: QuickModel, design: Design, t0: float,
+              on_point: Callable[[int, int, SpeedPointResult], None] | None,
+              should_cancel: Callable[[], bool] | None) -> RunupResult:
+    """Settle at start_rpm for settle_time_s, then ramp in windows of ≈ record_time_s."""
+    a = model.inputs.analysis
+    assert model.inputs.ramp is not None
+    rpm0, rpm1, duration = model.inputs.ramp
+    n_seg = max(1, int(round(duration / a.record_time_s)))
+    t_seg = duration / n_seg
+    n_rev = max(1, int(math.floor(min(rpm0, rpm1) / 60.0 * t_seg)))
+    state = model.initial_state(rpm0)
+    if a.settle_time_s > 0.0:
+        dt, _, _ = _time_grid(model, rpm0)
+        n_settle = int(round(a.settle_time_s / dt))
+        p = model.param_vector(rpm0)
+        atol, typ = model.scales(rpm0)
+        status, y_end, _, info = bdf2_run(
+            K.quick_rhs, K.quick_obs, state.y, 0.0, dt, n_settle, 1, p, atol, typ, RTOL,
+            K.N_OBS)
+        if status != 0:
+            raise EngineFailure(_failure_reason(model, status, info, y_end, rpm0))
+        om0 = rpm0 * math.pi / 30.0
+        state = QuickState(y_end, rpm0, math.fmod(om0 * (n_settle + 1) * dt, 2.0 * math.pi))
+    done: list[SpeedPointResult] = []
+    for i in range(n_seg):
+        if should_cancel is not None and should_cancel():
+            raise RunCancelled(done)
+        r_a = rpm0 + (rpm1 - rpm0) * i / n_seg
+        r_b = rpm0 + (rpm1 - rpm0) * (i + 1) / n_seg
+        try:
+            res, state = simulate_ramp_segment(model, r_a, r_b, t_seg, state, n_rev_orders=n_rev)
+        except EngineFailure as exc:
+            raise EngineFailure(exc.reason, done) from None
+        done.append(res)
+        if on_point is not None:
+            on_point(i, n_seg, res)
+    return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
+                       wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
+                       design_name=design.name, mode="ramp")

@@ -85,3 +85,26 @@ def amplitude_near(freqs: np.ndarray, amp: np.ndarray, f: float, n_bins: int = 1
     k = int(round(f / df))
     lo, hi = max(k - n_bins, 0), min(k + n_bins + 1, amp.size)
     return float(amp[lo:hi].max()) if hi > lo else 0.0
+
+
+def order_spectrum(angle: np.ndarray, v: np.ndarray, n_rev: int,
+                   samples_per_rev: int = 32) -> tuple[np.ndarray, np.ndarray]:
+    """Order-tracked amplitude spectrum: ``v`` resampled (linear) at uniform rotor angle over
+    the last ``n_rev`` whole revolutions of the unwrapped ``angle`` (rad), then Hann-windowed
+    and amplitude-corrected as :func:`amplitude_spectrum`; the axis is in orders (k / n_rev)."""
+    th_end = float(angle[-1])
+    m = samples_per_rev * n_rev
+    th = th_end - 2.0 * np.pi * n_rev + 2.0 * np.pi * np.arange(m) / samples_per_rev
+    vg = np.interp(th, angle, v)
+    return amplitude_spectrum(vg, float(samples_per_rev))
+
+
+def location_order_spectrum(angle: np.ndarray, vx: np.ndarray, vy: np.ndarray, n_rev: int,
+                            n_orders: int) -> np.ndarray:
+    """max(|X_x|, |X_y|) of the order spectra, first ``n_orders`` order bins."""
+    _, ax = order_spectrum(angle, vx, n_rev)
+    _, ay = order_spectrum(angle, vy, n_rev)
+    out = np.zeros(n_orders)
+    m = min(n_orders, ax.size)
+    out[:m] = np.maximum(ax[:m], ay[:m])
+    return out
