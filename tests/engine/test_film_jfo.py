@@ -44,8 +44,10 @@ def _cell_balance(
     z_c = -LEN / 2 + (np.arange(nz) + 0.5) * dz
     z_f = -LEN / 2 + np.arange(nz + 1) * dz
     gap = lambda th, z: C - e[0] * np.cos(th) - e[1] * np.sin(th) + 0 * z  # noqa: E731
-    h = gap(th_c[:, None], z_c[None, :])
-    hdot = -de[0] * np.cos(th_c)[:, None] - de[1] * np.sin(th_c)[:, None] + 0 * z_c
+    # film content per cell: the exact cell average of h over θ (⟨cos⟩ = σ cos θ_i)
+    sig = math.sin(dth / 2) / (dth / 2)
+    h = C - sig * (e[0] * np.cos(th_c) + e[1] * np.sin(th_c))[:, None] + 0 * z_c
+    hdot = -sig * (de[0] * np.cos(th_c) + de[1] * np.sin(th_c))[:, None] + 0 * z_c
     hx = gap(th_f[:, None], z_c[None, :])
     hz = gap(th_c[:, None], z_f[None, :])
     p, th = s.pressure.copy(), s.fluid_fraction.copy()
@@ -59,7 +61,7 @@ def _cell_balance(
     k[:, [0, -1]] *= 2
     qz = -k * (pz[:, 1:] - pz[:, :-1])
     area = dx * dz
-    if dt is None:
+    if dt is None:  # noqa: SIM108
         store = area * th * hdot
     else:
         store = area * (th * h - theta_prev * (h - dt * hdot)) / dt
@@ -110,7 +112,8 @@ def test_jfo_transient_mass_conservation_orbit() -> None:
         net, end_out, store, scale = _cell_balance(s, e, de, OM_J + OM_R, theta_prev, dt)
         free = s.feed_mask == 0
         assert np.abs(net[free]).max() < 1e-8 * scale
-        h = s.gap.copy()
+        sig = math.sin(math.pi / 40) / (math.pi / 40)
+        h = (C - sig * (e[0] * np.cos(s.theta) + e[1] * np.sin(s.theta)))[:, None] + 0 * s.z
         if h_prev is not None:  # storage from the two gaps, not from ė
             area = (2 * math.pi * R / 40) * (LEN / 10)
             store2 = float(np.sum(s.fluid_fraction * h - theta_prev * h_prev) * area / dt)

@@ -12,7 +12,9 @@ with U_m the mean surface speed (U_in + U_out)/2 and θ_up the fluid fraction of
     Σ Q_out + s1 θ − s0 = 0
 
 steady with squeeze (``dt <= 0``): s1 = A ∂h/∂t, s0 = 0 (film content θh, ∂θ/∂t neglected);
-transient implicit Euler: s1 = A h/dt, s0 = A θ_prev (h − dt ∂h/∂t)/dt.
+transient implicit Euler: s1 = A h/dt, s0 = A θ_prev (h − dt ∂h/∂t)/dt. In these storage terms
+h and ∂h/∂t are cell averages (plane HAVG and HDOT), so that A ∂h/∂t equals the Couette
+term's face difference exactly for a rigid motion (no spurious force at the whirl speed).
 
 Work array ``wk`` (NW, nx+1, nz+1) holds, by plane index (constants below), the gaps, face
 coefficients and face fluxes; ``cell_coefficients`` turns them into the normalised per-cell
@@ -30,8 +32,8 @@ from numba import njit
 
 from .relaxation import K_B, K_R, K_SN, K_VE, K_VW, K_WE, K_WN, K_WS, K_WW, NK
 
-H, HDOT, HX, HZ, GX, CX, GZ, S1, S0, QX, QZ = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10
-NW = 11
+H, HDOT, HX, HZ, GX, CX, GZ, S1, S0, QX, QZ, HAVG = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
+NW = 12
 
 
 def new_work(nx: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
@@ -80,7 +82,7 @@ def face_coefficients(
             wk[GZ, i, j] = g
         for j in range(nz):
             if dt > 0.0:
-                h = wk[H, i, j]
+                h = wk[HAVG, i, j]
                 wk[S1, i, j] = area * h / dt
                 wk[S0, i, j] = area * theta_prev[i, j] * (h - dt * wk[HDOT, i, j]) / dt
             else:

@@ -17,7 +17,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fv import HDOT, HX, HZ, QX, QZ, H, cell_coefficients, face_coefficients, face_fluxes, new_work
+from .fv import (
+    HAVG,
+    HDOT,
+    HX,
+    HZ,
+    QX,
+    QZ,
+    H,
+    cell_coefficients,
+    face_coefficients,
+    face_fluxes,
+    new_work,
+)
 from .relaxation import relax
 from .solver import MODES
 
@@ -66,6 +78,7 @@ def solve_gap_field(
     dx, dz = length_x / nx, length_z / nz
     wk, co = new_work(nx, nz)
     wk[H, :nx, :nz] = h
+    wk[HAVG, :nx, :nz] = h
     wk[HDOT] = 0.0
     periodic = x_boundary is None
     if periodic:

@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .fv import HDOT, HX, HZ, H, cell_coefficients, face_coefficients
+from .fv import HAVG, HDOT, HX, HZ, H, cell_coefficients, face_coefficients
 from .loads import ITERS, journal_outputs, reference_pressure
 from .relaxation import relax
 from .thickness import journal_thickness
@@ -115,7 +115,7 @@ def journal_step(
         feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
     journal_thickness(
         c, P[P_EX], P[P_EY], P[P_AX], P[P_AY], P[P_DEX], P[P_DEY], P[P_DAX], P[P_DAY],
-        trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], h_floor, nx, nz,
+        trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], h_floor, nx, nz, wk[HAVG],
     )  # fmt: skip
     theta_prev = acc[:, 1 : nz + 1, 1]
     face_coefficients(wk, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev)

@@ -11,6 +11,8 @@ Thin-film (first-order in e/R) geometry: h_min at θ = atan2(e_y, e_x).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -36,20 +38,27 @@ def journal_thickness(
     h_floor: float,
     nx: int,
     nz: int,
+    havg: np.ndarray,
 ) -> None:
     """Fill h, ∂h/∂t at cells (nx, nz), h at θ-faces hx (nx+1, nz) and z-faces hz (nx, nz+1).
 
     trig rows: cos θ_i, sin θ_i (cells), cos θ_{i−1/2}, sin θ_{i−1/2} (faces, nx+1 entries).
+    ``havg`` and ``hdot`` are cell averages over θ (⟨cos θ⟩ = σ cos θ_i, σ = sinc(Δθ/2)), the
+    finite-volume film content and its rate; ``h`` is the point value at the cell centre.
     zz rows: z_j (cells, nz entries), z_{j−1/2} (faces, nz+1 entries). Face gaps used for the
     flow coefficients are floored at ``h_floor`` (the cell gap ``h`` is not).
     """
+    half = math.pi / nx
+    sig = math.sin(half) / half
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
         for j in range(nz):
             z = zz[0, j]
-            h[i, j] = c - (ex + ax * z) * ci - (ey + ay * z) * si + extra[i, j]
-            hdot[i, j] = -(dex + dax * z) * ci - (dey + day * z) * si
+            d = (ex + ax * z) * ci + (ey + ay * z) * si
+            h[i, j] = c - d + extra[i, j]
+            havg[i, j] = c - sig * d + extra[i, j]
+            hdot[i, j] = -sig * ((dex + dax * z) * ci + (dey + day * z) * si)
     for i in range(nx + 1):
         cf = trig[2, i]
         sf = trig[3, i]
