@@ -148,7 +148,7 @@ export function designEditor(initialSpec, opts = {}) {
   }
 
   // ---------------------------------------------------------------- tables
-  function objectTable(path, rows, key) {
+  function objectTable(path, rows, key, attach) {
     const template = ROW_TEMPLATES[key] || (rows[0] ? Object.fromEntries(Object.keys(rows[0]).map((k) => [k, 0])) : {});
     const cols = [];
     for (const r of rows) for (const k of Object.keys(r)) if (!cols.includes(k) && isScalar(r[k])) cols.push(k);
@@ -175,7 +175,10 @@ export function designEditor(initialSpec, opts = {}) {
             onclick: () => { rows.splice(i, 1); paint(); changed(); } }, "×")));
         body.append(tr);
       });
-      const add = h("button.small", { type: "button", onclick: () => { rows.push(deepClone(template)); paint(); changed(); } },
+      const add = h("button.small", { type: "button", onclick: () => {
+        if (attach) { attach(rows); attach = null; }
+        rows.push(deepClone(template)); paint(); changed();
+      } },
         "+ row");
       wrap.append(h("div.table-scroll", h("table.grid", h("thead", head), body)), h("div.row-actions", add,
         h("div.field-error")));
@@ -259,10 +262,12 @@ export function designEditor(initialSpec, opts = {}) {
     const out = h("div.rotor");
     for (const k of keys) {
       if (rotor[k] === undefined && k !== "supports") continue;
-      if (rotor[k] === undefined) rotor[k] = [];
       const p = `rotor.${k}`;
-      const v = rotor[k];
-      if (Array.isArray(v)) out.append(h("div.sub", { "data-field": p }, h("h3", labelOf(k)), objectTable(p, v, k)));
+      const absent = rotor[k] === undefined;
+      const v = absent ? [] : rotor[k];
+      // An absent list (supports) joins the spec only once it gets a row.
+      const attach = absent ? (arr) => { rotor[k] = arr; } : null;
+      if (Array.isArray(v)) out.append(h("div.sub", { "data-field": p }, h("h3", labelOf(k)), objectTable(p, v, k, attach)));
       else if (v && typeof v === "object") out.append(h("div.sub", { "data-field": p }, h("h3", labelOf(k)), objectFields(p, v)));
       else out.append(h("div.fields", fieldRow(p, k, v)));
     }
