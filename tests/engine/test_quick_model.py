@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import pickle
 from pathlib import Path
 
 import numpy as np
@@ -175,6 +176,8 @@ def test_cancel_between_points_keeps_completed():
         run_runup(design, on_point=lambda i, n, r: n_done.append(i),
                   should_cancel=lambda: len(n_done) >= 1)
     assert [p.speed_rpm for p in ei.value.completed] == [40_000.0]
+    again = pickle.loads(pickle.dumps(ei.value))  # the worker may ship exceptions across processes
+    assert isinstance(again, RunCancelled) and len(again.completed) == 1
 
 
 def test_huge_unbalance_raises_physical_failure_with_completed_points():
@@ -186,6 +189,8 @@ def test_huge_unbalance_raises_physical_failure_with_completed_points():
     assert "rupture" in err.reason and "eccentricity" in err.reason
     assert "150000 rpm" in err.reason
     assert [p.speed_rpm for p in err.completed] == [20_000.0]
+    again = pickle.loads(pickle.dumps(err))
+    assert again.reason == err.reason and len(again.completed) == 1
 
 
 def test_full_fidelity_is_not_implemented():

@@ -42,13 +42,19 @@ class EngineFailure(RuntimeError):  # noqa: N818 - public name (contract)
         self.reason = reason
         self.completed: list[SpeedPointResult] = list(completed or [])
 
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:  # picklable with its payload
+        return (type(self), (self.reason, self.completed))
+
 
 class RunCancelled(RuntimeError):  # noqa: N818 - public name (contract)
     """``should_cancel()`` returned True between speed points; ``completed`` holds the points."""
 
     def __init__(self, completed: list[SpeedPointResult] | None = None) -> None:
-        super().__init__("run cancelled")
+        super().__init__(f"run cancelled after {len(completed or [])} speed point(s)")
         self.completed: list[SpeedPointResult] = list(completed or [])
+
+    def __reduce__(self) -> tuple[type, tuple[object, ...]]:
+        return (type(self), (self.completed,))
 
 
 def _time_grid(model: QuickModel, speed_rpm: float) -> tuple[float, int, int]:
