@@ -132,3 +132,24 @@ def test_contact_is_reported_and_finite():
     out = _film(1.2 * C, 0.0)
     assert out[5] == pytest.approx(1.2)
     assert all(np.isfinite(out))
+
+
+@pytest.mark.parametrize("whirl", [0.0, 0.25, 0.5, 0.8])
+def test_floating_ring_kinematics_pressure_speed(whirl):
+    """Reference (analytic.md, floating ring kinematics): with the journal centre whirling at γ̇
+    the pressure-generating speed is Ω_J + Ω_R − 2γ̇; the force vanishes at γ̇ = (Ω_J + Ω_R)/2."""
+    om_j, om_r = OM, 0.3 * OM
+    gd = whirl * (om_j + om_r)
+    ex, ey = 0.4 * C * math.cos(0.7), 0.4 * C * math.sin(0.7)
+    dex, dey = -gd * ey, gd * ex  # circular whirl ė = γ̇ ẑ × e
+    Fx, Fy, *_ = _film(ex, ey, dex, dey, om_j, om_r)
+    sign = 1.0 if (om_j + om_r - 2 * gd) >= 0 else -1.0
+    Fx_s, Fy_s, *_ = _film(ex, ey, 0.0, 0.0, abs(om_j + om_r - 2 * gd), 0.0)
+    if whirl == 0.5:
+        assert math.hypot(Fx, Fy) < 1e-12
+    else:
+        # reversed pressure speed mirrors the film: same magnitude, mirrored tangential part
+        f_mag, f_ref = math.hypot(Fx, Fy), math.hypot(Fx_s, Fy_s)
+        assert f_mag == pytest.approx(f_ref, rel=1e-10)
+        if sign > 0:
+            assert (Fx, Fy) == pytest.approx((Fx_s, Fy_s), rel=1e-10)
