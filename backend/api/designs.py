@@ -8,7 +8,15 @@ from fastapi import APIRouter, status
 from sqlalchemy import select
 
 from backend.api.deps import SessionDep, design_or_404
-from backend.api.schemas import DesignIn, DesignListItem, DesignOut, RunIn, RunOut, design_out
+from backend.api.schemas import (
+    DesignIn,
+    DesignListItem,
+    DesignOut,
+    RunIn,
+    RunOut,
+    design_out,
+    utc,
+)
 from backend.api.validation import validate_design
 from backend.db import repo
 from backend.db.models import DesignRow
@@ -35,7 +43,7 @@ def create_design(body: DesignIn, session: SessionDep) -> DesignOut:
 def list_designs(session: SessionDep) -> list[DesignListItem]:
     rows = session.scalars(select(DesignRow).order_by(DesignRow.id.desc())).all()
     return [
-        DesignListItem(id=r.id, name=r.name, created_at=r.created_at, n_runs=len(r.runs),
+        DesignListItem(id=r.id, name=r.name, created_at=utc(r.created_at), n_runs=len(r.runs),
                        last_run_status=r.runs[-1].status if r.runs else None)
         for r in rows
     ]

@@ -10,6 +10,13 @@ from pydantic import BaseModel
 from backend.db.models import DesignRow, RunRow
 
 
+def utc(t: dt.datetime | None) -> dt.datetime | None:
+    """SQLite hands back naive datetimes; every stored time is UTC."""
+    if t is None or t.tzinfo is not None:
+        return t
+    return t.replace(tzinfo=dt.UTC)
+
+
 class DesignIn(BaseModel):
     name: str | None = None
     spec: dict[str, Any]
@@ -65,11 +72,11 @@ class RunOut(BaseModel):
             progress=Progress(fraction=run.progress_fraction, points_done=run.points_done,
                               n_points=run.n_points, current_speed_rpm=run.current_speed_rpm),
             error=run.error, attempts=run.attempts, worker=run.worker,
-            created_at=run.created_at, started_at=run.started_at,
-            finished_at=run.finished_at, wall_time_s=run.wall_time_s,
+            created_at=utc(run.created_at), started_at=utc(run.started_at),
+            finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
             has_results=run.result is not None,
         )
 
 
 def design_out(row: DesignRow) -> DesignOut:
-    return DesignOut(id=row.id, name=row.name, created_at=row.created_at, spec=row.spec)
+    return DesignOut(id=row.id, name=row.name, created_at=utc(row.created_at), spec=row.spec)
