@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from backend.spec.design import Design
 from worker.engine.integrate import bdf2_run
@@ -131,6 +132,36 @@ def test_ring_settles_at_petroff_ratio_and_power_at_light_load():
                  + 2 * math.pi * b.mu_o * b.R_o**3 * b.L_o * om_r**2 / b.c_o)
         assert res.power_loss_W[k] == pytest.approx(p_ref, rel=0.03)
         assert res.eccentricity_inner_max[k] < 0.1
+
+
+def _ocvirk_eps(W, R, L, c, mu, om):
+    """ε from S(L/D)² = (1 − ε²)²/(π ε √(π²(1 − ε²) + 16ε²)) (analytic.md), N = ω/2π."""
+    S = (R / c) ** 2 * mu * (om / (2 * math.pi)) / (W / (L * 2 * R)) * (L / (2 * R)) ** 2
+    return brentq(lambda e: (1 - e**2) ** 2 / (math.pi * e * math.sqrt(
+        math.pi**2 * (1 - e**2) + 16 * e**2)) - S, 1e-9, 1 - 1e-12)
+
+
+def test_static_equilibrium_on_floating_rings_matches_ocvirk():
+    """Reference: statics + Ocvirk closed form per film (analytic.md). Gravity only (100 m/s²,
+    no unbalance), 10 krpm: bearing loads W_k from the CG lever arms; the inner film carries W_k
+    at pressure speed Ω_J + Ω_R, the outer film W_k + m_R g at Ω_R (Ω_R from the run)."""
+    speed, g = 10_000.0, 100.0
+    model = QuickModel.build(from_design(_design([speed], unbalance=0.0, gravity=g,
+                                                 settle=0.3, record=0.01)))
+    res, _ = simulate_speed_point(model, speed, None)
+    rr = model.rotor
+    b0, b1 = model.inputs.bearings
+    span = b1.s_m - b0.s_m
+    w = rr.mass_kg * g
+    loads = [w * (b1.s_m - rr.s_g_m) / span, w * (rr.s_g_m - b0.s_m) / span]
+    om = speed * math.pi / 30
+    for k, b in enumerate((b0, b1)):
+        rsr = res.ring_speed_ratio[k]
+        e_i = _ocvirk_eps(loads[k], b.R_i, b.L_i, b.c_i, b.mu_i, om * (1 + rsr))
+        e_o = _ocvirk_eps(loads[k] + b.ring_mass_kg * g, b.R_o, b.L_o, b.c_o, b.mu_o, om * rsr)
+        assert res.eccentricity_inner_mean[k] == pytest.approx(e_i, rel=1e-4)
+        assert res.eccentricity_outer_mean[k] == pytest.approx(e_o, rel=1e-4)
+        assert res.eccentricity_inner_max[k] - res.eccentricity_inner_mean[k] < 1e-4  # steady
 
 
 def test_three_point_runup_summary_arrays_and_round_trip():
