@@ -1,0 +1,167 @@
+"""Housing: Craig-Bampton vs the unreduced FE model, bore compliance, import round trip.
+
+All tests share one coarse mesh (module fixture); the default mesh runs only in the bench.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import scipy.linalg as sla
+
+from worker.engine.housing import (
+    BoreInterface,
+    HousingFormatError,
+    HousingGeometry,
+    build_fe,
+    craig_bampton,
+    film_cell_grid,
+    load_mtx,
+    load_npz,
+    reduce_interface,
+    save_mtx,
+    save_npz,
+)
+from worker.engine.housing.cache import cb_cached
+from worker.engine.housing.craig_bampton import full_modes, full_static
+
+F_INTEREST = 6400.0  # Hz, the seed paper's measurement range
+GEO = HousingGeometry.coarse()
+
+
+@pytest.fixture(scope="module")
+def fe():  # type: ignore[no-untyped-def]
+    return build_fe(GEO)
+
+
+@pytest.fixture(scope="module")
+def cb(fe):  # type: ignore[no-untyped-def]
+    return craig_bampton(fe, n_modes=30)
+
+
+@pytest.fixture(scope="module")
+def full_f(fe):  # type: ignore[no-untyped-def]
+    return full_modes(fe, 12)
+
+
+def _cb_freqs(cb) -> np.ndarray:  # type: ignore[no-untyped-def]
+    w2 = sla.eigh(cb.K, cb.M, eigvals_only=True)
+    return np.sqrt(np.abs(w2)) / (2 * np.pi)
+
+
+def _band(full_f: np.ndarray) -> np.ndarray:
+    """Modes up to 1.5 x the highest frequency of interest (at least three modes)."""
+    n = max(3, int(np.sum(full_f <= 1.5 * F_INTEREST)))
+    return np.arange(n)
+
+
+def test_craig_bampton_matches_unreduced(cb, full_f) -> None:  # type: ignore[no-untyped-def]
+    """Craig & Bampton (1968): with all interface DOFs kept and 30 fixed-interface modes, the
+    modes up to 1.5 x 6.4 kHz agree with the unreduced FE model within 0.5 %."""
+    band = _band(full_f)
+    err = _cb_freqs(cb)[band] / full_f[band] - 1
+    assert np.all(np.abs(err) < 5e-3), err
+    assert np.all(err > -1e-9)  # Rayleigh-Ritz: a reduced model is never softer
+
+
+def test_second_reduction_matches_unreduced(cb, full_f) -> None:  # type: ignore[no-untyped-def]
+    """Fourier interface shapes + characteristic constraint modes (Castanier et al. 2001): the
+    same band within 0.5 %, and no MHz modes left."""
+    red = reduce_interface(cb, k_max=4, f_cc_max_Hz=100e3)
+    band = _band(full_f)
+    err = red.frequencies_Hz[band] / full_f[band] - 1
+    assert np.all(np.abs(err) < 5e-3), err
+    assert red.highest_frequency_Hz < 1e6
+    assert red.n < cb.M.shape[0]
+    np.testing.assert_allclose(red.M, np.eye(red.n), atol=1e-12)
+
+
+def _bore_load(geo: HousingGeometry):  # type: ignore[no-untyped-def]
+    """A half-cosine film pressure (1 MPa peak) on bore 0: net force along +x."""
+    th, z, a = film_cell_grid(geo.bore_radius, geo.land_length, 32, 4)
+    return th, z, a, 1e6 * np.maximum(np.cos(th), 0.0)
+
+
+def test_static_bore_compliance(fe, cb) -> None:  # type: ignore[no-untyped-def]
+    """Static bore-centre displacement under a film load: the twice-reduced housing within 2 %
+    of the unreduced FE model (Guyan/CB constraint modes make the statics exact before the
+    interface truncation)."""
+    th, z, a, p = _bore_load(GEO)
+    phys = BoreInterface.physical(fe.grid, 0)
+    f_b = phys.load(th, z, a) @ p
+    assert f_b[0::3].sum() == pytest.approx(np.sum(a * p * np.cos(th)), rel=1e-12)
+    x_full = phys.centre() @ full_static(fe, f_b)
+    red = reduce_interface(cb, k_max=4, f_cc_max_Hz=100e3)
+    b = red.bores[0]
+    x_red = b.centre() @ np.linalg.solve(red.K, b.load(th, z, a) @ p)
+    assert x_full[0] > 0
+    assert x_red[0] == pytest.approx(x_full[0], rel=2e-2)
+    assert abs(x_red[1]) < 0.05 * x_full[0]
+
+
+def test_bore_maps_consistent(cb) -> None:  # type: ignore[no-untyped-def]
+    """Rigid translation of the interface: radial field = x cos(theta) + y sin(theta), zero
+    deformation; load = radial^T diag(area) (virtual work)."""
+    phys = BoreInterface.physical(cb.grid, 1)
+    u = np.zeros(cb.n_b)
+    u[0::3], u[1::3] = 2e-6, -1e-6
+    th = np.linspace(0, 2 * np.pi, 37)
+    z = np.linspace(-2e-3, 2e-3, 37)
+    np.testing.assert_allclose(
+        phys.radial(th, z) @ u, 2e-6 * np.cos(th) - 1e-6 * np.sin(th), atol=1e-18
+    )
+    np.testing.assert_allclose(phys.deformation(th, z) @ u, 0.0, atol=1e-18)
+    np.testing.assert_allclose(phys.centre() @ u, [2e-6, -1e-6])
+
+
+@pytest.mark.parametrize("fmt", ["npz-SI", "npz-mm", "mtx"])
+def test_import_round_trip(cb, tmp_path: Path, fmt: str) -> None:  # type: ignore[no-untyped-def]
+    """Export the built-in housing in the documented format and import it back: the same
+    frequencies and the same static and harmonic output response (identity reference)."""
+    if fmt == "mtx":
+        back = load_mtx(save_mtx(cb, tmp_path / "h"))
+    else:
+        units = "SI" if fmt == "npz-SI" else "mm-t-s"
+        back = load_npz(save_npz(cb, tmp_path / "h.npz", units=units))
+    np.testing.assert_allclose(_cb_freqs(back)[:20], _cb_freqs(cb)[:20], rtol=1e-9)
+    a, b = reduce_interface(cb), reduce_interface(back)
+    np.testing.assert_allclose(b.frequencies_Hz, a.frequencies_Hz, rtol=1e-8)
+    th, z, ar, p = _bore_load(GEO)
+    for om in (0.0, 2 * np.pi * 3000.0):
+        resp = []
+        for h in (a, b):
+            bo = h.bores[0]
+            H = h.K - om**2 * h.M + 1j * om * h.D
+            q = np.linalg.solve(H, bo.load(th, z, ar) @ p)
+            resp.append(h.output_row @ q)
+        assert resp[1] == pytest.approx(resp[0], rel=1e-7)
+    np.testing.assert_allclose(back.grid.xyz(), cb.grid.xyz(), atol=1e-12)
+
+
+def test_import_rejects_bad_file(tmp_path: Path) -> None:
+    """The importer names the offending key."""
+    p = tmp_path / "bad.npz"
+    np.savez(
+        p,
+        M=np.eye(3),
+        K=np.eye(3),
+        interface_shape=[1, 1, 2],
+        interface_xyz=np.zeros((2, 3)),
+        output_rows=np.zeros((1, 8)),
+        units="furlongs",
+    )
+    with pytest.raises(HousingFormatError, match="units"):
+        load_npz(p)
+
+
+def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Second build of the same geometry is read from RINGWHIRL_CACHE_DIR, not recomputed."""
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path))
+    geo = HousingGeometry.coarse(h_max=20e-3)
+    first, i1 = cb_cached(geo, n_modes=6)
+    again, i2 = cb_cached(geo, n_modes=6)
+    assert not i1["cached"] and i2["cached"]
+    assert Path(i2["path"]).parent == tmp_path
+    np.testing.assert_allclose(again.K, first.K, rtol=1e-12)

@@ -1,0 +1,69 @@
+"""Build-or-load the Craig-Bampton housing, cached on disk by a hash of all its inputs."""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+
+from worker.engine.housing.craig_bampton import CraigBamptonModel, craig_bampton
+from worker.engine.housing.fem import build_fe
+from worker.engine.housing.geometry import HousingGeometry
+from worker.engine.housing.interface import ReducedHousing, reduce_interface
+from worker.engine.housing.io import load_npz, save_npz
+
+CODE_VERSION = "1"  # bump when meshing/assembly/reduction changes the result
+
+
+def cache_dir() -> Path:
+    """``$RINGWHIRL_CACHE_DIR`` or ``var/cache/housing`` under the current directory."""
+    env = os.environ.get("RINGWHIRL_CACHE_DIR")
+    return Path(env) if env else Path.cwd() / "var" / "cache" / "housing"
+
+
+def cb_cached(
+    geo: HousingGeometry, n_modes: int = 30, directory: Path | None = None
+) -> tuple[CraigBamptonModel, dict]:
+    """Craig-Bampton housing for ``geo``; ``info`` tells whether it came from the cache and the
+    build timings (s)."""
+    d = directory if directory is not None else cache_dir()
+    path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}.npz"
+    t0 = time.perf_counter()
+    if path.exists():
+        cb = load_npz(path)
+        return cb, {"cached": True, "path": str(path), "t_total_s": time.perf_counter() - t0}
+    fe = build_fe(geo)
+    t1 = time.perf_counter()
+    cb = craig_bampton(fe, n_modes)
+    t2 = time.perf_counter()
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    save_npz(cb, tmp)
+    os.replace(tmp, path)  # atomic: concurrent workers never read half a file
+    info = {
+        "cached": False,
+        "path": str(path),
+        "t_mesh_assemble_s": t1 - t0,
+        "t_reduce_s": t2 - t1,
+        "t_total_s": time.perf_counter() - t0,
+        "n_fe_dofs": fe.n_fe_dofs,
+        "n_constrained_dofs": fe.n,
+        "n_cb": cb.M.shape[0],
+    }
+    return cb, info
+
+
+def housing(
+    geo: HousingGeometry | None = None,
+    n_modes: int = 30,
+    k_max: int = 4,
+    f_cc_max_Hz: float | None = 100e3,
+    damping_ratio: float = 0.02,
+    directory: Path | None = None,
+) -> ReducedHousing:
+    """The built-in housing, reduced twice, ready for the transient (cached Craig-Bampton)."""
+    geo = geo or HousingGeometry()
+    cb, info = cb_cached(geo, n_modes, directory)
+    red = reduce_interface(cb, k_max=k_max, f_cc_max_Hz=f_cc_max_Hz, damping_ratio=damping_ratio)
+    red.info.update(info)
+    red.info["geometry_key"] = geo.key()
+    return red

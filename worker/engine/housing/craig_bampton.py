@@ -1,0 +1,125 @@
+"""Craig-Bampton reduction (Craig & Bampton, AIAA J. 6 (1968) 1313) of the constrained housing.
+
+Reduced coordinates ``[u_m; eta]``: the physical interface DOFs followed by ``n_modes``
+mass-normalized fixed-interface modes. Constraint modes ``Psi = -K_oo^-1 K_om`` (dense n_o x n_m,
+~230 MB for the default housing) come from one sparse factorization of K_oo, reused as the
+shift-invert operator of the fixed-interface eigenproblem.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from numpy.typing import NDArray
+
+from worker.engine.housing.fem import HousingFE, InterfaceGrid
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass
+class CraigBamptonModel:
+    """A reduced housing in Craig-Bampton form (SI): the documented exchange format.
+
+    ``M, K`` (and optional ``D``) are (n_b + n_q) square with the first ``n_b = 3 n_nodes``
+    coordinates the interface nodes' Cartesian displacements (m). ``output_rows`` (n_out, n)
+    recover displacements (m) along ``output_direction`` at ``output_xyz``.
+    """
+
+    M: FloatArray
+    K: FloatArray
+    grid: InterfaceGrid
+    output_rows: FloatArray
+    output_xyz: FloatArray
+    output_direction: FloatArray
+    D: FloatArray | None = None
+    fixed_interface_Hz: FloatArray = field(default_factory=lambda: np.zeros(0))
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_b(self) -> int:
+        return 3 * self.grid.n_nodes
+
+
+def factor_spd(A: sp.spmatrix) -> spla.SuperLU:
+    """SuperLU of a symmetric positive definite matrix: symmetric mode, no pivoting,
+    minimum degree on A^T + A (about 4x faster than the default COLAMD/partial pivoting)."""
+    return spla.splu(
+        sp.csc_matrix(A),
+        permc_spec="MMD_AT_PLUS_A",
+        diag_pivot_thresh=0.0,
+        options={"SymmetricMode": True},
+    )
+
+
+def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBamptonModel:
+    """Reduce ``fe`` to interface DOFs + ``n_modes`` fixed-interface modes (one LU of K_oo)."""
+    n_o = fe.n - fe.n_m
+    K, M = fe.K, fe.M
+    o, m = slice(0, n_o), slice(n_o, fe.n)
+    Koo = K[o, o].tocsc()
+    Kom = K[o, m].tocsc()
+    Moo = M[o, o].tocsc()
+    Mom = M[o, m].tocsc()
+    lu = factor_spd(Koo)
+    op = spla.LinearOperator(Koo.shape, matvec=lu.solve, dtype=float)
+    w2, phi = spla.eigsh(Koo, k=n_modes, M=Moo, sigma=0.0, OPinv=op, which="LM")
+    order = np.argsort(w2)
+    w2, phi = w2[order], phi[:, order]
+    phi /= np.sqrt(np.einsum("ij,ij->j", phi, Moo @ phi))  # mass-normalize
+    nb = fe.n_m
+    psi = np.empty((n_o, nb))
+    for a in range(0, nb, block):
+        cols = slice(a, min(a + block, nb))
+        psi[:, cols] = -lu.solve(Kom[:, cols].toarray())
+    Kbb = K[m, m].toarray() + Kom.T @ psi
+    G = Mom.toarray() + Moo @ psi
+    Mbb = M[m, m].toarray() + Mom.T @ psi + psi.T @ G
+    Mqb = phi.T @ G
+    out_o = fe.output_row[:, o]
+    out_rows_b = fe.output_row[:, m].toarray() + out_o @ psi
+    del psi, G
+    Kbb = 0.5 * (Kbb + Kbb.T)
+    Mbb = 0.5 * (Mbb + Mbb.T)
+    n = nb + n_modes
+    Kr = np.zeros((n, n))
+    Mr = np.zeros((n, n))
+    Kr[:nb, :nb] = Kbb
+    Kr[nb:, nb:] = np.diag(w2)
+    Mr[:nb, :nb] = Mbb
+    Mr[nb:, nb:] = np.eye(n_modes)
+    Mr[nb:, :nb] = Mqb
+    Mr[:nb, nb:] = Mqb.T
+    out = np.hstack([out_rows_b, np.asarray(out_o @ phi)])
+    return CraigBamptonModel(
+        M=Mr,
+        K=Kr,
+        grid=fe.grid,
+        output_rows=out,
+        output_xyz=fe.output_xyz,
+        output_direction=fe.output_direction,
+        fixed_interface_Hz=np.sqrt(np.maximum(w2, 0)) / (2 * np.pi),
+        info={"n_fe_dofs": fe.n_fe_dofs, "n_constrained_dofs": fe.n, "n_modes": n_modes},
+    )
+
+
+def full_modes(fe: HousingFE, n: int) -> FloatArray:
+    """Lowest n natural frequencies (Hz) of the unreduced constrained FE model (interface free)."""
+    Kc = fe.K.tocsc()
+    lu = factor_spd(Kc)
+    op = spla.LinearOperator(Kc.shape, matvec=lu.solve, dtype=float)
+    w2 = spla.eigsh(
+        Kc, k=n, M=fe.M.tocsc(), sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False
+    )
+    return np.sort(np.sqrt(np.maximum(w2, 0))) / (2 * np.pi)
+
+
+def full_static(fe: HousingFE, f_interface: FloatArray) -> FloatArray:
+    """Interface displacements (m) of the unreduced model under interface loads (N)."""
+    f = np.zeros(fe.n)
+    f[fe.n - fe.n_m :] = f_interface
+    u = factor_spd(fe.K).solve(f)
+    return np.asarray(u[fe.n - fe.n_m :])
