@@ -15,10 +15,6 @@ import statistics
 import time
 from pathlib import Path
 
-from backend.spec.design import Design
-from worker.engine.runup import run_runup
-from worker.engine.warmup import warm_up
-
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -27,11 +23,17 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--design", default=str(ROOT / "examples" / "demo_turbocharger.json"))
     args = ap.parse_args()
+    t_imp = time.perf_counter()
+    from backend.spec.design import Design
+    from worker.engine.runup import run_runup
+    from worker.engine.warmup import warm_up
+
+    t_imp = time.perf_counter() - t_imp
     design = Design.model_validate(json.loads(Path(args.design).read_text()))
     print(f"machine: {platform.node()} {platform.machine()} {platform.processor() or ''} "
           f"cpus={os.cpu_count()} python={platform.python_version()} "
           f"loadavg(1 min)={os.getloadavg()[0]:.2f}")
-    print(f"warm_up (JIT compile or cache load): {warm_up():.2f} s")
+    print(f"imports incl. Numba cache load: {t_imp:.2f} s; warm_up run: {warm_up():.2f} s")
     totals: list[float] = []
     per_point: list[list[float]] = []
     stats = None
@@ -44,12 +46,13 @@ def main() -> None:
         per_point.append(times)
         stats = res
     assert stats is not None
-    print(f"{'speed_rpm':>10} {'wall_s':>8} {'steps':>7} {'rhs':>8} {'jac':>6} {'newton':>7}"
-          f" {'substep':>7}")
+    print(f"{'speed_rpm':>10} {'wall_s':>8} {'integ_s':>8} {'reduce_s':>8} {'steps':>7} "
+          f"{'rhs':>8} {'jac':>6} {'newton':>7} {'substep':>7}")
     for i, p in enumerate(stats.points):
         med = statistics.median(t[i] for t in per_point)
         s = p.stats
-        print(f"{p.speed_rpm:10.0f} {med:8.3f} {s['n_steps']:7.0f} {s['n_rhs']:8.0f} "
+        print(f"{p.speed_rpm:10.0f} {med:8.3f} {s['integrate_s']:8.3f} {s['reduce_s']:8.3f} "
+              f"{s['n_steps']:7.0f} {s['n_rhs']:8.0f} "
               f"{s['n_jacobians']:6.0f} {s['n_newton_iterations']:7.0f} "
               f"{s['n_substepped_steps']:7.0f}")
     print(f"loadavg(1 min) after: {os.getloadavg()[0]:.2f} (other jobs on the 2 cores inflate "

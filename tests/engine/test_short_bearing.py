@@ -7,16 +7,16 @@ import math
 import numpy as np
 import pytest
 
-from worker.engine.films.short_bearing import gauss_legendre, short_bearing_film
+from worker.engine.films.short_bearing import half_circle_rule, short_bearing_film
 
 R, L, C, MU = 4e-3, 5e-3, 15e-6, 5e-3  # m, m, m, Pa s
 OM = 1.0e4  # rad/s
-XG, WG = gauss_legendre(32)
+RULE = half_circle_rule(32)
 EPS = [0.05, 0.2, 0.4, 0.6, 0.8, 0.9, 0.95]
 
 
 def _film(ex, ey, dex=0.0, dey=0.0, om_in=OM, om_out=0.0, refine=True):
-    return short_bearing_film(ex, ey, dex, dey, om_in, om_out, R, L, C, MU, XG, WG, refine)
+    return short_bearing_film(ex, ey, dex, dey, om_in, om_out, R, L, C, MU, *RULE, refine)
 
 
 def _ocvirk(eps):

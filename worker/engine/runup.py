@@ -141,15 +141,18 @@ def simulate_speed_point(model: QuickModel, speed_rpm: float,
     p = model.param_vector(speed_rpm, angle_rad=st.angle_rad)  # continuous unbalance phase
     atol, typ = model.scales(speed_rpm)
     t0 = 0.0
+    t_int = time.perf_counter()
     status, y_end, rec, info = bdf2_run(
         K.quick_rhs, K.quick_obs, np.ascontiguousarray(st.y, dtype=np.float64), t0, dt,
         n_settle, n_record, p, atol, typ, RTOL, K.N_OBS)
     if status != 0:
         raise EngineFailure(_failure_reason(model, status, info, y_end, speed_rpm, t0))
+    t_red = time.perf_counter()
     res = _reduce(model, speed_rpm, om, dt, rec)
     res.stats = {"dt_s": dt, "n_steps": float(n_settle + n_record), "n_rhs": float(info[3]),
                  "n_jacobians": float(info[4]), "n_newton_iterations": float(info[5]),
                  "n_substepped_steps": float(info[6]),
+                 "integrate_s": t_red - t_int, "reduce_s": time.perf_counter() - t_red,
                  "wall_time_s": time.perf_counter() - t_wall}
     angle = math.fmod(st.angle_rad + om * (n_settle + n_record) * dt, 2.0 * math.pi)
     return res, QuickState(y_end, speed_rpm, angle)

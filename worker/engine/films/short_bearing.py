@@ -37,6 +37,14 @@ def gauss_legendre(n: int) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(x, dtype=np.float64), np.ascontiguousarray(w, dtype=np.float64)
 
 
+def half_circle_rule(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss–Legendre nodes x, weights w on [−1, 1] and cos/sin of the node offsets
+    φ_k = π/2 (1 + x_k) on a half circle (θ_k = θ₀ + φ_k: cos θ_k by angle addition)."""
+    x, w = gauss_legendre(n)
+    phi = 0.5 * np.pi * (1.0 + x)
+    return x, w, np.ascontiguousarray(np.cos(phi)), np.ascontiguousarray(np.sin(phi))
+
+
 @njit(cache=True)
 def _g_over_h3(th: float, A: float, B: float, ex: float, ey: float, c: float) -> float:
     ct = math.cos(th)
@@ -71,13 +79,13 @@ def _golden_min(lo: float, hi: float, A: float, B: float, ex: float, ey: float,
 def short_bearing_film(
     ex: float, ey: float, dex: float, dey: float, om_in: float, om_out: float,
     R: float, L: float, c: float, mu: float, xg: np.ndarray, wg: np.ndarray,
-    refine_peak: bool = False,
+    cg: np.ndarray, sg: np.ndarray, refine_peak: bool = False,
 ) -> tuple[float, float, float, float, float, float]:
     """Film forces and torques of one short-bearing film.
 
     Args (SI): relative position e = r_in − r_out (m) and velocity ė (m/s); spins Ω_in, Ω_out
-    (rad/s); film radius R, length L, radial clearance c (m); viscosity μ (Pa s); Gauss–Legendre
-    nodes/weights on [−1, 1].
+    (rad/s); film radius R, length L, radial clearance c (m); viscosity μ (Pa s); the
+    :func:`half_circle_rule` arrays (x, w, cos φ, sin φ).
 
     Returns ``(Fx, Fy, T_in, T_out, p_max, eps)``: force on the inner surface (N), torques on the
     inner and outer surfaces about their own centres (N m, positive in the rotation direction),
@@ -108,10 +116,11 @@ def short_bearing_film(
         psi = math.atan2(B, A)
         th0 = math.pi - psi
         half = 0.5 * math.pi
+        c0 = math.cos(th0)
+        s0 = math.sin(th0)
         for k in range(xg.size):
-            th = th0 + half * (1.0 + xg[k])
-            ct = math.cos(th)
-            st = math.sin(th)
+            ct = c0 * cg[k] - s0 * sg[k]
+            st = s0 * cg[k] + c0 * sg[k]
             h = c - exc * ct - eyc * st
             g = (A * st + B * ct) / (h * h * h)
             wk = half * wg[k]

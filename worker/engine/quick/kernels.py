@@ -46,11 +46,13 @@ N_OBS = O_OMEGA + 1
 
 
 @njit(cache=True)
-def _gauss(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _gauss(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The half-circle quadrature rule stored at the end of p: x, w, cos φ, sin φ."""
     nd = int(p[P_ND])
     ng = int(p[P_NG])
     g0 = P_D0 + D_STRIDE * nd
-    return p[g0:g0 + ng], p[g0 + ng:g0 + 2 * ng]
+    return (p[g0:g0 + ng], p[g0 + ng:g0 + 2 * ng], p[g0 + 2 * ng:g0 + 3 * ng],
+            p[g0 + 3 * ng:g0 + 4 * ng])
 
 
 @njit(RHS_SIG, cache=True)
@@ -63,7 +65,7 @@ def quick_rhs(t, y, dy, p):
     Id = p[P_ID]
     Ip = p[P_IP]
     g = p[P_G]
-    xg_n, wg_n = _gauss(p)
+    xg_n, wg_n, cg_n, sg_n = _gauss(p)
     Fx = 0.0
     Fy = -m * g
     Ma = 0.0
@@ -100,10 +102,10 @@ def quick_rhs(t, y, dy, p):
         omr = y[r0 + 4]
         fix, fiy, _tij, tir, _pi, epsi = short_bearing_film(
             xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
-            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n)
+            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, cg_n, sg_n)
         fox, foy, tor, _tho, _po, epso = short_bearing_film(
             xr, yr, vxr, vyr, omr, 0.0,
-            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n)
+            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, cg_n, sg_n)
         if code == 0:
             if epsi >= EPS_CONTACT:
                 code = 1 + 2 * k
@@ -138,7 +140,7 @@ def quick_obs(t, y, p, row):
     om = p[P_OMEGA] + p[P_OMDOT] * tau
     row[O_ANGLE] = p[P_PHI0] + (p[P_OMEGA] + 0.5 * p[P_OMDOT] * tau) * tau
     row[O_OMEGA] = om
-    xg_n, wg_n = _gauss(p)
+    xg_n, wg_n, cg_n, sg_n = _gauss(p)
     s0 = p[P_S0]
     sn = p[P_SN]
     row[O_END0] = y[0] + s0 * y[2]
@@ -164,10 +166,10 @@ def quick_obs(t, y, p, row):
         omr = y[r0 + 4]
         fix, fiy, tij, tir, pi, epsi = short_bearing_film(
             xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
-            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, True)
+            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, cg_n, sg_n, True)
         fox, foy, tor, _tho, po, epso = short_bearing_film(
             xr, yr, vxr, vyr, omr, 0.0,
-            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, True)
+            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, cg_n, sg_n, True)
         o = O_B0 + O_STRIDE * k
         row[o + OB_XJ] = xj
         row[o + OB_YJ] = yj

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from worker.engine.films.short_bearing import gauss_legendre
+from worker.engine.films.short_bearing import half_circle_rule
 from worker.engine.params import EngineInputs
 from worker.engine.quick import kernels as K  # noqa: N812
 from worker.engine.quick.rigid_rotor import RigidRotor, rigid_rotor
@@ -45,7 +45,7 @@ class QuickModel:
         inp, rot = self.inputs, self.rotor
         nd = len(inp.disks)
         ng = inp.analysis.n_gauss
-        p = np.zeros(K.P_D0 + K.D_STRIDE * nd + 2 * ng)
+        p = np.zeros(K.P_D0 + K.D_STRIDE * nd + 4 * ng)
         p[K.P_OMEGA] = speed_rpm * math.pi / 30.0
         p[K.P_OMDOT] = accel_rad_s2
         p[K.P_PHI0] = angle_rad
@@ -70,10 +70,9 @@ class QuickModel:
         for d, disk in enumerate(inp.disks):
             q = K.P_D0 + K.D_STRIDE * d
             p[q], p[q + 1], p[q + 2] = disk.s_m - rot.s_g_m, disk.unbalance_kgm, disk.phase_rad
-        xg, wg = gauss_legendre(ng)
         g0 = K.P_D0 + K.D_STRIDE * nd
-        p[g0:g0 + ng] = xg
-        p[g0 + ng:g0 + 2 * ng] = wg
+        for j, arr in enumerate(half_circle_rule(ng)):
+            p[g0 + j * ng:g0 + (j + 1) * ng] = arr
         return p
 
     def scales(self, speed_rpm: float) -> tuple[np.ndarray, np.ndarray]:
