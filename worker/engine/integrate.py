@@ -6,8 +6,8 @@
 Newton on R(y) = y − ψ − γ dt f(y) with the iteration matrix I − γ dt J, J a forward-difference
 Jacobian of f refreshed only when Newton converges slowly (> ``SLOW_ITERS`` iterations, or a
 contraction worse than ``SLOW_RATE``: then at the current iterate). A step whose Newton fails is
-retried once as ``N_SUB`` backward-Euler sub-steps before the run gives up. Convergence:
-weighted max-norm of the update max_i |Δy_i| / (atol_i + rtol |y_i|) ≤ 1.
+retried as ``N_SUB`` (then N_SUB², N_SUB³) backward-Euler sub-steps before the run gives up.
+Convergence: weighted max-norm of the update max_i |Δy_i| / (atol_i + rtol |y_i|) ≤ 1.
 
 Models plug in through Numba first-class functions (so that ``cache=True`` holds across
 processes):
@@ -186,7 +186,7 @@ def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs
     """Integrate ``n_settle + n_record`` BDF2 steps of size ``dt`` from ``(t0, y0)``.
 
     Records ``obs`` after each of the last ``n_record`` steps. A step whose Newton iteration
-    fails is retried as ``N_SUB`` backward-Euler sub-steps (dt / N_SUB) before giving up.
+    fails is retried as 4, 16, then 64 backward-Euler sub-steps before giving up.
     Returns ``(status, y_end, records[n_record, n_obs], info)``; see the module docstring.
     """
     n = y0.size
@@ -217,18 +217,23 @@ def bdf2_run(rhs, obs, y0, t0, dt, n_settle, n_record, p, atol, typ, rtol, n_obs
                 y[i] = 2.0 * y_n[i] - y_nm1[i]  # linear predictor
         ok, code = newton_solve(rhs, t_new, y, psi, gh, p, atol, typ, rtol, ws, ctl)
         if not ok:
-            # fallback: backward-Euler sub-steps from y_n with fresh Jacobians
+            # fallback: backward-Euler sub-steps from y_n (N_SUB, N_SUB², N_SUB³ of them)
             n_substepped += 1
-            h = dt / N_SUB
-            for i in range(n):
-                y[i] = y_n[i]
-            for sub in range(N_SUB):
+            n_sub = 1
+            for _level in range(3):
+                n_sub *= N_SUB
+                h = dt / n_sub
                 for i in range(n):
-                    psi[i] = y[i]
+                    y[i] = y_n[i]
                 ctl[0] = 0.0
-                ok, code = newton_solve(rhs, t_new - dt + (sub + 1) * h, y, psi, h, p, atol,
-                                        typ, rtol, ws, ctl)
-                if not ok:
+                for sub in range(n_sub):
+                    for i in range(n):
+                        psi[i] = y[i]
+                    ok, code = newton_solve(rhs, t_new - dt + (sub + 1) * h, y, psi, h, p,
+                                            atol, typ, rtol, ws, ctl)
+                    if not ok:
+                        break
+                if ok:
                     break
             ctl[0] = 0.0
         if not ok:
