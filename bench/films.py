@@ -28,6 +28,8 @@ import time
 
 import numpy as np
 
+from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+
 GRIDS = ((32, 8), (64, 16), (128, 24))
 MODELS = ("jfo", "reynolds")
 
@@ -48,9 +50,7 @@ def cpu_model() -> str:
     return "unknown"
 
 
-def make_solver(nx: int, nz: int, model: str):  # type: ignore[no-untyped-def]
-    from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
-
+def make_solver(nx: int, nz: int, model: str) -> FilmSolver:
     feeds = tuple(
         Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3)
         for k in range(4)
@@ -58,7 +58,7 @@ def make_solver(nx: int, nz: int, model: str):  # type: ignore[no-untyped-def]
     return FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds))
 
 
-def orbit(n: int) -> list[tuple[float, ...]]:
+def orbit(n: int) -> list[tuple[float, float, float, float, float]]:
     """(e_x, e_y, ė_x, ė_y, ring angle) for n steps."""
     dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
     w = 0.5 * (OMEGA_J + OMEGA_R)
@@ -75,9 +75,13 @@ def orbit(n: int) -> list[tuple[float, ...]]:
     return seq
 
 
-def run_grid(nx: int, nz: int, model: str, n_steps: int = 600) -> dict[str, object]:
+def run_grid(
+    nx: int, nz: int, model: str, n_steps: int = 600, rotating: bool = True
+) -> dict[str, object]:
     dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
     seq = orbit(n_steps)
+    if not rotating:
+        seq = [(a, b, c, d, 0.0) for a, b, c, d, _ in seq]
     s = make_solver(nx, nz, model)
     ex, ey, dex, dey, rot = seq[0]
     t0 = time.perf_counter()
@@ -85,19 +89,24 @@ def run_grid(nx: int, nz: int, model: str, n_steps: int = 600) -> dict[str, obje
     cold = time.perf_counter() - t0
     cold_its = r.iterations
     s.accept()
-    times, its = [], []
+    times, cpu, its = [], [], []
     for k, (ex, ey, dex, dey, rot) in enumerate(seq[1:]):
+        c0 = time.thread_time()
         t0 = time.perf_counter()
         r = s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
         t1 = time.perf_counter()
+        c1 = time.thread_time()
         s.accept()
         if k >= STEPS_PER_REV:  # skip the first revolution (start-up transient)
             times.append(t1 - t0)
+            cpu.append(c1 - c0)
             its.append(abs(r.iterations))
     return {
         "grid": f"{nx}x{nz}",
         "cavitation": model,
+        "feeds": "rotating" if rotating else "fixed",
         "warm_median_us": round(statistics.median(times) * 1e6, 2),
+        "warm_median_cpu_us": round(statistics.median(cpu) * 1e6, 2),
         "warm_p90_us": round(float(np.percentile(times, 90)) * 1e6, 2),
         "cold_us": round(cold * 1e6, 1),
         "cold_iterations": cold_its,
@@ -141,7 +150,12 @@ def main() -> None:
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time runs")
     a = ap.parse_args()
     run_grid(32, 8, "jfo", 60)  # load/compile outside the timings
-    rows = [run_grid(nx, nz, m, a.steps) for nx, nz in GRIDS for m in MODELS]
+    rows = [
+        run_grid(nx, nz, m, a.steps, rot)
+        for rot in (True, False)
+        for nx, nz in GRIDS
+        for m in MODELS
+    ]
     comp = None if a.no_compile else compile_times()
     if a.json:
         for r in rows:
@@ -152,12 +166,13 @@ def main() -> None:
         return
     print(f"machine: {cpu_model()} ({os.cpu_count()} cpus)")
     print(
-        f"{'grid':>8} {'model':>9} {'warm µs':>9} {'p90 µs':>8} {'sweeps':>7} {'ns/node/sw':>10}"
-        f" {'cold µs':>10} {'cold sw':>8}"
+        f"{'feeds':>9} {'grid':>8} {'model':>9} {'warm µs':>9} {'cpu µs':>8} {'p90 µs':>8}"
+        f" {'sweeps':>7} {'ns/node/sw':>10} {'cold µs':>10} {'cold sw':>8}"
     )
     for r in rows:
         print(
-            f"{r['grid']:>8} {r['cavitation']:>9} {r['warm_median_us']:>9} {r['warm_p90_us']:>8}"
+            f"{r['feeds']:>9} {r['grid']:>8} {r['cavitation']:>9} {r['warm_median_us']:>9}"
+            f" {r['warm_median_cpu_us']:>8} {r['warm_p90_us']:>8}"
             f" {r['iterations_median']:>7} {r['ns_per_node_sweep']:>10} {r['cold_us']:>10}"
             f" {r['cold_iterations']:>8}"
         )

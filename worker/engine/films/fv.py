@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from .relaxation import K_B, K_R, K_SN, K_VE, K_VW, K_WE, K_WN, K_WS, K_WW, NK
+from .relaxation import K_B, K_G, K_R, K_SN, K_VE, K_VW, K_WE, K_WN, K_WS, K_WW, NK
 
 H, HDOT, HX, HZ, GX, CX, GZ, S1, S0, QX, QZ, HAVG = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
 NW = 12
@@ -147,6 +147,7 @@ def cell_coefficients(
             co[i, j, K_B] = (b - cc) * ig
             co[i, j, K_SN] = -min(s1, 0.0) * ig
             co[i, j, K_R] = g / cc if cc * 1e30 > g else 1e30
+            co[i, j, K_G] = g
 
 
 @njit(cache=True, fastmath=True)

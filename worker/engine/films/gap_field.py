@@ -93,7 +93,7 @@ def solve_gap_field(
     wk[HZ, :nx, 0] = h[:, 0]
     wk[HZ, :nx, nz] = h[:, -1]
     zmode = 0.0 if z_boundary == "ambient" else 1.0
-    if periodic:
+    if x_boundary is None:
         bc = np.array([1.0, 0.0, 0.0, 1.0, 1.0, zmode, p_ambient, p_ambient])
     else:
         p_in, p_out, th_in = x_boundary
@@ -112,7 +112,10 @@ def solve_gap_field(
     p_scale = 6.0 * viscosity * abs(u) * length_x / float(np.min(h)) ** 2 + abs(p_ambient)
     if not periodic:
         p_scale += abs(bc[1]) + abs(bc[2])
-    its = relax(co, st, nx, nz, periodic, mode, omega, tol, p_scale + 1.0, max_sweeps, u < 0.0)
+    ws = np.zeros((8, nx))
+    its = relax(
+        co, st, nx, nz, periodic, mode, omega, tol, p_scale + 1.0, max_sweeps, u < 0.0, ws, 1
+    )
     p = np.ascontiguousarray(st[:, 1:-1, 0])
     th = np.ascontiguousarray(st[:, 1:-1, 1])
     qx = wk[QX, : nx + 1, :nz]

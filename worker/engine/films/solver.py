@@ -36,6 +36,7 @@ from . import loads as ld
 from .fv import QX, new_work
 from .step import (
     NP,
+    P_ACM,
     P_AX,
     P_AY,
     P_C,
@@ -191,7 +192,9 @@ class FilmSolver:
     weighted by the fluid fraction (False); default False for JFO, True otherwise.
     short_bearing / long_bearing switch off the θ- / z-pressure-flow terms (Ocvirk / Sommerfeld
     limits). omega: SOR factor; tol: convergence on the per-sweep change (relative to the
-    pressure scale 6μU_mR/c², and absolute on θ).
+    pressure scale 6μU_mR/c², and absolute on θ); coarse_every: apply the additive column
+    correction (``relaxation.column_correction``) every n sweeps (0: off; it halves the sweep
+    count but costs about a sweep, so it does not pay on warm starts at ω ≈ 1.6).
     """
 
     def __init__(
@@ -209,6 +212,7 @@ class FilmSolver:
         short_bearing: bool = False,
         long_bearing: bool = False,
         h_floor: float | None = None,
+        coarse_every: int = 0,
     ) -> None:
         if cavitation not in MODES:
             raise ValueError(f"cavitation = {cavitation!r}: must be one of {sorted(MODES)}")
@@ -234,6 +238,7 @@ class FilmSolver:
         self._zz[1] = z_f
         self._extra0 = np.zeros((nx, nz))
         self._wk, self._co = new_work(nx, nz)
+        self._ws = np.zeros((8, nx))
         self._st = np.zeros((nx, nz + 2, 2))  # p, θ interleaved; ghost z-columns stay 0
         self._st[:, 1 : nz + 1, 1] = 1.0
         self._acc = self._st.copy()  # last accepted time level
@@ -285,6 +290,7 @@ class FilmSolver:
         P[P_OMEGA] = omega
         P[P_TOL] = tol
         P[P_MAXIT] = max_sweeps
+        P[P_ACM] = coarse_every
         P[P_MODE] = MODES[cavitation]
         if full_film_shear is None:
             full_film_shear = cavitation != "jfo"
@@ -399,6 +405,7 @@ class FilmSolver:
         journal_step(
             P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed, self._pfix,
             self._st, self._acc, self._acc2, self._wk, self._co, self._cp, self._logf52, out,
+            self._ws,
         )  # fmt: skip
         P[P_EXTRAP] = 0.0
         o = out.copy()

@@ -27,9 +27,9 @@ from .thickness import journal_thickness
 (
     P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
     P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
-    P_ROT, P_EXTRAP,
-) = range(27)  # fmt: skip
-NP = 27
+    P_ROT, P_EXTRAP, P_ACM,
+) = range(28)  # fmt: skip
+NP = 28
 
 
 @njit(cache=True, fastmath=True)
@@ -97,6 +97,7 @@ def journal_step(
     cp: np.ndarray,
     logf52: np.ndarray,
     out: np.ndarray,
+    ws: np.ndarray,
 ) -> int:
     """Solve one film state; returns sweeps used (negative if the sweep limit was hit)."""
     nx = st.shape[0]
@@ -140,7 +141,7 @@ def journal_step(
     p_scale = reference_pressure(mu, radius, c, u_mean, vdot, pbc)
     its = relax(
         co, st, nx, nz, bc[0] != 0.0, mode, P[P_OMEGA], P[P_TOL], p_scale,
-        int(P[P_MAXIT]), u_mean < 0.0,
+        int(P[P_MAXIT]), u_mean < 0.0, ws, int(P[P_ACM]),
     )  # fmt: skip
     p = st[:, 1 : nz + 1, 0]
     th = st[:, 1 : nz + 1, 1]
