@@ -109,13 +109,13 @@ class Rotor(_Strict):
 
     @model_validator(mode="after")
     def _nodes_exist(self) -> Rotor:
-        for kind, items in (("disks", self.disks), ("supports", self.supports)):
-            for i, item in enumerate(items):
-                if item.node >= self.n_nodes:
-                    raise SpecRuleError(
-                        f"{kind}.{i}.node", item.node,
-                        f"must be a shaft node 0..{self.n_nodes - 1}",
-                    )
+        nodes = [("disks", i, d.node) for i, d in enumerate(self.disks)]
+        nodes += [("supports", i, s.node) for i, s in enumerate(self.supports)]
+        for kind, i, node in nodes:
+            if node >= self.n_nodes:
+                raise SpecRuleError(
+                    f"{kind}.{i}.node", node, f"must be a shaft node 0..{self.n_nodes - 1}"
+                )
         return self
 
 
@@ -260,15 +260,20 @@ class Design(_Strict):
             raise SpecRuleError("bearings.1.node", self.bearings[1].node,
                                 "the two bearings must sit at different nodes")
         t_point = self.analysis.settle_time_s + self.analysis.record_time_s
-        n_points = (
-            len(self.operating.speeds_rpm) if isinstance(self.operating, SteppedRunup) else 1
-        )
-        total = t_point * n_points
+        if isinstance(self.operating, SteppedRunup):
+            total = t_point * len(self.operating.speeds_rpm)
+        else:
+            total = self.analysis.settle_time_s + self.operating.duration_s
         if total > MAX_SIMULATED_TIME_S:
+            if isinstance(self.operating, SteppedRunup):
+                field, value = "analysis.record_time_s", self.analysis.record_time_s
+                what = "(settle + record) × speed points"
+            else:
+                field, value = "operating.duration_s", self.operating.duration_s
+                what = "settle + ramp duration"
             raise SpecRuleError(
-                "analysis.record_time_s", self.analysis.record_time_s,
-                f"simulated time (settle + record) × speed points = {total:.3g} s "
-                f"must be ≤ {MAX_SIMULATED_TIME_S} s",
+                field, value,
+                f"simulated time {what} = {total:.3g} s must be ≤ {MAX_SIMULATED_TIME_S} s",
             )
         return self
 
