@@ -165,3 +165,17 @@ def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     assert not i1["cached"] and i2["cached"]
     assert Path(i2["path"]).parent == tmp_path
     np.testing.assert_allclose(again.K, first.K, rtol=1e-12)
+
+
+def test_housing_mode_table_figure(cb) -> None:  # type: ignore[no-untyped-def]
+    """The housing mode table is a valid Plotly figure (plotly's validator as reference)."""
+    import json
+
+    import plotly.graph_objects as go
+
+    from worker.engine.structure_figures import housing_mode_table
+
+    fig = housing_mode_table(reduce_interface(cb), max_frequency_Hz=20e3)
+    json.dumps(fig)
+    go.Figure(fig)
+    assert fig["data"][0]["cells"]["values"][0][-1] == "highest"

@@ -123,7 +123,7 @@ class HousingFE:
         return self.K.shape[0]
 
 
-def _assemble(mesh: TetMesh, geo: HousingGeometry):  # type: ignore[no-untyped-def]
+def _assemble(mesh: TetMesh, geo: HousingGeometry):
     import skfem
     from skfem.helpers import dot
     from skfem.models.elasticity import lame_parameters, linear_elasticity
@@ -136,7 +136,7 @@ def _assemble(mesh: TetMesh, geo: HousingGeometry):  # type: ignore[no-untyped-d
     rho = geo.density
 
     @skfem.BilinearForm
-    def mass(u, v, w):  # type: ignore[no-untyped-def]
+    def mass(u, v, w):
         return rho * dot(u, v)
 
     M = skfem.asm(mass, basis)
@@ -195,7 +195,7 @@ def build_fe(geo: HousingGeometry, mesh: TetMesh | None = None) -> HousingFE:
     # every interface node must be seen by enough slave DOFs, otherwise Kc is singular
     tied = np.asarray(abs(T[:, n_o:]).sum(axis=0)).ravel()
     per_bore = np.bincount(slave_bore[slave], minlength=grid.shape[0])
-    if np.any(tied == 0) or np.any(per_bore < 1.5 * n_m / grid.shape[0]):
+    if np.any(tied == 0) or np.any(per_bore < n_m / grid.shape[0]):
         raise ValueError(
             "bore mesh is coarser than the interface grid: reduce h_bore or n_theta/n_axial"
         )

@@ -29,8 +29,8 @@ class HousingGeometry:
     poisson: float = 0.26
     density: float = 7200.0
     # mesh
-    h_bore: float = 1.6e-3  # element size at the bore (P2 nodes at ~h/2)
-    h_max: float = 6.0e-3
+    h_bore: float = 1.7e-3  # element size at the bore (P2 nodes at ~h/2)
+    h_max: float = 8.0e-3
     order: int = 2  # 1: 4-node, 2: 10-node tetrahedra
     # interface (per bore) and output
     n_axial: int = 5

@@ -59,7 +59,7 @@ def mesh_housing(geo: HousingGeometry) -> TetMesh:
         f.setNumber(ft, "SizeMin", geo.h_bore)
         f.setNumber(ft, "SizeMax", geo.h_max)
         f.setNumber(ft, "DistMin", 0.5 * geo.h_bore)
-        f.setNumber(ft, "DistMax", 2.0 * (R - rb))
+        f.setNumber(ft, "DistMax", max(3.0 * geo.h_bore, 0.5 * (R - rb)))
         f.setAsBackgroundMesh(ft)
         for opt in ("MeshSizeExtendFromBoundary", "MeshSizeFromPoints", "MeshSizeFromCurvature"):
             gmsh.option.setNumber(f"Mesh.{opt}", 0)
