@@ -76,7 +76,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         result = partial
     summary, arrays = result.summary(), result.arrays()
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    np.savez_compressed(out / "arrays.npz", **arrays)
+    np.savez_compressed(out / "arrays.npz", **arrays)  # type: ignore[arg-type]
     arr_dir = out / "arrays"
     arr_dir.mkdir(exist_ok=True)
     for name, arr in arrays.items():

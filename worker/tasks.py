@@ -9,8 +9,10 @@ import traceback
 
 from celery import Task
 from pydantic import ValidationError
+from sqlalchemy.orm import Session
 
 from backend.db import repo
+from backend.db.models import RunRow
 from backend.db.session import session_factory
 from backend.settings import get_settings
 from backend.spec import Design, format_errors
@@ -38,10 +40,10 @@ def run_design(self: Task, run_id: int) -> str:
         return _execute(session, run, design)
 
 
-def _execute(session, run, design: Design) -> str:  # type: ignore[no-untyped-def]
+def _execute(session: Session, run: RunRow, design: Design) -> str:
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
-    def on_point(index: int, n_points: int, point) -> None:  # type: ignore[no-untyped-def]
+    def on_point(index: int, n_points: int, point: object) -> None:
         next_speed = None
         speeds = design.speed_points_rpm()
         if index + 1 < len(speeds):
@@ -77,7 +79,7 @@ def _execute(session, run, design: Design) -> str:  # type: ignore[no-untyped-de
     return "succeeded"
 
 
-def _store_partial(session, run, design: Design, exc: BaseException,  # type: ignore[no-untyped-def]
+def _store_partial(session: Session, run: RunRow, design: Design, exc: BaseException,
                    wall_time_s: float) -> None:
     """Keep the speed points completed before a failure or a cancel."""
     partial = partial_result(design, exc, wall_time_s)

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal
+from typing import Any, Literal, overload
 
 from pydantic import BaseModel
 
 from backend.db.models import DesignRow, RunRow
 
 
+@overload
+def utc(t: dt.datetime) -> dt.datetime: ...
+@overload
+def utc(t: None) -> None: ...
 def utc(t: dt.datetime | None) -> dt.datetime | None:
     """SQLite hands back naive datetimes; every stored time is UTC."""
     if t is None or t.tzinfo is not None:

@@ -85,7 +85,7 @@ def heartbeat(session: Session, run: RunRow, points_done: int, current_speed_rpm
 
 def pack_arrays(arrays: dict[str, np.ndarray]) -> bytes:
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays)
+    np.savez_compressed(buf, **arrays)  # type: ignore[arg-type]  # numpy stub: **kwds
     return buf.getvalue()
 
 
