@@ -104,3 +104,26 @@ def test_gyroscopic_overhung_disk(speed_rpm: float) -> None:
     np.testing.assert_allclose(f_fw, fwd, rtol=1e-4)
     np.testing.assert_allclose(f_bw, bwd, rtol=1e-4)
     assert fwd[0] > bwd[0]  # gyroscopic splitting: forward stiffens, backward softens
+
+
+def test_speed_dependent_support_callable() -> None:
+    """A support given as a callable omega -> (K4, C4) is evaluated at each speed: with
+    k(Omega) = k0 (1 + Omega / Omega0) the Jeffcott frequency follows sqrt(k_eff(Omega) / m),
+    k_eff = shaft in series with both supports (Friswell et al. 2010, section 3.2)."""
+    model, _, m = _jeffcott(k_sup=1.0)
+    L, d = 0.4, 0.012
+    _, inertia = section_properties(d, 0.0)
+    k_shaft = 48 * E * inertia / L**3
+    k0, om0 = 2e5, 5000.0
+
+    def coeffs(omega: float) -> tuple[np.ndarray, np.ndarray]:
+        K = np.zeros((4, 4))
+        K[0, 0] = K[1, 1] = k0 * (1 + omega / om0)
+        return K, np.zeros((4, 4))
+
+    sups = tuple(LinearSupport(n, coefficients=coeffs) for n in (0, 4))
+    model = RotorModel(model.elements, MAT_LIGHT, disks=model.disks, supports=sups, shear=False)
+    for om in (0.0, 5000.0):
+        k = 1 / (1 / k_shaft + 1 / (2 * k0 * (1 + om / om0)))
+        f = damped_modes(*SystemAtSpeed(model)(om), n_modes=1)[0].frequency_Hz
+        assert f == pytest.approx(np.sqrt(k / m) / (2 * np.pi), rel=1e-4)
