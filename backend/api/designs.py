@@ -15,6 +15,7 @@ from backend.api.schemas import (
     RunIn,
     RunOut,
     design_out,
+    key_parameters,
     utc,
 )
 from backend.api.validation import validate_design
@@ -42,11 +43,15 @@ def create_design(body: DesignIn, session: SessionDep) -> DesignOut:
 @router.get("")
 def list_designs(session: SessionDep) -> list[DesignListItem]:
     rows = session.scalars(select(DesignRow).order_by(DesignRow.id.desc())).all()
-    return [
-        DesignListItem(id=r.id, name=r.name, created_at=utc(r.created_at), n_runs=len(r.runs),
-                       last_run_status=r.runs[-1].status if r.runs else None)
-        for r in rows
-    ]
+    items = []
+    for r in rows:
+        done = [run for run in r.runs if run.status == "succeeded"]
+        items.append(DesignListItem(
+            id=r.id, name=r.name, created_at=utc(r.created_at), n_runs=len(r.runs),
+            last_run_status=r.runs[-1].status if r.runs else None,
+            key_parameters=key_parameters(r.spec),
+            key_results=done[-1].key_results if done else None))
+    return items
 
 
 @router.get("/{design_id}")

@@ -39,6 +39,25 @@ class DesignListItem(BaseModel):
     created_at: dt.datetime
     n_runs: int
     last_run_status: str | None
+    key_parameters: dict[str, Any]
+    key_results: dict[str, Any] | None  # of the latest succeeded run
+
+
+def key_parameters(spec: dict[str, Any]) -> dict[str, Any]:
+    """Headline design numbers for tables; tolerant of stored specs from older versions."""
+    bearings = spec.get("bearings") or []
+    disks = (spec.get("rotor") or {}).get("disks") or []
+    operating = spec.get("operating") or {}
+    speeds = operating.get("speeds_rpm") or [operating.get("start_rpm"), operating.get("end_rpm")]
+    speeds = [s for s in speeds if s is not None]
+    return {
+        "inner_clearance_um": [b.get("inner_clearance_um") for b in bearings],
+        "outer_clearance_um": [b.get("outer_clearance_um") for b in bearings],
+        "unbalance_gmm": sum(float(d.get("unbalance_gmm", 0.0)) for d in disks),
+        "speed_min_rpm": min(speeds) if speeds else None,
+        "speed_max_rpm": max(speeds) if speeds else None,
+        "fidelity": (spec.get("analysis") or {}).get("fidelity", "quick"),
+    }
 
 
 class RunIn(BaseModel):
@@ -67,6 +86,7 @@ class RunOut(BaseModel):
     finished_at: dt.datetime | None
     wall_time_s: float | None
     has_results: bool
+    key_results: dict[str, Any] | None
 
     @classmethod
     def of(cls, run: RunRow) -> RunOut:
@@ -78,7 +98,7 @@ class RunOut(BaseModel):
             error=run.error, attempts=run.attempts, worker=run.worker,
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
-            has_results=run.result is not None,
+            has_results=run.result is not None, key_results=run.key_results,
         )
 
 

@@ -51,6 +51,8 @@ class RunRow(Base):
     heartbeat_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    # A few headline numbers for tables (from the summary when results are stored).
+    key_results: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
 
     design: Mapped[DesignRow] = relationship(back_populates="runs")
     result: Mapped[RunResultRow | None] = relationship(

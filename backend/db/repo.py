@@ -8,6 +8,7 @@ import datetime as dt
 import hashlib
 import io
 import json
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -94,8 +95,33 @@ def unpack_arrays(blob: bytes) -> dict[str, np.ndarray]:
         return {k: data[k] for k in data.files}
 
 
+def key_results(summary: dict[str, Any]) -> dict[str, Any]:
+    """Headline numbers of a run for tables: extremes over the speed points."""
+    pts = summary.get("speed_points") or []
+    if not pts:
+        return {}
+
+    def extreme(fn: Callable[[Iterable[float]], float], key: str) -> float:
+        return float(fn(v for p in pts for v in p[key]))
+
+    rotor_1x = [v for p in pts for v in (p.get("rotor_velocity_1x_mm_s") or {}).values()]
+    housing_1x = [p["housing_velocity_1x_mm_s"] for p in pts
+                  if p.get("housing_velocity_1x_mm_s") is not None]
+    return {
+        "speed_max_rpm": max(p["speed_rpm"] for p in pts),
+        "peak_pressure_inner_max_MPa": extreme(max, "peak_pressure_inner_MPa"),
+        "peak_pressure_outer_max_MPa": extreme(max, "peak_pressure_outer_MPa"),
+        "ring_speed_ratio_min": extreme(min, "ring_speed_ratio"),
+        "ring_speed_ratio_max": extreme(max, "ring_speed_ratio"),
+        "h_min_inner_um": extreme(min, "h_min_inner_um"),
+        "rotor_velocity_1x_max_mm_s": max(rotor_1x) if rotor_1x else None,
+        "housing_velocity_1x_max_mm_s": max(housing_1x) if housing_1x else None,
+    }
+
+
 def store_result(session: Session, run: RunRow, summary: dict[str, Any],
                  arrays: dict[str, np.ndarray], complete: bool) -> None:
+    run.key_results = key_results(summary)
     blob = pack_arrays(arrays)
     existing = session.get(RunResultRow, run.id)
     if existing is None:

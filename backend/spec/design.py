@@ -225,6 +225,46 @@ class Grid(_Strict):
         return self
 
 
+class FullOptions(_Strict):
+    """Options of fidelity "full" (2D JFO films, flexible rotor and housing).
+
+    ``steps_per_revolution`` None uses ``analysis.steps_per_revolution``; ``newton_tol`` is the
+    Newton tolerance relative to the film clearances (and × Ω for velocities).
+    """
+
+    inner_grid: Grid = Grid(n_theta=64, n_z=16)
+    outer_grid: Grid = Grid(n_theta=64, n_z=16)
+    steps_per_revolution: Annotated[int, Field(ge=8, le=2000)] | None = None
+    cavitation: Literal["jfo", "reynolds", "half_sommerfeld"] = "jfo"
+    rotor_f_cut_Hz: Annotated[float, Field(gt=0, le=200_000)] = 25_000.0
+    rotor_damping_ratio: Annotated[float, Field(ge=0, le=0.2)] = 0.0
+    newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-4
+
+
+class Housing(_Strict):
+    """The housing for fidelity "full": the built-in parametric housing (``builtin``, meshed
+    ``standard`` or ``coarse``), an imported Craig-Bampton ``.npz`` (``npz_path``) or a rigid
+    bore (``rigid``). Output node for the housing surface velocity in the housing frame
+    (z along the rotor axis from the housing's compressor end, y up).
+    """
+
+    model: Literal["builtin", "npz", "rigid"] = "builtin"
+    mesh: Literal["standard", "coarse"] = "standard"
+    npz_path: str | None = None
+    outer_radius_mm: PositiveFloat = 20.0
+    margin_mm: PositiveFloat = 12.0
+    n_modes: Annotated[int, Field(ge=1, le=200)] = 30
+    damping_ratio: Annotated[float, Field(ge=0, le=0.2)] = 0.02
+    output_point_mm: tuple[float, float, float] | None = None
+    output_direction: tuple[float, float, float] = (0.0, 1.0, 0.0)
+
+    @model_validator(mode="after")
+    def _npz(self) -> Housing:
+        if self.model == "npz" and not self.npz_path:
+            raise SpecRuleError("npz_path", self.npz_path, "is required when model = 'npz'")
+        return self
+
+
 class Analysis(_Strict):
     """How to simulate: fidelity, time windows, resolution, integrator step, grids."""
 
@@ -235,6 +275,7 @@ class Analysis(_Strict):
     steps_per_revolution: Annotated[int, Field(ge=16, le=2000)] = 64
     gravity_m_s2: Annotated[float, Field(ge=0, le=100)] = 9.81
     grid: Grid = Grid()
+    full: FullOptions = FullOptions()
 
 
 class Design(_Strict):
@@ -247,6 +288,7 @@ class Design(_Strict):
     oil: Oil = Oil()
     operating: Annotated[SteppedRunup | RampRunup, Field(discriminator="mode")]
     analysis: Analysis = Analysis()
+    housing: Housing = Housing()
 
     @model_validator(mode="after")
     def _consistent(self) -> Design:

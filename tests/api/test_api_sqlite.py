@@ -73,3 +73,14 @@ def test_compare_lists_only_differing_fields_with_units(api_client) -> None:  # 
     ]
     bad = api_client.get("/api/v1/compare?runs=1")
     assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "runs"
+
+
+def test_designs_table_carries_key_parameters(api_client) -> None:  # type: ignore[no-untyped-def]
+    spec = demo_spec()
+    api_client.post("/api/v1/designs", json={"spec": spec})
+    item = api_client.get("/api/v1/designs").json()[0]
+    kp = item["key_parameters"]
+    assert kp["inner_clearance_um"] == [15.0, 15.0] and kp["outer_clearance_um"] == [45.0, 45.0]
+    assert abs(kp["unbalance_gmm"] - 0.2) < 1e-12
+    assert (kp["speed_min_rpm"], kp["speed_max_rpm"]) == (20000, 200000)
+    assert item["key_results"] is None
