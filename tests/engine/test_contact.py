@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import quad
 
 from worker.engine.contact import F2, F52, GreenwoodTripp, gt_integral_exact
-from worker.engine.films.solver import FilmGeometry, FilmGrid, FilmSolver
+from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
 
 
 def _quad_f(n: float, lam: float) -> float:
@@ -65,7 +65,8 @@ def test_contact_in_film_solver_engages_only_at_small_h() -> None:
     R, C, L, mu = 0.01, 5e-6, 0.01, 0.01
     gt = GreenwoodTripp(sigma=0.3e-6, friction_coefficient=0.12)
     nx, nz = 256, 8
-    s = FilmSolver(FilmGeometry(R, C, L), FilmGrid(nx, nz), "jfo", contact=gt, tol=1e-9)
+    sup = Supply(feeds=(Feed(angle=math.pi, pressure=2e5),))  # axial groove at h_max
+    s = FilmSolver(FilmGeometry(R, C, L), FilmGrid(nx, nz), "jfo", sup, contact=gt, tol=1e-9)
     far = s.solve(0.5 * C, 0, 0, 0, 500.0, 0.0, mu)
     assert far.contact_force_x == 0.0 and far.p_contact_max == 0.0
     eps = 1 - 0.8e-6 / C  # h_min = 0.8 µm ≈ 2.7 σ
@@ -78,8 +79,9 @@ def test_contact_in_film_solver_engages_only_at_small_h() -> None:
     assert near.contact_force_x == pytest.approx(fx_ref, rel=1e-6)
     assert near.contact_force_x < 0  # pushes the journal back towards the centre
     assert near.p_contact_max == pytest.approx(float(pc.max()), rel=1e-6)
-    s2 = FilmSolver(FilmGeometry(R, C, L), FilmGrid(nx, nz), "jfo", tol=1e-9)
+    s2 = FilmSolver(FilmGeometry(R, C, L), FilmGrid(nx, nz), "jfo", sup, tol=1e-9)
     film = s2.solve(eps * C, 0, 0, 0, 500.0, 0.0, mu)
+    assert film.p_max > 1e6  # a real film carries most of the load
     assert near.force_x == pytest.approx(film.force_x + fx_ref, rel=1e-6)
     t_b = -0.12 * float(np.sum(pc)) * area * R  # inner surface faster: friction brakes it
     assert near.torque_inner - film.torque_inner == pytest.approx(t_b, rel=1e-6)

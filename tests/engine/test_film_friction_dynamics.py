@@ -86,3 +86,26 @@ def test_stiffness_damping_short_bearing_vs_ocvirk() -> None:
     assert kd.C[0, 1] == pytest.approx(2 * (-wr) / (e * om), rel=0.01)
     assert kd.C[1, 1] == pytest.approx(2 * wt / (e * om), rel=0.01)
     assert kd.C[0, 0] > 0 and kd.C[1, 1] > 0
+
+
+def test_tilt_equals_additive_gap_field_and_restoring_moment() -> None:
+    """Reference: the film-thickness definition h = c − (e + a z)·n(θ) + δ(θ, z): a tilt must
+    give the same film as the equivalent additive field δ = −a_x z cos θ (to the O(Δθ²) of
+    averaging δ to faces); a pure tilt of a
+    centred journal gives no net force (antisymmetric in z) and a moment opposing the tilt."""
+    nx, nz = 64, 12
+    g = FilmGeometry(R, C, 0.01)
+    sup = Supply(p_end_lo=1e5, p_end_hi=1e5)  # flooded ends at 1 bar above cavitation
+    s1 = FilmSolver(g, FilmGrid(nx, nz), "jfo", sup, tol=1e-11, max_sweeps=100000)
+    s2 = FilmSolver(g, FilmGrid(nx, nz), "jfo", sup, tol=1e-11, max_sweeps=100000)
+    a = 0.6 * C / 0.005  # edge eccentricity 0.6 c
+    r1 = s1.solve(0.0, 0.0, 0.0, 0.0, 1000.0, 0.0, MU, tilt=(a, 0.0))
+    delta = -a * s2.z[None, :] * np.cos(s2.theta)[:, None]
+    r2 = s2.solve(0.0, 0.0, 0.0, 0.0, 1000.0, 0.0, MU, extra_gap=delta)
+    # δ is given at cell centres and averaged to the θ-faces: equal up to O(Δθ²) (~1e-3 here)
+    assert r1.moment_x == pytest.approx(r2.moment_x, rel=3e-3)
+    assert r1.moment_y == pytest.approx(r2.moment_y, rel=3e-3, abs=3e-3 * abs(r1.moment_x))
+    scale = math.hypot(r1.moment_x, r1.moment_y) / 0.005
+    assert abs(r1.force_x) < 1e-6 * scale and abs(r1.force_y) < 1e-6 * scale
+    assert r1.p_max > 1e6 and r1.cavitated_fraction > 0.1
+    assert r1.moment_x < 0.0  # opposes a_x > 0 (the tilt's conjugate, virtual work M·δa)

@@ -54,6 +54,7 @@ def test_journal_fields_and_rotation_invariance() -> None:
         ({"grid": {"n_theta": 64, "n_z": 0}}, "grid.n_z"),
         ({"cavitation": "gumbel"}, "cavitation"),
         ({"inner_rpm": "fast"}, "inner_rpm"),
+        ({"supply": "none"}, "supply"),
     ],
 )
 def test_bad_input_names_field_value_and_rule(patch: dict[str, object], field: str) -> None:

@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from . import relaxation as _relaxation
+from .cache_guard import guard
 from .relaxation import K_B, K_G, K_R, K_SN, K_VE, K_VW, K_WE, K_WN, K_WS, K_WW, NK
 
 H, HDOT, HX, HZ, GX, CX, GZ, S1, S0, QX, QZ, HAVG = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11
@@ -187,3 +189,6 @@ def face_fluxes(
             ps = p[i, j - 1] if j > 0 else bc[6]
             pn = p[i, j] if j < nz else bc[7]
             qz[i, j] = -wk[GZ, i, j] * (pn - ps)
+
+
+guard(cell_coefficients, [_relaxation])

@@ -21,7 +21,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .. import contact as _contact
 from ..contact import contact_pressure
+from . import fv as _fv
+from . import relaxation as _relaxation
+from .cache_guard import guard
 from .fv import HX, QX, QZ, S0, S1, H, face_fluxes
 
 # indices into the output vector
@@ -163,3 +167,6 @@ def reference_pressure(
 ) -> float:
     """Pressure scale [Pa] for the convergence test: 6μ(|U_m|R + |ė|R²/c)/c² + |p_bc|."""
     return 6.0 * mu * (abs(u_mean) * radius + vdot * radius * radius / c) / (c * c) + p_bc + 1.0
+
+
+guard(journal_outputs, [_contact, _fv, _relaxation])

@@ -181,6 +181,10 @@ def _solve_journal(pb: dict[str, Any]) -> dict[str, Any]:
     # computational frame: θ′ = θ − (ψ + π), so h_max lies on the centre of cell 0
     frame = psi + math.pi
     supply, default_supply = _journal_supply(pb, p_amb, frame, Lz, R)
+    if cav == "jfo" and not supply.feeds and (supply.ends == "sealed" or p_amb <= 0.0):
+        raise ProblemError(
+            "supply", pb.get("supply"), "a steady JFO film needs oil: feeds or ambient_kPa > 0"
+        )
     w_in = rpm_in * math.pi / 30.0
     w_out = rpm_out * math.pi / 30.0
     solver = FilmSolver(

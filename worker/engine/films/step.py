@@ -15,10 +15,12 @@ pressure (Pa)].
 from __future__ import annotations
 
 import math
+from types import ModuleType
 
 import numpy as np
 from numba import njit
 
+from .cache_guard import guard
 from .fv import HAVG, HDOT, HX, HZ, H, cell_coefficients, face_coefficients
 from .loads import ITERS, journal_outputs, reference_pressure
 from .relaxation import relax
@@ -151,3 +153,14 @@ def journal_step(
     )  # fmt: skip
     out[ITERS] = its
     return its
+
+
+def _deps() -> list[ModuleType]:
+    from .. import contact
+    from . import fv, loads, relaxation, thickness
+
+    return [contact, fv, loads, relaxation, thickness]
+
+
+guard(journal_step, _deps())
+guard(feed_cells, _deps())

@@ -46,7 +46,8 @@ def journal_thickness(
     ``havg`` and ``hdot`` are cell averages over θ (⟨cos θ⟩ = σ cos θ_i, σ = sinc(Δθ/2)), the
     finite-volume film content and its rate; ``h`` is the point value at the cell centre.
     zz rows: z_j (cells, nz entries), z_{j−1/2} (faces, nz+1 entries). Face gaps used for the
-    flow coefficients are floored at ``h_floor`` (the cell gap ``h`` is not).
+    flow coefficients are floored at ``h_floor`` (the cell gap ``h`` is not). δ at faces: mean
+    of the two cells; at the film ends linearly extrapolated from the two last cells.
     """
     half = math.pi / nx
     sig = math.sin(half) / half
@@ -73,7 +74,13 @@ def journal_thickness(
         si = trig[1, i]
         for j in range(nz + 1):
             z = zz[1, j]
-            js = j - 1 if j > 0 else 0
-            jn = j if j < nz else nz - 1
-            v = c - (ex + ax * z) * ci - (ey + ay * z) * si + 0.5 * (extra[i, js] + extra[i, jn])
+            if 0 < j < nz:
+                dz_ = 0.5 * (extra[i, j - 1] + extra[i, j])
+            elif nz == 1:
+                dz_ = extra[i, 0]
+            elif j == 0:  # end faces: linear extrapolation of δ from the two last cells
+                dz_ = 1.5 * extra[i, 0] - 0.5 * extra[i, 1]
+            else:
+                dz_ = 1.5 * extra[i, nz - 1] - 0.5 * extra[i, nz - 2]
+            v = c - (ex + ax * z) * ci - (ey + ay * z) * si + dz_
             hz[i, j] = v if v > h_floor else h_floor
