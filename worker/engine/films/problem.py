@@ -183,7 +183,7 @@ def _solve_journal(pb: dict[str, Any]) -> dict[str, Any]:
     supply, default_supply = _journal_supply(pb, p_amb, frame, Lz, R)
     if cav == "jfo" and not supply.feeds and (supply.ends == "sealed" or p_amb <= 0.0):
         raise ProblemError(
-            "supply", pb.get("supply"), "a steady JFO film needs oil: feeds or ambient_kPa > 0"
+            "supply", pb.get("supply"), "must give a steady JFO film oil (feeds or ambient_kPa > 0)"
         )
     w_in = rpm_in * math.pi / 30.0
     w_out = rpm_out * math.pi / 30.0
