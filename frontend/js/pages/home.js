@@ -12,7 +12,7 @@ export async function homePage(ctx, main) {
     h("p.muted", "Loading the demo design…"));
   const designsSlot = h("section.panel#designs-panel", h("h2", "Designs"), h("p.muted", "Loading…"));
   const runsSlot = h("section.panel#runs-panel", h("h2", "Runs"), h("p.muted", "Loading…"));
-  main.append(editorSlot, h("div.two-col", designsSlot, runsSlot));
+  main.append(editorSlot, designsSlot, runsSlot);
 
   // Lists first (fast), then the editor.
   loadLists(ctx, designsSlot, runsSlot);
