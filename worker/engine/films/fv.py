@@ -17,8 +17,8 @@ h and ∂h/∂t are cell averages (plane HAVG and HDOT), so that A ∂h/∂t equ
 term's face difference exactly for a rigid motion (no spurious force at the whirl speed).
 
 Work array ``wk`` (NW, nx+1, nz+1) holds, by plane index (constants below), the gaps, face
-coefficients and face fluxes; ``cell_coefficients`` turns them into the normalised per-cell
-coefficients ``co`` (nx, nz, NK) used by ``relaxation.relax``.
+coefficients and face fluxes; ``assemble`` also writes the normalised per-cell coefficients
+``co`` (nx, nz, NK) used by ``relaxation.relax``.
 
 Boundary vector ``bc``: [periodic_x, p_x0, p_x1, θ_x0, θ_x1, zmode (0 Dirichlet, 1 no flux),
 p_z0, p_z1] (pressures in Pa, gauge relative to the cavitation pressure).
@@ -44,8 +44,9 @@ def new_work(nx: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, fastmath=True)
-def face_coefficients(
+def assemble(
     wk: np.ndarray,
+    co: np.ndarray,
     nx: int,
     nz: int,
     mu: float,
@@ -57,69 +58,61 @@ def face_coefficients(
     bc: np.ndarray,
     dt: float,
     theta_prev: np.ndarray,
+    fixed: np.ndarray,
+    pfix: np.ndarray,
 ) -> None:
-    """Conductances GX, GZ, Couette coefficients CX and storage S1, S0 from the gaps in wk.
+    """Face coefficients (planes GX, CX, GZ), storage (S1, S0) and the normalised per-cell
+    coefficients co[i, j, :] (see ``relaxation``) from the gaps in wk, in one pass.
 
     kx, kz (1 or 0) switch the x- and z-pressure-flow terms (short-/long-bearing limits).
+    G = Σ face conductances, C = θ_P outflow coefficient; boundary values from ``bc``.
     """
     area = dx * dz
     ax = kx * dz / (12.0 * mu * dx)
     az = kz * dx / (12.0 * mu * dz)
     periodic = bc[0] != 0.0
-    zmode = int(bc[5])
-    for i in range(nx + 1):
-        fb = 1.0
-        if not periodic and (i == 0 or i == nx):
-            fb = 2.0
-        for j in range(nz):
-            hf = wk[HX, i, j]
-            wk[GX, i, j] = fb * ax * hf * hf * hf
-            wk[CX, i, j] = u_mean * hf * dz
+    zdir = bc[5] == 0.0
+    transient = dt > 0.0
     for i in range(nx):
-        for j in range(nz + 1):
-            hf = wk[HZ, i, j]
-            g = az * hf * hf * hf
-            if j == 0 or j == nz:
-                g = 2.0 * g if zmode == 0 else 0.0
-            wk[GZ, i, j] = g
+        fbw = 2.0 if (not periodic and i == 0) else 1.0
+        fbe = 2.0 if (not periodic and i == nx - 1) else 1.0
         for j in range(nz):
-            if dt > 0.0:
+            hw = wk[HX, i, j]
+            he = wk[HX, i + 1, j]
+            hs = wk[HZ, i, j]
+            hn = wk[HZ, i, j + 1]
+            gw = fbw * ax * hw * hw * hw
+            ge = fbe * ax * he * he * he
+            gs = az * hs * hs * hs
+            gn = az * hn * hn * hn
+            if j == 0:
+                gs = 2.0 * gs if zdir else 0.0
+            if j == nz - 1:
+                gn = 2.0 * gn if zdir else 0.0
+            cw = u_mean * hw * dz
+            ce = u_mean * he * dz
+            wk[GX, i, j] = gw
+            wk[CX, i, j] = cw
+            wk[GZ, i, j] = gs
+            if i == nx - 1:
+                wk[GX, nx, j] = ge
+                wk[CX, nx, j] = ce
+            if j == nz - 1:
+                wk[GZ, i, nz] = gn
+            if transient:
                 h = wk[HAVG, i, j]
-                wk[S1, i, j] = area * h / dt
-                wk[S0, i, j] = area * theta_prev[i, j] * (h - dt * wk[HDOT, i, j]) / dt
+                s1 = area * h / dt
+                b = area * theta_prev[i, j] * (h - dt * wk[HDOT, i, j]) / dt
             else:
-                wk[S1, i, j] = area * wk[HDOT, i, j]
-                wk[S0, i, j] = 0.0
-
-
-@njit(cache=True, fastmath=True)
-def cell_coefficients(
-    wk: np.ndarray,
-    co: np.ndarray,
-    nx: int,
-    nz: int,
-    bc: np.ndarray,
-    fixed: np.ndarray,
-    pfix: np.ndarray,
-) -> None:
-    """Normalised per-cell coefficients co[i, j, :] (see ``relaxation``) from the face
-    coefficients and boundary values. G = Σ face conductances, C = θ_P outflow coefficient."""
-    periodic = bc[0] != 0.0
-    for i in range(nx):
-        for j in range(nz):
+                s1 = area * wk[HDOT, i, j]
+                b = 0.0
+            wk[S1, i, j] = s1
+            wk[S0, i, j] = b
             if fixed[i, j] != 0:
                 for k in range(NK):
                     co[i, j, k] = 0.0
                 co[i, j, K_B] = pfix[i, j]
                 continue
-            gw = wk[GX, i, j]
-            ge = wk[GX, i + 1, j]
-            gs = wk[GZ, i, j]
-            gn = wk[GZ, i, j + 1]
-            cw = wk[CX, i, j]
-            ce = wk[CX, i + 1, j]
-            s1 = wk[S1, i, j]
-            b = wk[S0, i, j]
             g = gw + ge + gs + gn
             cc = max(ce, 0.0) + max(-cw, 0.0) + max(s1, 0.0)
             aw, ae, inw, ine = gw, ge, max(cw, 0.0), max(-ce, 0.0)
@@ -191,4 +184,4 @@ def face_fluxes(
             qz[i, j] = -wk[GZ, i, j] * (pn - ps)
 
 
-guard(cell_coefficients, [_relaxation])
+guard(assemble, [_relaxation])

@@ -25,8 +25,7 @@ from .fv import (
     QX,
     QZ,
     H,
-    cell_coefficients,
-    face_coefficients,
+    assemble,
     face_fluxes,
     new_work,
 )
@@ -101,9 +100,11 @@ def solve_gap_field(
             th_in = 1.0  # only the mass-conserving model knows about a starved inlet
         bc = np.array([0.0, p_in, p_out, th_in, 1.0, zmode, p_ambient, p_ambient])
     theta_prev = np.ones((nx, nz))
-    face_coefficients(wk, nx, nz, viscosity, dx, dz, 0.5 * u, 1.0, 1.0, bc, 0.0, theta_prev)
     fixed = np.zeros((nx, nz), dtype=np.int8)
-    cell_coefficients(wk, co, nx, nz, bc, fixed, np.zeros((nx, nz)))
+    assemble(
+        wk, co, nx, nz, viscosity, dx, dz, 0.5 * u, 1.0, 1.0, bc, 0.0, theta_prev, fixed,
+        np.zeros((nx, nz)),
+    )  # fmt: skip
     st = np.zeros((nx, nz + 2, 2))
     st[:, 1:-1, 1] = 1.0
     if omega is None:

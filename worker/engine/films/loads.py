@@ -26,7 +26,7 @@ from ..contact import contact_pressure
 from . import fv as _fv
 from . import relaxation as _relaxation
 from .cache_guard import guard
-from .fv import HX, QX, QZ, S0, S1, H, face_fluxes
+from .fv import CX, GX, GZ, HX, S0, S1, H
 
 # indices into the output vector
 FX, FY, MX, MY, FCX, FCY, TIN, TOUT, PMAX, HMIN = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
@@ -35,13 +35,42 @@ NOUT = 20
 
 
 @njit(cache=True, fastmath=True)
+def _qx(wk: np.ndarray, st: np.ndarray, k: int, j: int, nx: int, bc: np.ndarray) -> float:
+    """Flux [m³/s] along +x through x-face k (between cells k − 1 and k), z-cell j."""
+    periodic = bc[0] != 0.0
+    if periodic:
+        iw = k - 1 if k > 0 else nx - 1
+        ie = k if k < nx else 0
+        pw, tw, pe, te = st[iw, j + 1, 0], st[iw, j + 1, 1], st[ie, j + 1, 0], st[ie, j + 1, 1]
+    else:
+        if k == 0:
+            pw, tw = bc[1], bc[3]
+        else:
+            pw, tw = st[k - 1, j + 1, 0], st[k - 1, j + 1, 1]
+        if k == nx:
+            pe, te = bc[2], bc[4]
+        else:
+            pe, te = st[k, j + 1, 0], st[k, j + 1, 1]
+    cx = wk[CX, k, j]
+    tup = tw if cx >= 0.0 else te
+    return cx * tup - wk[GX, k, j] * (pe - pw)
+
+
+@njit(cache=True, fastmath=True)
+def _qz(wk: np.ndarray, st: np.ndarray, i: int, k: int, nz: int, bc: np.ndarray) -> float:
+    """Flux [m³/s] along +z through z-face k (between cells k − 1 and k) of column i."""
+    ps = st[i, k, 0] if k > 0 else bc[6]
+    pn = st[i, k + 1, 0] if k < nz else bc[7]
+    return -wk[GZ, i, k] * (pn - ps)
+
+
+@njit(cache=True, fastmath=True)
 def journal_outputs(
     wk: np.ndarray,
     nx: int,
     nz: int,
     bc: np.ndarray,
-    p: np.ndarray,
-    th: np.ndarray,
+    st: np.ndarray,
     fixed: np.ndarray,
     trig: np.ndarray,
     zz: np.ndarray,
@@ -58,12 +87,10 @@ def journal_outputs(
     logf52: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """Fill ``out`` (indices above). Mode 2 (half-Sommerfeld) integrates max(p, 0); mode 3 (full
-    film) the raw pressure, negative values included."""
+    """Fill ``out`` (indices above) from the state ``st`` (see ``relaxation``). Mode 2
+    (half-Sommerfeld) integrates max(p, 0); mode 3 (full film) the raw pressure. One pass over
+    the cells; face fluxes only where needed (film ends, feed cells)."""
     area = dx * dz
-    qx = wk[QX]
-    qz = wk[QZ]
-    face_fluxes(wk, nx, nz, bc, p, th, qx, qz)
     fx = 0.0
     fy = 0.0
     mx = 0.0
@@ -72,32 +99,37 @@ def journal_outputs(
     fcy = 0.0
     tc = 0.0
     tb = 0.0
+    tp = 0.0
     pmax = 0.0
     pcmax = 0.0
     hmin = 1e300
     ncav = 0
     store = 0.0
     feed = 0.0
+    qside = 0.0
+    qend_in = 0.0
     du = u_out - u_in
     sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
     contact = cp[1] > 0.0
+    periodic = bc[0] != 0.0
+    clamp = mode == 2
+    jfo_shear = mode == 0 and not full_shear
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
+        iw = i - 1 if i > 0 else nx - 1
+        west = periodic or i > 0
         for j in range(nz):
-            pij = p[i, j]
-            if mode == 2 and pij < 0.0:
-                pij = 0.0
+            praw = st[i, j + 1, 0]
+            th = st[i, j + 1, 1]
+            pij = max(praw, 0.0) if clamp else praw
             h = wk[H, i, j]
-            if h < hmin:
-                hmin = h
-            if pij > pmax:
-                pmax = pij
+            hmin = min(hmin, h)
+            pmax = max(pmax, pij)
             pc = 0.0
             if contact:
                 pc = contact_pressure(h, cp, logf52)
-                if pc > pcmax:
-                    pcmax = pc
+                pcmax = max(pcmax, pc)
                 fcx -= pc * ci * area
                 fcy -= pc * si * area
                 tb += cp[2] * pc * sgn * area
@@ -107,40 +139,33 @@ def journal_outputs(
             fy -= ptot * si * area
             mx -= ptot * ci * z * area
             my -= ptot * si * z * area
-            phi = th[i, j] if (mode == 0 and not full_shear) else 1.0
-            hs = h if h > h_floor else h_floor
-            tc += phi * mu * du / hs * area
-            if p[i, j] <= 0.0 and (mode != 0 or th[i, j] < 1.0 - 1e-12) and mode != 3:
+            phi = th if jfo_shear else 1.0
+            tc += phi * mu * du / max(h, h_floor) * area
+            if praw <= 0.0 and (mode != 0 or th < 1.0 - 1e-12) and mode != 3:
                 ncav += 1
-            s = wk[S1, i, j] * th[i, j] - wk[S0, i, j]
+            s = wk[S1, i, j] * th - wk[S0, i, j]
             store += s
+            if west:  # pressure part of the shear torques on the west face: −(h_f/2) Δp Δz
+                pw = st[iw, j + 1, 0]
+                if clamp:
+                    pw = max(pw, 0.0)
+                tp -= 0.5 * wk[HX, i, j] * (pij - pw) * dz
+            if j == 0:
+                a = -_qz(wk, st, i, 0, nz, bc)
+                qside += a
+                qend_in += max(-a, 0.0)
+            if j == nz - 1:
+                b = _qz(wk, st, i, nz, nz, bc)
+                qside += b
+                qend_in += max(-b, 0.0)
             if fixed[i, j] != 0:
-                feed += qx[i + 1, j] - qx[i, j] + qz[i, j + 1] - qz[i, j] + s
-    # pressure part of the shear torques, face by face: −(h_f/2)(p_i − p_{i−1}) Δz
-    tp = 0.0
-    i0 = 0 if bc[0] != 0.0 else 1
-    for i in range(i0, nx):
-        iw = i - 1 if i > 0 else nx - 1
-        ie = i
-        for j in range(nz):
-            pw = p[iw, j]
-            pe = p[ie, j]
-            if mode == 2:
-                pw = max(pw, 0.0)
-                pe = max(pe, 0.0)
-            tp -= 0.5 * wk[HX, i, j] * (pe - pw) * dz
-    qside = 0.0
-    qend_in = 0.0
-    for i in range(nx):
-        a = -qz[i, 0]
-        b = qz[i, nz]
-        qside += a + b
-        qend_in += max(-a, 0.0) + max(-b, 0.0)
-    qx0 = 0.0
-    qxn = 0.0
-    for j in range(nz):
-        qx0 += qx[0, j]
-        qxn += qx[nx, j]
+                feed += (
+                    _qx(wk, st, i + 1, j, nx, bc)
+                    - _qx(wk, st, i, j, nx, bc)
+                    + _qz(wk, st, i, j + 1, nz, bc)
+                    - _qz(wk, st, i, j, nz, bc)
+                    + s
+                )
     out[FX] = fx
     out[FY] = fy
     out[MX] = mx
@@ -155,8 +180,8 @@ def journal_outputs(
     out[QFEED] = feed
     out[STORE] = store
     out[CAVF] = ncav / (nx * nz)
-    out[QX0] = qx0
-    out[QXN] = qxn
+    out[QX0] = 0.0
+    out[QXN] = 0.0
     out[PCMAX] = pcmax
     out[QEND_IN] = qend_in
 

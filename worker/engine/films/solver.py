@@ -33,7 +33,7 @@ import numpy as np
 
 from ..contact import GreenwoodTripp, gt_table
 from . import loads as ld
-from .fv import QX, new_work
+from .fv import QX, QZ, face_fluxes, new_work
 from .step import (
     NP,
     P_ACM,
@@ -318,7 +318,11 @@ class FilmSolver:
     def circumferential_flow(self, face: int) -> float:
         """Volume flow [m³/s] along +θ through θ-face ``face`` (between cells face − 1 and
         face, θ = (face − ½)Δθ) in the last solve."""
-        return float(self._wk[QX, face, : self.grid.n_z].sum())
+        nx, nz = self.grid.n_theta, self.grid.n_z
+        qx = self._wk[QX, : nx + 1, :nz]
+        qz = self._wk[QZ, :nx, : nz + 1]
+        face_fluxes(self._wk, nx, nz, self._bc, self._p, self._th, qx, qz)
+        return float(qx[face].sum())
 
     @property
     def feed_mask(self) -> np.ndarray:

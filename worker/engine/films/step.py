@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from .cache_guard import guard
-from .fv import HAVG, HDOT, HX, HZ, H, cell_coefficients, face_coefficients
+from .fv import HAVG, HDOT, HX, HZ, H, assemble
 from .loads import ITERS, journal_outputs, reference_pressure
 from .relaxation import relax
 from .thickness import journal_thickness
@@ -121,8 +121,10 @@ def journal_step(
         trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], h_floor, nx, nz, wk[HAVG],
     )  # fmt: skip
     theta_prev = acc[:, 1 : nz + 1, 1]
-    face_coefficients(wk, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev)
-    cell_coefficients(wk, co, nx, nz, bc, fixed, pfix)
+    assemble(
+        wk, co, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev, fixed,
+        pfix,
+    )  # fmt: skip
     if P[P_EXTRAP] != 0.0:
         for i in range(nx):
             for j in range(1, nz + 1):
@@ -145,10 +147,8 @@ def journal_step(
         co, st, nx, nz, bc[0] != 0.0, mode, P[P_OMEGA], P[P_TOL], p_scale,
         int(P[P_MAXIT]), u_mean < 0.0, ws, int(P[P_ACM]),
     )  # fmt: skip
-    p = st[:, 1 : nz + 1, 0]
-    th = st[:, 1 : nz + 1, 1]
     journal_outputs(
-        wk, nx, nz, bc, p, th, fixed, trig, zz, mu, radius, dx, dz, u_in, u_out, mode,
+        wk, nx, nz, bc, st, fixed, trig, zz, mu, radius, dx, dz, u_in, u_out, mode,
         P[P_FULLSHEAR] != 0.0, h_floor, cp, logf52, out,
     )  # fmt: skip
     out[ITERS] = its
