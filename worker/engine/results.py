@@ -15,6 +15,9 @@ PER_BEARING = ("ring_speed_ratio", "peak_pressure_inner_MPa", "peak_pressure_out
                "h_min_inner_um", "h_min_outer_um", "power_loss_W",
                "eccentricity_inner_mean", "eccentricity_inner_max",
                "eccentricity_outer_mean", "eccentricity_outer_max")
+EXTRA_PER_BEARING = ("film_temperature_inner_C", "film_temperature_outer_C",
+                     "viscosity_inner_mPas", "viscosity_outer_mPas",
+                     "contact_share_inner", "contact_share_outer")
 POINT_ARRAYS = ("spectrum_compressor_mm_s", "spectrum_turbine_mm_s", "time_s",
                 "velocity_compressor_mm_s", "velocity_turbine_mm_s",
                 "orbit_compressor_um", "orbit_turbine_um", "orbit_journal_um", "orbit_ring_um")
@@ -53,11 +56,19 @@ class SpeedPointResult:
     housing_velocity_1x_mm_s: float | None = None  # rigid housing in "quick"
     housing_velocity_subsync_max_mm_s: float | None = None
     stats: dict[str, float] = field(default_factory=dict)
+    # fidelity "full": housing normal velocity at the output node (spectrum n_f, signal n_t)
+    spectrum_housing_mm_s: np.ndarray | None = None
+    velocity_housing_mm_s: np.ndarray | None = None
+    # further per-bearing lists (film temperatures, viscosities, contact share), in summary
+    extra_per_bearing: dict[str, list[float]] = field(default_factory=dict)
+    record: np.ndarray | None = field(default=None, repr=False)  # diagnostics, not serialized
 
     def summary(self) -> dict[str, Any]:
         d: dict[str, Any] = {"speed_rpm": float(self.speed_rpm)}
         for k in PER_BEARING:
             d[k] = [float(v) for v in getattr(self, k)]
+        for k, v in self.extra_per_bearing.items():
+            d[k] = [float(x) for x in v]
         d["housing_velocity_1x_mm_s"] = self.housing_velocity_1x_mm_s
         d["housing_velocity_subsync_max_mm_s"] = self.housing_velocity_subsync_max_mm_s
         d["rotor_velocity_1x_mm_s"] = {k: float(v) for k, v in
@@ -125,6 +136,14 @@ class RunupResult:
             out[k] = _pad([getattr(p, k) for p in pts])
         for k in ("orbit_journal_um", "orbit_ring_um"):
             out[k] = _pad_axis1([getattr(p, k) for p in pts])
+        if all(p.spectrum_housing_mm_s is not None for p in pts):
+            out["cascade_housing_mm_s"] = np.stack(
+                [np.asarray(p.spectrum_housing_mm_s) for p in pts])
+            out["velocity_housing_mm_s"] = _pad(
+                [np.asarray(p.velocity_housing_mm_s) for p in pts])
+        for k in pts[0].extra_per_bearing:
+            if all(k in p.extra_per_bearing for p in pts):
+                out[k] = np.array([p.extra_per_bearing[k] for p in pts], dtype=float)
         if all(p.orders is not None for p in pts):
             out["orders"] = np.asarray(pts[0].orders, dtype=float)
             out["order_cascade_compressor_mm_s"] = np.stack(
@@ -139,6 +158,7 @@ class RunupResult:
         pts: list[SpeedPointResult] = []
         freqs = np.asarray(arrays["frequencies_Hz"])
         has_orders = "orders" in arrays
+        has_h = "cascade_housing_mm_s" in arrays
         for i, sp in enumerate(summary["speed_points"]):
             t = np.asarray(arrays["time_s"][i])
             nt = int(np.sum(~np.isnan(t)))
@@ -176,6 +196,11 @@ class RunupResult:
                 housing_velocity_1x_mm_s=sp.get("housing_velocity_1x_mm_s"),
                 housing_velocity_subsync_max_mm_s=sp.get("housing_velocity_subsync_max_mm_s"),
                 stats=dict(sp.get("stats", {})),
+                spectrum_housing_mm_s=(
+                    np.asarray(arrays["cascade_housing_mm_s"][i]) if has_h else None),
+                velocity_housing_mm_s=(
+                    np.asarray(arrays["velocity_housing_mm_s"][i])[:nt] if has_h else None),
+                extra_per_bearing={k: list(sp[k]) for k in EXTRA_PER_BEARING if k in sp},
             ))
         return cls(fidelity=summary["fidelity"], bearings=list(summary["bearings"]), points=pts,
                    wall_time_s=summary["wall_time_s"], engine_version=summary["engine_version"],

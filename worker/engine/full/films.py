@@ -1,0 +1,161 @@
+"""The four 2D JFO films of the full model (inner and outer film per bearing), warm-started.
+
+Film f of bearing k: ``FilmSolver`` from ``worker.engine.films`` (its public API only). Inner
+film: inner surface = journal (Ω), outer = ring bore (Ω_R); ring feed holes rotate with the ring
+(``feed_rotation`` = ring angle). Outer film: inner = ring (Ω_R), outer = housing bore (0); the
+housing supply holes are fixed at the feed-hole angles. Both fed at the bearing's supply pressure.
+
+Per evaluation the relative kinematics (e, ė) of each film come from the model's maps
+(``FullModel.E_inner/E_outer``); outputs are forces on the inner surfaces, torques on each
+surface, peak pressure, h_min, power loss and (outer film) the pressure field for the housing.
+The Jacobian ∂F/∂(e, ė) is a forward difference with the same transient step (4 extra solves
+per film); the solver's warm-start state is saved and restored around it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+from worker.engine.full.model import FullModel
+
+# outputs per film (row of FilmSet.out)
+FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER = range(8)
+N_OUT = 8
+
+
+class FilmSet:
+    """Four FilmSolvers (order: bearing 0 inner, bearing 0 outer, bearing 1 inner, outer)."""
+
+    def __init__(self, model: FullModel, *, tol: float = 1e-6) -> None:
+        self.model = model
+        fo = model.design.analysis.full
+        self.solvers: list[FilmSolver] = []
+        self.mu: list[float] = []
+        self.kind: list[str] = []
+        for k, (b, bs) in enumerate(zip(model.inputs.bearings, model.design.bearings,
+                                        strict=True)):
+            p_sup = bs.supply_pressure_bar * 1e5
+            for kind, R, c, L, mu, gr in (("inner", b.R_i, b.c_i, b.L_i, b.mu_i, fo.inner_grid),
+                                          ("outer", b.R_o, b.c_o, b.L_o, b.mu_o, fo.outer_grid)):
+                feeds = tuple(
+                    Feed(angle=math.radians(fh.angle_deg), pressure=p_sup,
+                         width=fh.diameter_mm * 1e-3 / R, z=0.0,
+                         axial_length=min(fh.diameter_mm * 1e-3, L))
+                    for fh in bs.feed_holes)
+                s = FilmSolver(FilmGeometry(R, c, L), FilmGrid(gr.n_theta, gr.n_z),
+                               fo.cavitation, Supply(feeds=feeds), tol=tol)
+                self.solvers.append(s)
+                self.mu.append(mu)
+                self.kind.append(kind)
+            del k
+        self.out = np.zeros((4, N_OUT))
+        self.pressure_outer = [np.zeros(0), np.zeros(0)]
+        self.n_solves = 0
+        self.t_solve = 0.0
+
+    # ----------------------------------------------------------------------- kinematics
+    def kinematics(self, u: np.ndarray, v: np.ndarray, omega: float,
+                   om_r: np.ndarray) -> list[tuple[float, float, float, float, float, float]]:
+        """(e_x, e_y, ė_x, ė_y, Ω_in, Ω_out) per film."""
+        m = self.model
+        ks = []
+        for k in range(2):
+            ei, dei = m.E_inner[k] @ u, m.E_inner[k] @ v
+            eo, deo = m.E_outer[k] @ u, m.E_outer[k] @ v
+            ks.append((ei[0], ei[1], dei[0], dei[1], omega, om_r[k]))
+            ks.append((eo[0], eo[1], deo[0], deo[1], om_r[k], 0.0))
+        return ks
+
+    def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
+        """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None."""
+        m = self.model
+        if m.housing is None:
+            return None
+        q = u[m.n_r:m.n_r + m.n_h]
+        s = self.solvers[2 * k + 1]
+        return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
+
+    def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+                 ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
+        """Solve the four films; fills and returns ``out`` (4 × N_OUT)."""
+        t0 = time.perf_counter()
+        kin = self.kinematics(u, v, omega, om_r)
+        for f, s in enumerate(self.solvers):
+            k = f // 2
+            ex, ey, dex, dey, oi, oo = kin[f]
+            outer = f % 2 == 1
+            r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f],
+                        extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
+                        feed_rotation=0.0 if outer else float(ring_angle[k]))
+            o = self.out[f]
+            o[FX], o[FY] = r.force_x, r.force_y
+            o[T_IN], o[T_OUT] = r.torque_inner, r.torque_outer
+            o[PMAX], o[HMIN], o[POW], o[ITER] = r.p_max, r.h_min, r.power_loss, r.iterations
+            if outer:
+                self.pressure_outer[k] = r.pressure.ravel().copy()
+        self.n_solves += 4
+        self.t_solve += time.perf_counter() - t0
+        return self.out
+
+    def accept(self) -> None:
+        for s in self.solvers:
+            s.accept()
+
+    def reset(self) -> None:
+        for s in self.solvers:
+            s.reset()
+
+    def jacobian(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+                 ring_angle: np.ndarray, dt: float | None) -> list[np.ndarray]:
+        """Per film J (3 × 4): ∂(F_x, F_y, T_ring)/∂(e_x, e_y, ė_x, ė_y) by forward differences
+        (δe = 1e-3 c, δė = δe · max(|Ω_in + Ω_out|/2, 1/s)); T_ring is the torque on the ring
+        surface (outer surface of the inner film, inner surface of the outer film)."""
+        t0 = time.perf_counter()
+        kin = self.kinematics(u, v, omega, om_r)
+        jac = []
+        for f, s in enumerate(self.solvers):
+            k = f // 2
+            outer = f % 2 == 1
+            extra = self.extra_gap(k, u) if outer else None
+            rot = 0.0 if outer else float(ring_angle[k])
+            state = s.get_state()
+            x0 = np.array(kin[f][:4], dtype=float)
+            oi, oo = kin[f][4], kin[f][5]
+            c = s.geometry.clearance
+            de = 1e-3 * c
+            dv = de * max(abs(oi + oo) / 2.0, 1.0)
+
+            def outs(x: np.ndarray, s: FilmSolver = s, f: int = f, oi: float = oi,
+                     oo: float = oo, extra: np.ndarray | None = extra,
+                     rot: float = rot, outer: bool = outer) -> np.ndarray:
+                r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], extra_gap=extra,
+                            dt=dt, feed_rotation=rot)
+                return np.array([r.force_x, r.force_y,
+                                 r.torque_inner if outer else r.torque_outer])
+
+            try:
+                f0 = outs(x0)
+                J = np.zeros((3, 4))
+                for j, step in enumerate((de, de, dv, dv)):
+                    xp = x0.copy()
+                    xp[j] += step
+                    J[:, j] = (outs(xp) - f0) / step
+            finally:
+                s.set_state(state)
+            jac.append(J)
+        self.n_solves += 20
+        self.t_solve += time.perf_counter() - t0
+        return jac
+
+    def petroff_torque_slope(self) -> np.ndarray:
+        """∂T_ring/∂Ω_R per bearing (N·m·s, negative): −2π R³ L (μ_i/c_i + μ_o/c_o · R_o³L_o
+        / (R_i³L_i)) in the concentric Petroff limit (analytic.md), used in the Newton matrix."""
+        out = np.zeros(2)
+        for k, b in enumerate(self.model.inputs.bearings):
+            out[k] = -2.0 * math.pi * (b.mu_i * b.R_i ** 3 * b.L_i / b.c_i
+                                       + b.mu_o * b.R_o ** 3 * b.L_o / b.c_o)
+        return out

@@ -1,0 +1,343 @@
+"""Speed points of the full model: static equilibrium, settle + record, reduction to results.
+
+Public:
+    static_equilibrium(model, films, speed_rpm) -> FullState
+    simulate_speed_point_full(model, speed_rpm, state0, films=None) -> (SpeedPointResult, FullState)
+    simulate_ramp_segment_full(model, rpm_start, rpm_end, duration_s, state0, films, n_rev_orders)
+``state0`` None or "equilibrium": start from the static equilibrium at that speed (gravity,
+no unbalance; ring speeds from the torque balance); a :class:`FullState` of another speed is
+continued with the ring speeds scaled by the speed ratio.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import scipy.linalg as sla
+
+from worker.engine import spectra
+from worker.engine.full import transient as T  # noqa: N812
+from worker.engine.full.films import HMIN, FilmSet
+from worker.engine.full.model import FullModel
+from worker.engine.full.transient import FullState, Integrator, TransientFailure, record_row
+from worker.engine.results import SpeedPointResult
+
+N_ORBIT = 512
+_DEBUG = False
+
+
+class FullFailure(RuntimeError):
+    """Physical failure message of a full-model speed point (wrapped into EngineFailure)."""
+
+    def __init__(self, reason: str) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+def steps_per_revolution(model: FullModel) -> int:
+    fo = model.design.analysis.full
+    return fo.steps_per_revolution or model.inputs.analysis.steps_per_revolution
+
+
+def time_grid(model: FullModel, speed_rpm: float) -> tuple[float, int, int]:
+    """dt = min(2π/(Ω n_rev), 1/(2.5 f_max)) shrunk to an integer number of steps per record."""
+    a = model.inputs.analysis
+    om = speed_rpm * math.pi / 30.0
+    dt = min(2.0 * math.pi / (om * steps_per_revolution(model)),
+             1.0 / (2.5 * a.max_frequency_Hz))
+    n_record = max(int(math.ceil(a.record_time_s / dt - 1e-9)), 8)
+    dt = a.record_time_s / n_record
+    return dt, int(round(a.settle_time_s / dt)), n_record
+
+
+def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
+                       max_iter: int = 60) -> FullState:
+    """Newton on K u = f_grav + Q_film(u, u̇ = 0, Ω_R) and the ring torque balances, steady
+    films (no unbalance). Leaves the films warm-started and accepted at the equilibrium."""
+    n_d = model.n_d
+    om = speed_rpm * math.pi / 30.0
+    y = np.zeros(model.n_state)
+    for k, b in enumerate(model.inputs.bearings):
+        y[2 * n_d + k] = b.petroff_ring_speed_ratio() * om
+    films.reset()
+    itg = Integrator(model, films, speed_rpm, 1.0, 1e-6)
+    typ = itg.typ
+    c_i = [b.c_i for b in model.inputs.bearings]
+    c_o = [b.c_o for b in model.inputs.bearings]
+    idx = np.r_[0:n_d, 2 * n_d:2 * n_d + 2]
+    ring_angle = np.zeros(2)
+    save = model.unb_cos.copy(), model.unb_sin.copy()
+    model.unb_cos[:] = 0.0
+    model.unb_sin[:] = 0.0
+    try:
+        for _ in range(max_iter):
+            dy, out, _ = itg.rhs(0.0, y, 0.0, ring_angle, None)  # type: ignore[arg-type]
+            g = np.concatenate([dy[n_d:2 * n_d], dy[2 * n_d:]])
+            J = _eq_jacobian(itg, y, ring_angle)
+            Jr = J[np.ix_(np.r_[n_d:2 * n_d, 2 * n_d:2 * n_d + 2], idx)]
+            delta = sla.solve(Jr, -g)
+            # globalization: no film eccentricity may change by more than 0.2 c in one step
+            du = delta[:n_d]
+            lim = max(max(float(np.hypot(*(E[k] @ du))) / (0.2 * c[k])
+                          for k in range(2)) for E, c in ((model.E_inner, c_i), (model.E_outer, c_o)))
+            if lim > 1.0:
+                delta /= lim
+            y[idx] += delta
+            if _DEBUG:
+                print("eq", float(np.max(np.abs(delta) / typ[idx])), lim, _eps(model, y))
+            if float(np.max(np.abs(delta) / typ[idx])) < 1e-4:
+                break
+        else:
+            raise FullFailure(f"static equilibrium at {speed_rpm:.0f} rpm did not converge "
+                              f"(eccentricities {_eps_text(model, y)})")
+    finally:
+        model.unb_cos[:], model.unb_sin[:] = save
+    films.evaluate(y[:n_d], y[n_d:2 * n_d], om, y[2 * n_d:], ring_angle, None)
+    films.accept()
+    del out
+    return FullState(y, speed_rpm, 0.0, ring_angle.copy())
+
+
+def _eq_jacobian(itg: Integrator, y: np.ndarray, ring_angle: np.ndarray) -> np.ndarray:
+    saved = itg.dt
+    try:
+        itg.dt = None  # type: ignore[assignment]
+        m, n_d = itg.m, itg.n_d
+        jf = itg.films.jacobian(y[:n_d], y[n_d:2 * n_d], itg.om0, y[2 * n_d:], ring_angle, None)
+        n = 2 * n_d + 2
+        J = np.zeros((n, n))
+        Kt = m.K.copy()
+        slope = itg.films.petroff_torque_slope()
+        for k in range(2):
+            for f, E in ((2 * k, m.E_inner[k]), (2 * k + 1, m.E_outer[k])):
+                Kt -= E.T @ jf[f][:2, :2] @ E
+                J[2 * n_d + k, :n_d] += jf[f][2, :2] @ E / itg.J_R[k]
+            J[2 * n_d + k, 2 * n_d + k] = slope[k] / itg.J_R[k]
+        J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
+        return J
+    finally:
+        itg.dt = saved
+
+
+def _eps(model: FullModel, y: np.ndarray) -> list[tuple[float, float]]:
+    u = y[:model.n_d]
+    out = []
+    for k, b in enumerate(model.inputs.bearings):
+        ei, eo = model.E_inner[k] @ u, model.E_outer[k] @ u
+        out.append((math.hypot(*ei) / b.c_i, math.hypot(*eo) / b.c_o))
+    return out
+
+
+def _eps_text(model: FullModel, y: np.ndarray) -> str:
+    return "; ".join(f"{n}: ε_inner = {e[0]:.3f}, ε_outer = {e[1]:.3f}"
+                     for n, e in zip(model.bearing_names, _eps(model, y), strict=True))
+
+
+def _failure_reason(model: FullModel, exc: TransientFailure, speed_txt: str,
+                    last_y: np.ndarray) -> str:
+    where = f"{speed_txt}, t = {exc.t * 1e3:.3f} ms into the speed point"
+    eps_last = _eps(model, last_y)
+    eps_try = _eps(model, exc.y) if np.all(np.isfinite(exc.y)) else eps_last
+    emax = max(max(max(e) for e in eps_last), max(max(e) for e in eps_try))
+    if emax >= 0.9:
+        k, f = max(((k, f) for k in range(2) for f in range(2)),
+                   key=lambda kf: max(eps_last[kf[0]][kf[1]], eps_try[kf[0]][kf[1]]))
+        what = ("journal touches the ring bore (inner film)" if f == 0
+                else "ring touches the housing bore (outer film)")
+        return (f"film rupture / contact {where}: {model.bearing_names[k]} — {what}, "
+                f"eccentricity ratio {emax:.3f} (last converged state: "
+                f"{_eps_text(model, last_y)}). The clearance is too small or the unbalance/load "
+                "too large for a hydrodynamic film.")
+    return (f"{exc.reason} {where} (last converged state: {_eps_text(model, last_y)}); "
+            "raise analysis.full.steps_per_revolution.")
+
+
+def _start(model: FullModel, films: FilmSet, speed_rpm: float,
+           state0: FullState | str | None) -> FullState:
+    if state0 is None or isinstance(state0, str):
+        return static_equilibrium(model, films, speed_rpm)
+    if state0.speed_rpm == speed_rpm:
+        return state0
+    y = state0.y.copy()
+    y[2 * model.n_d:] *= speed_rpm / state0.speed_rpm
+    return FullState(y, speed_rpm, state0.angle_rad, state0.ring_angle.copy())
+
+
+def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
+              n_skip: int, n_rec: int, *, accel: float = 0.0,
+              speed_txt: str = "") -> tuple[np.ndarray, FullState, Integrator]:
+    """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS)."""
+    tol = model.design.analysis.full.newton_tol
+    itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel)
+    n_d = model.n_d
+    rec = np.zeros((n_rec, T.N_COLS))
+    hist = [st.y.copy()]
+    phi0 = st.angle_rad
+    ring_angle = st.ring_angle.copy()
+    t = 0.0
+    total = n_skip + n_rec
+    y = st.y
+    for i in range(total):
+        t1 = (i + 1) * dt
+        om0 = itg.om0
+        phi1 = phi0 + om0 * t1 + 0.5 * accel * t1 * t1
+        try:
+            y, out, Q = itg.step(t, hist, phi1, ring_angle)
+        except TransientFailure as exc:
+            raise FullFailure(_failure_reason(model, exc, speed_txt or f"at {speed_rpm:.0f} rpm",
+                                              hist[0])) from None
+        emax = max(max(e) for e in _eps(model, y))
+        hmin_rel = min(out[f, HMIN] / films.solvers[f].geometry.clearance for f in range(4))
+        if emax >= T.EPS_FAIL or hmin_rel <= 1.0 - T.EPS_FAIL:
+            raise FullFailure(_failure_reason(
+                model, TransientFailure("film rupture", t1, y),
+                speed_txt or f"at {speed_rpm:.0f} rpm", y))
+        ring_angle = ring_angle + 0.5 * dt * (hist[0][2 * n_d:] + y[2 * n_d:])
+        hist = [y] + hist[:2]
+        t = t1
+        if i >= n_skip:
+            record_row(model, itg, t, phi1, y, out, Q, rec[i - n_skip])
+    end = FullState(y.copy(), speed_rpm, math.fmod(phi0 + itg.om0 * t + 0.5 * accel * t * t,
+                                                   2.0 * math.pi),
+                    np.fmod(ring_angle, 2.0 * math.pi))
+    return rec, end, itg
+
+
+def simulate_speed_point_full(model: FullModel, speed_rpm: float,
+                              state0: FullState | str | None = None,
+                              films: FilmSet | None = None
+                              ) -> tuple[SpeedPointResult, FullState]:
+    """Integrate one held speed point (settle, then record) and reduce it (raises
+    :class:`FullFailure`)."""
+    t_wall = time.perf_counter()
+    films = films if films is not None else FilmSet(model)
+    n0, t0s = films.n_solves, films.t_solve
+    st = _start(model, films, speed_rpm, state0)
+    t_eq = time.perf_counter() - t_wall
+    dt, n_settle, n_record = time_grid(model, speed_rpm)
+    t_int = time.perf_counter()
+    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record)
+    t_red = time.perf_counter()
+    om = speed_rpm * math.pi / 30.0
+    res = reduce_record(model, speed_rpm, om, dt, rec)
+    s = itg.stats
+    n_rev = om / (2 * math.pi) * dt * (n_settle + n_record)
+    t_films = films.t_solve - t0s
+    res.stats = {
+        "dt_s": dt, "n_steps": float(s.n_steps), "n_rhs": float(s.n_f),
+        "n_jacobians": float(s.n_jac), "n_newton_iterations": float(s.n_newton),
+        "n_film_solves": float(films.n_solves - n0),
+        "film_solves_per_revolution": float((films.n_solves - n0) / max(n_rev, 1e-12)),
+        "lte_max_rel": s.lte_max_rel,
+        "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
+        "films_s": t_films, "linalg_s": s.t_linalg,
+        "rest_s": (t_red - t_int) - t_films - s.t_linalg,
+        "reduce_s": time.perf_counter() - t_red,
+        "wall_time_s": time.perf_counter() - t_wall,
+    }
+    return res, end
+
+
+def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
+                  rec: np.ndarray) -> SpeedPointResult:
+    """Recorded rows → SpeedPointResult (spectra, peaks, per-bearing extremes, orbits)."""
+    a = model.inputs.analysis
+    n = rec.shape[0]
+    fs = 1.0 / dt
+    t_rec = n * dt
+    n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
+    freqs = np.arange(n_f) / t_rec
+    df = 1.0 / t_rec
+    v0 = rec[:, T.C_VX0:T.C_VY0 + 1] * 1e3
+    vn = rec[:, T.C_VXN:T.C_VYN + 1] * 1e3
+    vh = rec[:, T.C_HV] * 1e3
+    spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
+    spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
+    spec_h = None
+    if model.housing is not None:
+        _, ah = spectra.amplitude_spectrum(vh, fs)
+        spec_h = np.zeros(n_f)
+        spec_h[:min(n_f, ah.size)] = ah[:n_f]
+    per: dict[str, list[float]] = {k: [] for k in (
+        "rsr", "pi", "po", "hi", "ho", "pw", "eim", "eix", "eom", "eox")}
+    omega = om
+    for k, _b in enumerate(model.inputs.bearings):
+        o = T.C_B0 + T.B_STRIDE * k
+        per["rsr"].append(float(np.mean(rec[:, o + T.B_OMR]) / omega))
+        per["pi"].append(float(rec[:, o + T.B_PI].max()) * 1e-6)
+        per["po"].append(float(rec[:, o + T.B_PO].max()) * 1e-6)
+        per["hi"].append(float(rec[:, o + T.B_HI].min()) * 1e6)
+        per["ho"].append(float(rec[:, o + T.B_HO].min()) * 1e6)
+        per["pw"].append(float(np.mean(rec[:, o + T.B_POWI] + rec[:, o + T.B_POWO])))
+        per["eim"].append(float(rec[:, o + T.B_EPSI].mean()))
+        per["eix"].append(float(rec[:, o + T.B_EPSI].max()))
+        per["eom"].append(float(rec[:, o + T.B_EPSO].mean()))
+        per["eox"].append(float(rec[:, o + T.B_EPSO].max()))
+    f1 = om / (2.0 * math.pi)
+    f_in = [0.5 * (1.0 + r) * f1 for r in per["rsr"]]
+    f_out = [0.5 * r * f1 for r in per["rsr"]]
+    peaks = []
+    locs = [("compressor", spec_c), ("turbine", spec_t)]
+    if spec_h is not None:
+        locs.append(("housing", spec_h))
+    for loc, amp in locs:
+        for i in spectra.find_peaks(amp):
+            f = float(freqs[i])
+            peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
+                          "label": spectra.label_frequency(f, f1, df, f_in, f_out),
+                          "location": loc})
+    h1x = hsub = None
+    if spec_h is not None:
+        h1x = spectra.amplitude_near(freqs, spec_h, f1)
+        sub = (freqs > 2.5 * df) & (freqs < f1 - 2.5 * df)
+        hsub = float(spec_h[sub].max()) if np.any(sub) else 0.0
+    k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
+    sl = slice(None, None, k_dec)
+    no = min(N_ORBIT, n)
+    tail = slice(n - no, n)
+    oj = np.stack([rec[tail, T.C_B0 + T.B_STRIDE * k + T.B_XJ:
+                       T.C_B0 + T.B_STRIDE * k + T.B_YJ + 1] for k in range(2)]) * 1e6
+    orr = np.stack([rec[tail, T.C_B0 + T.B_STRIDE * k + T.B_XR:
+                        T.C_B0 + T.B_STRIDE * k + T.B_YR + 1] for k in range(2)]) * 1e6
+    bs = model.design.bearings
+    oil = model.design.oil
+    res = SpeedPointResult(
+        speed_rpm=float(speed_rpm),
+        ring_speed_ratio=per["rsr"],
+        peak_pressure_inner_MPa=per["pi"], peak_pressure_outer_MPa=per["po"],
+        h_min_inner_um=per["hi"], h_min_outer_um=per["ho"], power_loss_W=per["pw"],
+        eccentricity_inner_mean=per["eim"], eccentricity_inner_max=per["eix"],
+        eccentricity_outer_mean=per["eom"], eccentricity_outer_max=per["eox"],
+        rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
+                                "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
+        peaks=peaks,
+        frequencies_Hz=freqs,
+        spectrum_compressor_mm_s=spec_c, spectrum_turbine_mm_s=spec_t,
+        time_s=(np.arange(n) * dt)[sl],
+        velocity_compressor_mm_s=np.ascontiguousarray(v0[sl]),
+        velocity_turbine_mm_s=np.ascontiguousarray(vn[sl]),
+        orbit_compressor_um=rec[tail, T.C_X0:T.C_Y0 + 1] * 1e6,
+        orbit_turbine_um=rec[tail, T.C_XN:T.C_YN + 1] * 1e6,
+        orbit_journal_um=oj, orbit_ring_um=orr,
+        housing_velocity_1x_mm_s=h1x, housing_velocity_subsync_max_mm_s=hsub,
+        spectrum_housing_mm_s=spec_h,
+        velocity_housing_mm_s=None if spec_h is None else np.ascontiguousarray(vh[sl]),
+        extra_per_bearing={
+            "film_temperature_inner_C": [b.inner_film_temperature_C for b in bs],
+            "film_temperature_outer_C": [b.outer_film_temperature_C for b in bs],
+            "viscosity_inner_mPas": [oil.viscosity_mPas(b.inner_film_temperature_C) for b in bs],
+            "viscosity_outer_mPas": [oil.viscosity_mPas(b.outer_film_temperature_C) for b in bs],
+            # no asperity-contact model in the full films yet: share of the recording with
+            # h_min below 1 % of the clearance (a run fails before that; 0 when it finished)
+            "contact_share_inner": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_HI]
+                                                  < 0.01 * b.c_i))
+                                    for k, b in enumerate(model.inputs.bearings)],
+            "contact_share_outer": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_HO]
+                                                  < 0.01 * b.c_o))
+                                    for k, b in enumerate(model.inputs.bearings)],
+        },
+    )
+    res.record = rec  # full-rate rows for tests/diagnostics (not serialized)
+    return res

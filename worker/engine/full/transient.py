@@ -1,0 +1,275 @@
+"""Implicit time integration of the full model: BDF2 + modified Newton with a film Jacobian.
+
+    y_{n+1} − (4 y_n − y_{n−1})/3 = (2/3) h f(t_{n+1}, y_{n+1})     (BDF2; first step: BE)
+
+y = [u, u̇, Ω_R] (``FullModel``). f evaluates the four transient JFO films (implicit Euler in
+the film content θh over the same step h, accepted once per converged step) and the linear
+structure. Newton matrix A = I − γ h J with
+
+    J = [[0, I, 0], [−M⁻¹(K + Σ Eᵀ K_f E), −M⁻¹(D + ΩG + Σ Eᵀ C_f E), 0],
+         [J_R⁻¹ Σ ∂T/∂e E, J_R⁻¹ Σ ∂T/∂ė E, J_R⁻¹ ∂T/∂Ω_R]]
+
+(K_f, C_f = −∂F/∂e, −∂F/∂ė of each film by forward differences in the transient film, ∂T/∂Ω_R
+from Petroff), factorized once and reused over steps (modified Newton) until Newton needs more
+than ``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older
+than ``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Converged
+when max_i |Δy_i| / (tol · typ_i) ≤ 1 (typ from ``FullModel.scales``). The Newton update is the
+corrector − predictor difference, so a local error estimate LTE ≈ (2/9)|y − y_pred| (BDF2 vs
+the quadratic predictor) is reported per speed point (``lte_max_rel``) — fixed step, not
+adapted.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from worker.engine.full.films import FX, FY, HMIN, PMAX, POW, T_IN, T_OUT, FilmSet
+from worker.engine.full.model import FullModel
+
+MAX_ITERS = 12
+SLOW_ITERS = 3
+SLOW_RATE = 0.5
+MAX_AGE = 200
+EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture / contact
+
+# recorded columns
+(C_T, C_ANG, C_X0, C_Y0, C_VX0, C_VY0, C_XN, C_YN, C_VXN, C_VYN, C_HU, C_HV,
+ C_PDRIVE, C_PEXT, C_PDAMP, C_PFILM, C_ENERGY) = range(17)
+C_B0 = 17
+(B_XJ, B_YJ, B_XR, B_YR, B_OMR, B_EPSI, B_EPSO, B_PI, B_PO, B_HI, B_HO, B_POWI, B_POWO,
+ B_WI, B_WO) = range(15)
+B_STRIDE = 15
+N_COLS = C_B0 + 2 * B_STRIDE
+
+
+class TransientFailure(RuntimeError):
+    """Newton failure or film rupture; ``reason`` is physical, ``t`` the time into the run."""
+
+    def __init__(self, reason: str, t: float, y: np.ndarray) -> None:
+        super().__init__(reason)
+        self.reason, self.t, self.y = reason, t, y
+
+
+@dataclass
+class FullState:
+    """State between steps / speed points: y, rotor angle ϑ, ring angles, speed."""
+
+    y: np.ndarray
+    speed_rpm: float
+    angle_rad: float = 0.0
+    ring_angle: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+
+@dataclass
+class Stats:
+    n_steps: int = 0
+    n_newton: int = 0
+    n_jac: int = 0
+    n_f: int = 0
+    t_jac_films: float = 0.0
+    t_linalg: float = 0.0
+    lte_max_rel: float = 0.0
+
+
+class Integrator:
+    """Step loop of one speed (Ω constant, or Ω(t) = Ω₀ + Ω̇ t on a ramp)."""
+
+    def __init__(self, model: FullModel, films: FilmSet, speed_rpm: float, dt: float,
+                 tol: float, accel_rad_s2: float = 0.0) -> None:
+        self.m, self.films = model, films
+        self.om0 = speed_rpm * math.pi / 30.0
+        self.alpha = accel_rad_s2
+        self.dt = dt
+        self.typ = model.scales(max(speed_rpm, 1.0))
+        self.tol = tol
+        self.stats = Stats()
+        self.lu: tuple[np.ndarray, np.ndarray] | None = None
+        self.gamma_lu = 0.0
+        self.age = 0
+        n_d = model.n_d
+        self.n_d = n_d
+        self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
+        self.cells_area = []
+        for k, b in enumerate(model.inputs.bearings):
+            s = films.solvers[2 * k + 1]
+            self.cells_area.append(b.R_o * (2 * math.pi / s.grid.n_theta) * b.L_o / s.grid.n_z)
+        self.last_out = np.zeros((4, 8))
+
+    # ------------------------------------------------------------------ f(t, y)
+    def omega(self, t: float) -> float:
+        return self.om0 + self.alpha * t
+
+    def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
+            dt_film: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
+        m, n_d = self.m, self.n_d
+        u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
+        om = self.omega(t)
+        out = self.films.evaluate(u, v, om, omr, ring_angle, dt_film)
+        self.stats.n_f += 1
+        Q = np.zeros(n_d)
+        dom = np.zeros(2)
+        for k in range(2):
+            fi, fo = out[2 * k], out[2 * k + 1]
+            Q += m.E_inner[k].T @ fi[[FX, FY]] + m.E_outer[k].T @ fo[[FX, FY]]
+            if m.housing is not None:
+                pa = self.films.pressure_outer[k] * self.cells_area[k]
+                Q[m.n_r:m.n_r + m.n_h] += m.housing.deformation[k].T @ pa
+            dom[k] = (fi[T_OUT] + fo[T_IN]) / self.J_R[k]
+        a = m.structural_accel(u, v, om, phi, Q)
+        if self.alpha != 0.0:  # angular-acceleration part of the unbalance force
+            c, s = math.cos(phi), math.sin(phi)
+            a[:m.rotor.n] += self.alpha * (s * m.unb_cos - c * m.unb_sin)[:m.rotor.n]
+        return np.concatenate([v, a, dom]), out, Q
+
+    def jacobian(self, t: float, y: np.ndarray, ring_angle: np.ndarray,
+                 dt_film: float) -> np.ndarray:
+        m, n_d = self.m, self.n_d
+        u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
+        om = self.omega(t)
+        t0 = time.perf_counter()
+        jf = self.films.jacobian(u, v, om, omr, ring_angle, dt_film)
+        self.stats.t_jac_films += time.perf_counter() - t0
+        n = 2 * n_d + 2
+        J = np.zeros((n, n))
+        J[:n_d, n_d:2 * n_d] = np.eye(n_d)
+        Kt = m.K.copy()
+        Ct = m.D + om * m.G
+        slope = self.films.petroff_torque_slope()
+        for k in range(2):
+            for f, E in ((2 * k, m.E_inner[k]), (2 * k + 1, m.E_outer[k])):
+                Jf = jf[f]
+                Kt -= E.T @ Jf[:2, :2] @ E
+                Ct -= E.T @ Jf[:2, 2:] @ E
+                J[2 * n_d + k, :n_d] += Jf[2, :2] @ E / self.J_R[k]
+                J[2 * n_d + k, n_d:2 * n_d] += Jf[2, 2:] @ E / self.J_R[k]
+            J[2 * n_d + k, 2 * n_d + k] = slope[k] / self.J_R[k]
+        J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
+        J[n_d:2 * n_d, n_d:2 * n_d] = -Ct / m.mass[:, None]
+        self.stats.n_jac += 1
+        return J
+
+    def _factor(self, t: float, y: np.ndarray, ring_angle: np.ndarray, gamma_h: float) -> None:
+        J = self.jacobian(t, y, ring_angle, self.dt)
+        t0 = time.perf_counter()
+        A = np.eye(J.shape[0]) - gamma_h * J
+        self.lu = sla.lu_factor(A, check_finite=False)
+        self.gamma_lu = gamma_h
+        self.stats.t_linalg += time.perf_counter() - t0
+        self.age = 0
+
+    # ------------------------------------------------------------------ one step
+    def step(self, t: float, hist: list[np.ndarray], phi1: float,
+             ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance from t to t + dt; ``hist`` = [y_n, y_{n−1}, y_{n−2}] (most recent first,
+        as many as available). Returns (y_{n+1}, film outputs, Q)."""
+        h = self.dt
+        t1 = t + h
+        if len(hist) >= 2:
+            gamma = 2.0 / 3.0
+            psi = (4.0 * hist[0] - hist[1]) / 3.0
+        else:
+            gamma = 1.0
+            psi = hist[0].copy()
+        if len(hist) >= 3:
+            y = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
+        elif len(hist) == 2:
+            y = 2.0 * hist[0] - hist[1]
+        else:
+            y = hist[0].copy()
+        y_pred = y.copy()
+        gh = gamma * h
+        if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
+            self._factor(t1, y, ring_angle, gh)
+        refreshed = False
+        scale = self.tol * self.typ
+        it = 0
+        prev = math.inf
+        while True:
+            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
+            r = y - psi - gh * dy
+            t0 = time.perf_counter()
+            assert self.lu is not None
+            delta = sla.lu_solve(self.lu, r, check_finite=False)
+            self.stats.t_linalg += time.perf_counter() - t0
+            y = y - delta
+            it += 1
+            nrm = float(np.max(np.abs(delta) / scale))
+            if not math.isfinite(nrm):
+                raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
+            rate = nrm / prev if math.isfinite(prev) else 0.0
+            prev = nrm
+            if nrm <= 1.0:
+                break
+            if it >= MAX_ITERS or (it >= 2 and rate > 0.9):
+                if refreshed:
+                    raise TransientFailure("Newton did not converge", t1, y)
+                self._factor(t1, y, ring_angle, gh)
+                refreshed = True
+                it = 0
+                prev = math.inf
+        self.stats.n_newton += it
+        self.stats.n_steps += 1
+        self.age += 1
+        if it > SLOW_ITERS or rate > SLOW_RATE:
+            self.lu = None  # refresh at the next step
+        if len(hist) >= 3:
+            lte = float(np.max(np.abs(y - y_pred) / self.typ)) * 2.0 / 9.0
+            self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
+        self.films.accept()
+        self.last_out = out
+        return y, out, Q
+
+
+def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.ndarray,
+               out: np.ndarray, Q: np.ndarray, row: np.ndarray) -> None:
+    """Fill one recorded row (columns above) for the state y at t."""
+    m, n_d = model, model.n_d
+    u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
+    eta, deta = u[:m.n_r], v[:m.n_r]
+    row[C_T] = t
+    row[C_ANG] = phi
+    for e, c in ((m.end_rows[0], C_X0), (m.end_rows[1], C_XN)):
+        row[c:c + 2] = e @ eta
+        row[c + 2:c + 4] = e @ deta
+    if m.housing is not None:
+        q, dq = u[m.n_r:m.n_r + m.n_h], v[m.n_r:m.n_r + m.n_h]
+        row[C_HU] = m.housing.output_row @ q
+        row[C_HV] = m.housing.output_row @ dq
+    om = itg.omega(t)
+    # power bookkeeping (energy theorem, for the power-balance check)
+    c, s = math.cos(phi), math.sin(phi)
+    f_unb = om * om * (c * m.unb_cos + s * m.unb_sin)
+    row[C_PEXT] = float((f_unb + m.f_grav) @ v)
+    row[C_PDAMP] = float(v @ (m.D @ v))
+    row[C_ENERGY] = 0.5 * float(v @ (m.mass * v)) + 0.5 * float(u @ (m.K @ u)) + 0.5 * float(
+        itg.J_R @ (omr * omr))
+    pdrive = 0.0
+    pfilm = 0.0
+    for k, b in enumerate(m.inputs.bearings):
+        fi, fo = out[2 * k], out[2 * k + 1]
+        pdrive -= fi[T_IN] * om  # torque the drive supplies against the inner film
+        pfilm += fi[POW] + fo[POW]
+        o = C_B0 + B_STRIDE * k
+        xj = m.rotor.journal_rows[2 * k:2 * k + 2] @ eta
+        xr = u[m.ring_slice(k)]
+        ei = m.E_inner[k] @ u
+        eo = m.E_outer[k] @ u
+        row[o + B_XJ:o + B_YJ + 1] = xj
+        row[o + B_XR:o + B_YR + 1] = xr
+        row[o + B_OMR] = omr[k]
+        row[o + B_EPSI] = math.hypot(ei[0], ei[1]) / b.c_i
+        row[o + B_EPSO] = math.hypot(eo[0], eo[1]) / b.c_o
+        row[o + B_PI], row[o + B_PO] = fi[PMAX], fo[PMAX]
+        row[o + B_HI], row[o + B_HO] = fi[HMIN], fo[HMIN]
+        row[o + B_POWI], row[o + B_POWO] = fi[POW], fo[POW]
+        row[o + B_WI] = math.hypot(fi[FX], fi[FY])
+        row[o + B_WO] = math.hypot(fo[FX], fo[FY])
+    row[C_PDRIVE] = pdrive
+    row[C_PFILM] = pfilm
+    del Q
