@@ -34,15 +34,14 @@ async def _reconcile_forever(period_s: float) -> None:
             log.exception("reconcile failed")
 
 
-def create_app(settings: Settings | None = None, *, migrate: bool = True,
-               reconcile_period_s: float = 60.0) -> FastAPI:
+def create_app(settings: Settings | None = None, *, migrate: bool = True) -> FastAPI:
     settings = settings or get_settings()
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         if migrate:
             upgrade(settings.resolved_database_url())
-        task = asyncio.create_task(_reconcile_forever(reconcile_period_s))
+        task = asyncio.create_task(_reconcile_forever(settings.reconcile_period_s))
         yield
         task.cancel()
 

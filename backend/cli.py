@@ -104,6 +104,8 @@ def cmd_worker(args: argparse.Namespace) -> int:
 
     argv = ["worker", "--loglevel", args.loglevel, "--queues", "runs", "--pool", "prefork",
             "--concurrency", str(args.concurrency), "--without-gossip", "--without-mingle"]
+    if args.hostname:
+        argv += ["--hostname", args.hostname]
     celery_app.worker_main(argv)
     return 0
 
@@ -195,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("worker", help="start a Celery worker for runs")
     w.add_argument("--concurrency", type=int, default=1)
     w.add_argument("--loglevel", default="info")
+    w.add_argument("--hostname", help="Celery node name, e.g. gpu1@%%h")
     w.set_defaults(func=cmd_worker)
 
     db = sub.add_parser("db", help="database maintenance")

@@ -61,6 +61,14 @@ class Stack:
     env: dict[str, str]
     procs: list[subprocess.Popen] = field(default_factory=list)
 
+    def add_worker(self, name: str, concurrency: int = 1) -> subprocess.Popen:
+        """Start one more worker process (as another machine would) against the same stack."""
+        proc = _spawn([sys.executable, "-m", "backend.cli", "worker", "--concurrency",
+                       str(concurrency), "--hostname", f"{name}@%h"], self.env,
+                      self.var_dir / "log" / f"{name}.log")
+        self.procs.append(proc)
+        return proc
+
     def stop(self) -> None:
         for p in reversed(self.procs):
             if p.poll() is None:
@@ -79,7 +87,8 @@ def _spawn(cmd: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
 
 
 def start(var_dir: Path, api_port: int = 8000, redis_port: int = 6379,
-          database_url: str = "", own_redis: bool = False, worker_concurrency: int = 1) -> Stack:
+          database_url: str = "", own_redis: bool = False, worker_concurrency: int = 1,
+          extra_env: dict[str, str] | None = None) -> Stack:
     """Start (or reuse) Redis, then a worker and the API; wait until /health says ok."""
     var_dir = var_dir.resolve()
     var_dir.mkdir(parents=True, exist_ok=True)
@@ -100,6 +109,7 @@ def start(var_dir: Path, api_port: int = 8000, redis_port: int = 6379,
                PYTHONUNBUFFERED="1")
     if database_url:
         env["RINGWHIRL_DATABASE_URL"] = database_url
+    env.update(extra_env or {})
     exe = [sys.executable, "-m", "backend.cli"]
     subprocess.run([*exe, "db", "upgrade"], env=env, cwd=ROOT, check=True)
     procs.append(_spawn([*exe, "worker", "--concurrency", str(worker_concurrency)], env,

@@ -26,6 +26,7 @@ class Settings(BaseSettings):
     # Reconciler: re-enqueue runs the database says are queued/running but nobody works on.
     stale_queued_s: int = 600
     stale_heartbeat_s: int = 300
+    reconcile_period_s: float = 60.0
 
     def resolved_database_url(self) -> str:
         if self.database_url:
