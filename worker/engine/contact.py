@@ -52,7 +52,7 @@ def gt_table() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return lam, np.log(gt_integral_exact(2.5, lam)), np.log(gt_integral_exact(2.0, lam))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def interp_log_table(lam: float, lam0: float, dlam: float, logf: np.ndarray) -> float:
     """Linear interpolation of a log-tabulated F on a uniform λ grid (clamped at the ends)."""
     s = (lam - lam0) / dlam
@@ -155,7 +155,7 @@ class GreenwoodTripp:
         )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact_pressure(h: float, cp: np.ndarray, logf52: np.ndarray) -> float:
     """p_c(h) [Pa] for kernel parameters ``cp`` = GreenwoodTripp.kernel_params()."""
     lam = h / cp[0]

@@ -34,7 +34,7 @@ QSIDE, QFEED, STORE, CAVF, QX0, QXN, PCMAX, ITERS, QEND_IN = 10, 11, 12, 13, 14,
 NOUT = 20
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, inline="always")
 def _qx(wk: np.ndarray, st: np.ndarray, k: int, j: int, nx: int, bc: np.ndarray) -> float:
     """Flux [m³/s] along +x through x-face k (between cells k − 1 and k), z-cell j."""
     periodic = bc[0] != 0.0
@@ -56,7 +56,7 @@ def _qx(wk: np.ndarray, st: np.ndarray, k: int, j: int, nx: int, bc: np.ndarray)
     return cx * tup - wk[GX, k, j] * (pe - pw)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, inline="always")
 def _qz(wk: np.ndarray, st: np.ndarray, i: int, k: int, nz: int, bc: np.ndarray) -> float:
     """Flux [m³/s] along +z through z-face k (between cells k − 1 and k) of column i."""
     ps = st[i, k, 0] if k > 0 else bc[6]
