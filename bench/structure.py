@@ -70,9 +70,9 @@ def bench_housing(check_full: bool) -> None:
         t0 = time.perf_counter()
         h1 = housing(geo, directory=d)
         t_first = time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t_cached = median_time(lambda: housing(geo, directory=d), 3)
         h2 = housing(geo, directory=d)
-        t_cached = time.perf_counter() - t0
+        t_load = median_time(lambda: cb_cached(geo, directory=d), 3)
         i = h1.info
         print(
             f"housing (default): FE DOFs {i['n_fe_dofs']} (after clamp + bore tie "

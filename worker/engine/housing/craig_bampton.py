@@ -8,6 +8,7 @@ shift-invert operator of the fixed-interface eigenproblem.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,17 +65,21 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
     Kom = K[o, m].tocsc()
     Moo = M[o, o].tocsc()
     Mom = M[o, m].tocsc()
+    t0 = time.perf_counter()
     lu = factor_spd(Koo)
+    t1 = time.perf_counter()
     op = spla.LinearOperator(Koo.shape, matvec=lu.solve, dtype=float)
     w2, phi = spla.eigsh(Koo, k=n_modes, M=Moo, sigma=0.0, OPinv=op, which="LM")
     order = np.argsort(w2)
     w2, phi = w2[order], phi[:, order]
     phi /= np.sqrt(np.einsum("ij,ij->j", phi, Moo @ phi))  # mass-normalize
+    t2 = time.perf_counter()
     nb = fe.n_m
     psi = np.empty((n_o, nb))
     for a in range(0, nb, block):
         cols = slice(a, min(a + block, nb))
         psi[:, cols] = -lu.solve(Kom[:, cols].toarray())
+    t3 = time.perf_counter()
     Kbb = K[m, m].toarray() + Kom.T @ psi
     G = Mom.toarray() + Moo @ psi
     Mbb = M[m, m].toarray() + Mom.T @ psi + psi.T @ G
@@ -82,6 +87,14 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
     out_o = fe.output_row[:, o]
     out_rows_b = fe.output_row[:, m].toarray() + out_o @ psi
     del psi, G
+    t4 = time.perf_counter()
+    timings = {
+        "t_factor_s": t1 - t0,
+        "t_eig_s": t2 - t1,
+        "t_constraint_modes_s": t3 - t2,
+        "t_project_s": t4 - t3,
+        "factor_nnz": int(lu.L.nnz + lu.U.nnz),
+    }
     Kbb = 0.5 * (Kbb + Kbb.T)
     Mbb = 0.5 * (Mbb + Mbb.T)
     n = nb + n_modes
@@ -102,7 +115,7 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
         output_xyz=fe.output_xyz,
         output_direction=fe.output_direction,
         fixed_interface_Hz=np.sqrt(np.maximum(w2, 0)) / (2 * np.pi),
-        info={"n_fe_dofs": fe.n_fe_dofs, "n_constrained_dofs": fe.n, "n_modes": n_modes},
+        info={"n_fe_dofs": fe.n_fe_dofs, "n_constrained_dofs": fe.n, "n_modes": n_modes, **timings},
     )
 
 
