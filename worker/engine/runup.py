@@ -20,7 +20,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from backend.spec.design import Design
+from backend.spec.design import Design, SteppedRunup
 from worker.engine import spectra
 from worker.engine.integrate import STATUS_MODEL, STATUS_NEWTON, STATUS_NONFINITE, bdf2_run
 from worker.engine.params import from_design
@@ -29,6 +29,7 @@ from worker.engine.quick.model import QuickModel, QuickState
 from worker.engine.results import RunupResult, SpeedPointResult
 
 ENGINE_VERSION = "quick-0.1.0"
+ENGINE_VERSION_FULL = "full-0.1.0"
 RTOL = 1e-6
 N_ORBIT = 512
 NEAR_CONTACT = 0.9  # ε above which a Newton failure is reported as film rupture
@@ -233,13 +234,13 @@ def run_runup(design: Design, *,
               should_cancel: Callable[[], bool] | None = None) -> RunupResult:
     """Run the design's run-up with its fidelity; see the module docstring.
 
-    Raises NotImplementedError for fidelity "full" and for ramp run-ups, :class:`RunCancelled`
-    when ``should_cancel()`` is true between points, :class:`EngineFailure` on failure.
+    Fidelity "full" runs :mod:`worker.engine.full` (stepped: each point continues from the
+    previous one, the first from the static equilibrium; ramp: consecutive segments). Raises
+    :class:`RunCancelled` when ``should_cancel()`` is true between points, :class:`EngineFailure` on failure.
     """
     t0 = time.perf_counter()
     if design.analysis.fidelity == "full":
-        raise NotImplementedError("fidelity 'full' is not implemented yet (issue 4); "
-                                  "use fidelity 'quick'")
+        return _run_full(design, t0, on_point, should_cancel)
     inputs = from_design(design)
     model = QuickModel.build(inputs)
     if inputs.mode == "ramp":
@@ -355,3 +356,94 @@ def _run_ramp(model: QuickModel, design: Design, t0: float,
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
                        design_name=design.name, mode="ramp")
+
+
+# --------------------------------------------------------------------------- fidelity "full"
+def _full_model(design: Design):  # type: ignore[no-untyped-def]
+    from worker.engine.full.films import FilmSet
+    from worker.engine.full.model import FullModel
+
+    model = FullModel.build(design)
+    return model, FilmSet(model)
+
+
+def run_speed_point(design: Design, index: int, start: str = "equilibrium") -> SpeedPointResult:
+    """Speed point ``index`` of a stepped run-up on its own (fan-out to several workers).
+
+    fidelity "full": starts from the static equilibrium at that speed (``start`` must be
+    "equilibrium"); fidelity "quick": from the centred state with the rings at the Petroff
+    ratio. Raises :class:`EngineFailure` (``completed`` empty) on failure.
+    """
+    speeds = design.speed_points_rpm()
+    if not isinstance(design.operating, SteppedRunup):
+        raise ValueError("run_speed_point needs a stepped run-up")
+    if not 0 <= index < len(speeds):
+        raise IndexError(f"speed point {index} of {len(speeds)}")
+    if start != "equilibrium":
+        raise ValueError(f"start = {start!r}: only 'equilibrium' is supported")
+    if design.analysis.fidelity == "quick":
+        res, _ = simulate_speed_point(QuickModel.build(from_design(design)), speeds[index], None)
+        return res
+    from worker.engine.full.runup import FullFailure, simulate_speed_point_full
+
+    model, films = _full_model(design)
+    try:
+        res, _ = simulate_speed_point_full(model, speeds[index], "equilibrium", films)
+    except FullFailure as exc:
+        raise EngineFailure(exc.reason, []) from None
+    return res
+
+
+def _run_full(design: Design, t0: float,
+              on_point: Callable[[int, int, SpeedPointResult], None] | None,
+              should_cancel: Callable[[], bool] | None) -> RunupResult:
+    from worker.engine.full.runup import (
+        FullFailure,
+        simulate_ramp_segment_full,
+        simulate_speed_point_full,
+    )
+
+    model, films = _full_model(design)
+    done: list[SpeedPointResult] = []
+    inputs = model.inputs
+    state = None
+    if inputs.mode == "ramp":
+        assert inputs.ramp is not None
+        rpm0, rpm1, duration = inputs.ramp
+        a = inputs.analysis
+        n_seg = max(1, int(round(duration / a.record_time_s)))
+        t_seg = duration / n_seg
+        n_rev = max(1, int(math.floor(min(rpm0, rpm1) / 60.0 * t_seg)))
+        jobs = [(rpm0 + (rpm1 - rpm0) * i / n_seg, rpm0 + (rpm1 - rpm0) * (i + 1) / n_seg)
+                for i in range(n_seg)]
+    else:
+        jobs = [(s, s) for s in inputs.speeds_rpm]
+    for i, (ra, rb) in enumerate(jobs):
+        if should_cancel is not None and should_cancel():
+            raise RunCancelled(done)
+        try:
+            if inputs.mode == "ramp":
+                if state is None and a.settle_time_s > 0.0:
+                    _, state = _settle_full(model, films, ra)
+                res, state = simulate_ramp_segment_full(model, ra, rb, t_seg, state, films,
+                                                        n_rev_orders=n_rev)
+            else:
+                res, state = simulate_speed_point_full(model, ra, state, films)
+        except FullFailure as exc:
+            raise EngineFailure(exc.reason, done) from None
+        done.append(res)
+        if on_point is not None:
+            on_point(i, len(jobs), res)
+    return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,
+                       wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION_FULL,
+                       design_name=design.name, mode=inputs.mode)
+
+
+def _settle_full(model, films, rpm):  # type: ignore[no-untyped-def]
+    """Static equilibrium at ``rpm`` integrated for settle_time_s (ramp start)."""
+    from worker.engine.full.runup import integrate, static_equilibrium, time_grid
+
+    st = static_equilibrium(model, films, rpm)
+    dt, n_settle, _ = time_grid(model, rpm)
+    _, end, _ = integrate(model, films, st, rpm, dt, n_settle, 1)
+    return None, end

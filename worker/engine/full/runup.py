@@ -341,3 +341,42 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     )
     res.record = rec  # full-rate rows for tests/diagnostics (not serialized)
     return res
+
+
+def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: float,
+                               duration_s: float, state0: FullState | None, films: FilmSet,
+                               *, n_rev_orders: int) -> tuple[SpeedPointResult, FullState]:
+    """Constant-acceleration segment rpm_start → rpm_end, all recorded; spectra smeared over
+    the segment, order-tracked spectra over the last ``n_rev_orders`` revolutions (as quick)."""
+    from worker.engine.runup import MAX_ORDER
+
+    t_wall = time.perf_counter()
+    a = model.inputs.analysis
+    om0, om1 = rpm_start * math.pi / 30.0, rpm_end * math.pi / 30.0
+    st = _start(model, films, rpm_start, state0)
+    alpha = (om1 - om0) / duration_s
+    dt = min(2.0 * math.pi / (max(om0, om1) * steps_per_revolution(model)),
+             1.0 / (2.5 * a.max_frequency_Hz))
+    n = max(int(math.ceil(duration_s / dt - 1e-9)), 8)
+    dt = duration_s / n
+    txt = f"on the ramp {rpm_start:.0f} → {rpm_end:.0f} rpm"
+    rec, end, itg = integrate(model, films, st, rpm_start, dt, 0, n, accel=alpha, speed_txt=txt)
+    rpm_mean = 0.5 * (rpm_start + rpm_end)
+    res = reduce_record(model, rpm_mean, 0.5 * (om0 + om1), dt, rec)
+    ang = np.unwrap(rec[:, T.C_ANG])
+    n_ord = MAX_ORDER * n_rev_orders + 1
+    sig = {"compressor": (T.C_VX0, T.C_VY0), "turbine": (T.C_VXN, T.C_VYN)}
+    osp = {k: spectra.location_order_spectrum(ang, rec[:, i] * 1e3, rec[:, j] * 1e3,
+                                              n_rev_orders, n_ord) for k, (i, j) in sig.items()}
+    res.orders = np.arange(n_ord) / n_rev_orders
+    res.order_spectrum_compressor_mm_s = osp["compressor"]
+    res.order_spectrum_turbine_mm_s = osp["turbine"]
+    res.rotor_velocity_1x_mm_s = {k: float(v[n_rev_orders]) for k, v in osp.items()}
+    s = itg.stats
+    res.stats = {"dt_s": dt, "n_steps": float(s.n_steps), "n_rhs": float(s.n_f),
+                 "n_jacobians": float(s.n_jac), "n_newton_iterations": float(s.n_newton),
+                 "speed_start_rpm": rpm_start, "speed_end_rpm": rpm_end,
+                 "wall_time_s": time.perf_counter() - t_wall}
+    end.speed_rpm = rpm_end
+    end.y[2 * model.n_d:] *= 1.0  # ring speeds are the integrated ones
+    return res, end
