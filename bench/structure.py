@@ -83,8 +83,14 @@ def bench_housing(check_full: bool) -> None:
         )
         print(
             f"  first build {t_first:.1f} s (mesh+assembly+tie {i['t_mesh_assemble_s']:.1f} s, "
-            f"Craig-Bampton {i['t_reduce_s']:.1f} s); cached {t_cached:.2f} s "
-            f"(cached={h2.info['cached']})"
+            f"Craig-Bampton {i['t_reduce_s']:.1f} s: factor {i['t_factor_s']:.1f} s, "
+            f"fixed-interface modes {i['t_eig_s']:.1f} s, constraint modes "
+            f"{i['t_constraint_modes_s']:.1f} s, projection {i['t_project_s']:.1f} s; "
+            f"factor nnz {i['factor_nnz']:.3g})"
+        )
+        print(
+            f"  cached (median of 3): {t_cached:.2f} s total, of which reading the npz "
+            f"{t_load:.2f} s (cached={h2.info['cached']})"
         )
         f = h1.frequencies_Hz
         print(
