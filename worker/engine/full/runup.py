@@ -213,8 +213,8 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     :class:`FullFailure`)."""
     t_wall = time.perf_counter()
     films = films if films is not None else FilmSet(model)
-    n0, t0s = films.n_solves, films.t_solve
     st = _start(model, films, speed_rpm, state0)
+    n0, t0s = films.n_solves, films.t_solve
     t_eq = time.perf_counter() - t_wall
     dt, n_settle, n_record = time_grid(model, speed_rpm)
     t_int = time.perf_counter()
