@@ -98,3 +98,50 @@ def test_shear_coefficient_solid_limit(nu: float) -> None:
     solid = 6 * (1 + nu) ** 2 / (7 + 12 * nu + 4 * nu**2)
     assert shear_coefficient(1.0, 1e-6, nu) == pytest.approx(solid, rel=1e-9)
     assert 0.45 < shear_coefficient(1.0, 0.99, nu) < 0.6
+
+
+def test_hollow_pinned_euler_bernoulli() -> None:
+    """Hollow slender shaft, pinned-pinned: f_n = (n pi)^2 sqrt(EI / rho A L^4) / 2 pi with the
+    annulus I = pi (D^4 - d^4) / 64, A = pi (D^2 - d^2) / 4 (Blevins 1979, table 8-1)."""
+    L, do, di, n = 1.0, 0.01, 0.007, 30  # L / r_g = 330: shear + rotary inertia < 0.3 %
+    els = tuple(ShaftElement(L / n, do, di) for _ in range(n))
+    inertia = np.pi * (do**4 - di**4) / 64
+    area = np.pi * (do**2 - di**2) / 4
+    k = 1e9 * E * inertia / L**3
+    model = RotorModel(
+        els, MAT, supports=(LinearSupport(0, kxx=k, kyy=k), LinearSupport(n, kxx=k, kyy=k))
+    )
+    f = _planar_freqs(model, 3)
+    ref = (np.arange(1, 4) * np.pi) ** 2 * np.sqrt(E * inertia / (RHO * area * L**4)) / (2 * np.pi)
+    np.testing.assert_allclose(f, ref, rtol=5e-3)
+
+
+def test_stepped_cantilever_static_deflection() -> None:
+    """Stepped hollow cantilever, tip load P: by unit-load integration (Roark)
+    delta = P/E [((L^3 - (L-a)^3)/3)/I1 + ((L-a)^3/3)/I2] + P [a/(k1 G A1) + (L-a)/(k2 G A2)]
+    (bending + Timoshenko shear); the interdependent-interpolation element is exact in statics."""
+    from worker.engine.rotor.assembly import assemble
+
+    a, L = 0.03, 0.08
+    s1, s2 = (0.012, 0.004), (0.008, 0.0)
+    els = (
+        ShaftElement(a / 2, *s1),
+        ShaftElement(a / 2, *s1),
+        ShaftElement((L - a) / 3, *s2),
+        ShaftElement((L - a) / 3, *s2),
+        ShaftElement((L - a) / 3, *s2),
+    )
+    model = RotorModel(els, MAT)
+    K = assemble(model).K[4:, 4:]  # clamp node 0
+    P = 100.0
+    f = np.zeros(K.shape[0])
+    f[-4] = P  # ux at the tip
+    tip = np.linalg.solve(K, f)[-4]
+    A1, I1 = section_properties(*s1)
+    A2, I2 = section_properties(*s2)
+    k1 = shear_coefficient(*s1, NU)
+    k2 = shear_coefficient(*s2, NU)
+    ref = P / E * ((L**3 - (L - a) ** 3) / 3 / I1 + (L - a) ** 3 / 3 / I2) + P * (
+        a / (k1 * MAT.G * A1) + (L - a) / (k2 * MAT.G * A2)
+    )
+    assert tip == pytest.approx(ref, rel=1e-9)
