@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from fastapi import APIRouter, status
+from fastapi import APIRouter, HTTPException, status
 from sqlalchemy import select
 
 from backend.api.deps import SessionDep, design_or_404
@@ -21,7 +21,7 @@ from backend.api.schemas import (
 from backend.api.validation import validate_design
 from backend.db import repo
 from backend.db.models import DesignRow
-from backend.dispatch import enqueue_run
+from backend.dispatch import enqueue_points, enqueue_run
 from backend.examples import demo_design_path
 
 router = APIRouter(prefix="/designs", tags=["designs"])
@@ -64,6 +64,14 @@ def submit_run(design_id: int, session: SessionDep, body: RunIn | None = None) -
     row = design_or_404(session, design_id)
     design = validate_design(row.spec)
     fidelity = (body.fidelity if body else None) or design.analysis.fidelity
-    run = repo.add_run(session, row, fidelity, len(design.speed_points_rpm()))
-    enqueue_run(run.id)
+    fan_out = bool(body and body.fan_out)
+    if fan_out and design.operating.mode != "stepped":
+        raise HTTPException(422, [{"field": "fan_out", "value": True,
+                                   "rule": "needs a stepped run-up (operating.mode = 'stepped')",
+                                   "msg": "fan_out = True: needs a stepped run-up"}])
+    run = repo.add_run(session, row, fidelity, design.speed_points_rpm(), fan_out=fan_out)
+    if fan_out:
+        enqueue_points(run.id, list(range(run.n_points)))
+    else:
+        enqueue_run(run.id)
     return RunOut.of(run)

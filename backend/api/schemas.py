@@ -5,7 +5,7 @@ from __future__ import annotations
 import datetime as dt
 from typing import Any, Literal, overload
 
-from pydantic import BaseModel
+from pydantic import BaseModel, Field
 
 from backend.db.models import DesignRow, RunRow
 
@@ -62,6 +62,8 @@ def key_parameters(spec: dict[str, Any]) -> dict[str, Any]:
 
 class RunIn(BaseModel):
     fidelity: Literal["quick", "full"] | None = None
+    fan_out: bool = Field(False, description="stepped run-ups only: one task per speed point, "
+                          "each started from rest/equilibrium, run by any idle worker")
 
 
 class Progress(BaseModel):
@@ -87,6 +89,7 @@ class RunOut(BaseModel):
     wall_time_s: float | None
     has_results: bool
     key_results: dict[str, Any] | None
+    fan_out: bool
 
     @classmethod
     def of(cls, run: RunRow) -> RunOut:
@@ -99,6 +102,7 @@ class RunOut(BaseModel):
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
             has_results=run.result is not None, key_results=run.key_results,
+            fan_out=bool(run.fan_out),
         )
 
 

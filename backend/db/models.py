@@ -53,11 +53,37 @@ class RunRow(Base):
     wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
     # A few headline numbers for tables (from the summary when results are stored).
     key_results: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    # Stepped run-ups may fan out: one task per speed point, assembled when all have ended.
+    fan_out: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
 
     design: Mapped[DesignRow] = relationship(back_populates="runs")
     result: Mapped[RunResultRow | None] = relationship(
         back_populates="run", uselist=False, cascade="all, delete-orphan"
     )
+    points: Mapped[list[RunPointRow]] = relationship(
+        back_populates="run", order_by="RunPointRow.idx", cascade="all, delete-orphan"
+    )
+
+
+class RunPointRow(Base):
+    """One speed point of a fanned-out run: its own state, attempts and stored result."""
+
+    __tablename__ = "run_points"
+
+    run_id: Mapped[int] = mapped_column(ForeignKey("runs.id"), primary_key=True)
+    idx: Mapped[int] = mapped_column(Integer, primary_key=True)
+    speed_rpm: Mapped[float] = mapped_column(Float)
+    status: Mapped[str] = mapped_column(String(16), default="queued")
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    worker: Mapped[str | None] = mapped_column(String(200), nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    summary: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    arrays_npz: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
+    started_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+
+    run: Mapped[RunRow] = relationship(back_populates="points")
 
 
 class RunResultRow(Base):

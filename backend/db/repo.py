@@ -15,7 +15,7 @@ import numpy as np
 from sqlalchemy import or_, select, update
 from sqlalchemy.orm import Session
 
-from backend.db.models import DesignRow, RunResultRow, RunRow, utcnow
+from backend.db.models import DesignRow, RunPointRow, RunResultRow, RunRow, utcnow
 
 TERMINAL = ("succeeded", "failed", "cancelled")
 
@@ -31,9 +31,14 @@ def add_design(session: Session, name: str, spec: dict[str, Any]) -> DesignRow:
     return row
 
 
-def add_run(session: Session, design: DesignRow, fidelity: str, n_points: int) -> RunRow:
-    run = RunRow(design_id=design.id, fidelity=fidelity, status="queued", n_points=n_points,
-                 enqueued_at=utcnow())
+def add_run(session: Session, design: DesignRow, fidelity: str, speeds_rpm: list[float],
+            fan_out: bool = False) -> RunRow:
+    """A queued run; with ``fan_out`` one queued point row per speed."""
+    run = RunRow(design_id=design.id, fidelity=fidelity, status="queued",
+                 n_points=len(speeds_rpm), enqueued_at=utcnow(), fan_out=int(fan_out))
+    if fan_out:
+        run.points = [RunPointRow(idx=i, speed_rpm=s, status="queued", attempts=0)
+                      for i, s in enumerate(speeds_rpm)]
     session.add(run)
     session.commit()
     return run
@@ -160,7 +165,75 @@ def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: 
     q = select(RunRow).where(or_(
         (RunRow.status == "queued")
         & (RunRow.enqueued_at < now - dt.timedelta(seconds=stale_queued_s)),
-        (RunRow.status == "running")
+        RunRow.status.in_(("running", "assembling"))
         & (RunRow.heartbeat_at < now - dt.timedelta(seconds=stale_heartbeat_s)),
     ))
     return list(session.scalars(q))
+
+
+# --------------------------------------------------------------------------- fanned-out points
+def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_heartbeat_s: int,
+                max_attempts: int) -> RunPointRow | None:
+    """Claim one speed point of a fanned-out run (atomic, like :func:`claim`); the run itself
+    becomes running with the first claimed point."""
+    now = utcnow()
+    stale = now - dt.timedelta(seconds=stale_heartbeat_s)
+    res = session.execute(
+        update(RunPointRow)
+        .where(RunPointRow.run_id == run_id, RunPointRow.idx == idx)
+        .where(or_(RunPointRow.status == "queued",
+                   (RunPointRow.status == "running") & (RunPointRow.started_at < stale)))
+        .where(RunPointRow.attempts < max_attempts)
+        .values(status="running", attempts=RunPointRow.attempts + 1, worker=worker,
+                started_at=now, error=None)
+    )
+    session.execute(
+        update(RunRow).where(RunRow.id == run_id, RunRow.status == "queued")
+        .values(status="running", started_at=now, heartbeat_at=now, attempts=1, worker=worker)
+    )
+    session.commit()
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        return None
+    return session.get(RunPointRow, (run_id, idx))
+
+
+def end_point(session: Session, point: RunPointRow, status: str, error: str | None = None,
+              summary: dict[str, Any] | None = None,
+              arrays: dict[str, np.ndarray] | None = None) -> None:
+    point.status, point.error = status, error
+    point.finished_at = utcnow()
+    if point.started_at is not None:
+        start = point.started_at if point.started_at.tzinfo else point.started_at.replace(
+            tzinfo=dt.UTC)
+        point.wall_time_s = (point.finished_at - start).total_seconds()
+    if summary is not None and arrays is not None:
+        point.summary, point.arrays_npz = summary, pack_arrays(arrays)
+    session.commit()
+    run = point.run
+    session.refresh(run)
+    ended = [p for p in run.points if p.status in TERMINAL]
+    run.points_done = len(ended)
+    run.progress_fraction = len(ended) / max(run.n_points, 1)
+    running = [p.speed_rpm for p in run.points if p.status == "running"]
+    run.current_speed_rpm = running[0] if running else None
+    run.heartbeat_at = utcnow()
+    session.commit()
+
+
+def take_assembly(session: Session, run: RunRow) -> bool:
+    """True for exactly one caller once every point of a fanned-out run has ended."""
+    session.refresh(run)
+    if any(p.status not in TERMINAL for p in run.points):
+        return False
+    res = session.execute(
+        update(RunRow).where(RunRow.id == run.id, RunRow.status == "running")
+        .values(status="assembling")
+    )
+    session.commit()
+    return res.rowcount == 1  # type: ignore[attr-defined,no-any-return]
+
+
+def stale_points(session: Session, run: RunRow) -> list[RunPointRow]:
+    """Points of a fanned-out run that have not ended (their messages may be lost)."""
+    session.refresh(run)
+    return [p for p in run.points if p.status not in TERMINAL]

@@ -56,8 +56,8 @@ export const api = {
   designs: () => get("/designs"),
   design: (id) => get(`/designs/${id}`),
   createDesign: (name, spec) => post("/designs", { name, spec }),
-  submitRun: (designId, fidelity) =>
-    post(`/designs/${designId}/runs`, fidelity ? { fidelity } : {}),
+  submitRun: (designId, fidelity, fanOut = false) =>
+    post(`/designs/${designId}/runs`, { ...(fidelity ? { fidelity } : {}), ...(fanOut ? { fan_out: true } : {}) }),
   runs: (designId) => get(designId == null ? "/runs" : `/runs?design_id=${designId}`),
   run: (id) => get(`/runs/${id}`),
   cancel: (id) => post(`/runs/${id}/cancel`),

@@ -60,4 +60,4 @@ export function runsTable(runs, { onSelect, toolbar, showDesign = true } = {}) {
     filterPlaceholder: "Filter runs (status, design, …)", empty: "No runs yet." });
 }
 
-export const ACTIVE = new Set(["queued", "running"]);
+export const ACTIVE = new Set(["queued", "running", "assembling"]);

@@ -54,8 +54,8 @@ def test_migrations_create_the_tables(pg_client, pg_url: str) -> None:  # type: 
         )).scalars())
         version = c.execute(text("select version_num from alembic_version")).scalar_one()
     eng.dispose()
-    assert {"designs", "runs", "run_results", "alembic_version"} <= tables
-    assert version == "0002"
+    assert {"designs", "runs", "run_results", "run_points", "alembic_version"} <= tables
+    assert version == "0003"
 
 
 def test_design_and_run_rows_on_postgres(pg_client) -> None:  # type: ignore[no-untyped-def]
@@ -79,7 +79,7 @@ def test_result_blob_round_trip(pg_url: str) -> None:
     upgrade(pg_url)
     with session_factory(pg_url)() as s:
         design = repo.add_design(s, "blob", reduced_demo())
-        run = repo.add_run(s, design, "quick", 3)
+        run = repo.add_run(s, design, "quick", [2e4, 1e5, 2e5])
         arrays = {"a": np.linspace(0, 1, 7), "b": np.arange(12.0).reshape(3, 4)}
         repo.store_result(s, run, {"speed_points": []}, arrays, complete=False)
     with session_factory(pg_url)() as s:

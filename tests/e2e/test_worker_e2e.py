@@ -73,3 +73,33 @@ def test_cancel_stops_between_speed_points(live_stack) -> None:  # type: ignore[
         # what was computed before the cancel is kept
         partial = client.get(f"/api/v1/runs/{run['id']}/summary").json()
         assert 1 <= len(partial["speed_points"]) < 10
+
+
+def test_fanned_out_points_are_assembled_in_speed_order(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """Fan-out: one task per speed point, assembled by the last one to end. Each point starts
+    afresh instead of from the previous point, so after settling its ring speed ratio must agree
+    with the serial run's: the ring's spin-up time constant J/(dT/dΩ) is about 50 ms for the demo
+    ring (docs/engine_quick.md), so after 0.15 s (3 τ) the start's memory is below e⁻³."""
+    spec = reduced_demo(speeds=(40000.0, 80000.0, 120000.0), settle=0.15, record=0.02)
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        d = client.post("/api/v1/designs", json={"spec": spec}).json()
+        fan = client.post(f"/api/v1/designs/{d['id']}/runs", json={"fan_out": True}).json()
+        serial = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()
+        assert fan["fan_out"] is True and serial["fan_out"] is False
+        done_fan, done_serial = _wait(client, fan["id"]), _wait(client, serial["id"])
+        assert done_fan["status"] == "succeeded", done_fan["error"]
+        assert done_fan["progress"]["points_done"] == 3
+        a = client.get(f"/api/v1/runs/{fan['id']}/summary").json()["speed_points"]
+        b = client.get(f"/api/v1/runs/{serial['id']}/summary").json()["speed_points"]
+        assert [p["speed_rpm"] for p in a] == [40000.0, 80000.0, 120000.0]
+        for pa, pb in zip(a, b, strict=True):
+            for ra, rb in zip(pa["ring_speed_ratio"], pb["ring_speed_ratio"], strict=True):
+                assert abs(ra - rb) / rb < 0.03
+        names = client.get(f"/api/v1/runs/{fan['id']}/figures").json()["names"]
+        assert "cascade_compressor" in names
+        ramp = reduced_demo()
+        ramp["operating"] = {"mode": "ramp", "start_rpm": 20000, "end_rpm": 60000,
+                             "duration_s": 0.05}
+        rd = client.post("/api/v1/designs", json={"spec": ramp}).json()
+        bad = client.post(f"/api/v1/designs/{rd['id']}/runs", json={"fan_out": True})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "fan_out"

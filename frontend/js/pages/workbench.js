@@ -22,6 +22,9 @@ export function workbench(ctx, opts) {
   const fidelity = h("select#run-fidelity", { title: "fidelity of the run" },
     h("option", { value: "" }, "fidelity as in design"),
     h("option", { value: "quick" }, "quick"), h("option", { value: "full" }, "full"));
+  const fanOut = h("input#run-fan-out", { type: "checkbox" });
+  const fanOutLabel = h("label.inline", { title: "one task per speed point, each from a fresh start: several workers finish sooner" },
+    fanOut, " fan out speed points");
   const submit = h("button#submit-run.primary", { type: "submit" }, "Submit run");
   const reset = opts.onReset ? h("button.secondary", { type: "button", onclick: () => {
     if (opts.draftKey) sessionStorage.removeItem(opts.draftKey);
@@ -31,7 +34,7 @@ export function workbench(ctx, opts) {
   } }, opts.resetLabel || "Reset") : null;
 
   const form = h("form.workbench", { novalidate: true },
-    h("div.actionbar", submit, fidelity, editor.toggle, reset, status),
+    h("div.actionbar", submit, fidelity, fanOutLabel, editor.toggle, reset, status),
     editor.el);
 
   // Enter in a value field must not submit a run.
@@ -60,7 +63,7 @@ export function workbench(ctx, opts) {
       }
       editor.showErrors([]);
       status.textContent = `Design #${designId} stored; submitting run…`;
-      const run = await api.submitRun(designId, fidelity.value || undefined);
+      const run = await api.submitRun(designId, fidelity.value || undefined, fanOut.checked);
       if (!ctx.alive()) return;
       if (opts.draftKey) sessionStorage.removeItem(opts.draftKey);
       location.hash = `#/runs/${run.id}`;
