@@ -88,6 +88,7 @@ def test_fanned_out_points_are_assembled_in_speed_order(live_stack) -> None:  # 
         assert fan["fan_out"] is True and serial["fan_out"] is False
         done_fan, done_serial = _wait(client, fan["id"]), _wait(client, serial["id"])
         assert done_fan["status"] == "succeeded", done_fan["error"]
+        assert done_serial["status"] == "succeeded", done_serial["error"]
         assert done_fan["progress"]["points_done"] == 3
         a = client.get(f"/api/v1/runs/{fan['id']}/summary").json()["speed_points"]
         b = client.get(f"/api/v1/runs/{serial['id']}/summary").json()["speed_points"]
