@@ -7,7 +7,9 @@ whirl frequency ½(Ω_J + Ω_R) with ε = 0.45 ± 0.15 (1.3 whirl cycles per orb
 per journal revolution; each solve is a transient (dt) step started from the previous solution.
 
 Prints the machine, then per grid and model: median warm solve time (the whole
-``FilmSolver.solve`` call), median sweeps, cold solve time (fresh solver, p = 0); plus the
+``FilmSolver.solve`` call; wall and thread CPU time), median sweeps, cold solve time (fresh
+solver, p = 0), and the median time of a Newton-corrector-like re-solve of the same step with
+the state moved by 1e-3 c (what an implicit integrator's later iterations see); plus the
 first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in subprocesses.
 
     .venv/bin/python bench/films.py            # table
@@ -89,18 +91,29 @@ def run_grid(
     cold = time.perf_counter() - t0
     cold_its = r.iterations
     s.accept()
-    times, cpu, its = [], [], []
+    times, cpu, its, newton, newton_its = [], [], [], [], []
     for k, (ex, ey, dex, dey, rot) in enumerate(seq[1:]):
         c0 = time.thread_time()
         t0 = time.perf_counter()
         r = s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
         t1 = time.perf_counter()
         c1 = time.thread_time()
+        # a Newton-corrector-like re-solve of the same step: state moved by 1e-3 c
+        d = 1e-3 * C
+        t2 = time.perf_counter()
+        r2 = s.solve(
+            ex + d, ey - d, dex + d / dt, dey - d / dt, OMEGA_J, OMEGA_R, MU, dt=dt,
+            feed_rotation=rot,
+        )  # fmt: skip
+        t3 = time.perf_counter()
+        s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
         s.accept()
         if k >= STEPS_PER_REV:  # skip the first revolution (start-up transient)
             times.append(t1 - t0)
             cpu.append(c1 - c0)
             its.append(abs(r.iterations))
+            newton.append(t3 - t2)
+            newton_its.append(abs(r2.iterations))
     return {
         "grid": f"{nx}x{nz}",
         "cavitation": model,
@@ -108,6 +121,8 @@ def run_grid(
         "warm_median_us": round(statistics.median(times) * 1e6, 2),
         "warm_median_cpu_us": round(statistics.median(cpu) * 1e6, 2),
         "warm_p90_us": round(float(np.percentile(times, 90)) * 1e6, 2),
+        "newton_resolve_median_us": round(statistics.median(newton) * 1e6, 2),
+        "newton_resolve_iterations_median": statistics.median(newton_its),
         "cold_us": round(cold * 1e6, 1),
         "cold_iterations": cold_its,
         "iterations_median": statistics.median(its),
@@ -167,14 +182,16 @@ def main() -> None:
     print(f"machine: {cpu_model()} ({os.cpu_count()} cpus)")
     print(
         f"{'feeds':>9} {'grid':>8} {'model':>9} {'warm µs':>9} {'cpu µs':>8} {'p90 µs':>8}"
-        f" {'sweeps':>7} {'ns/node/sw':>10} {'cold µs':>10} {'cold sw':>8}"
+        f" {'sweeps':>7} {'ns/node/sw':>10} {'cold µs':>10} {'cold sw':>8} {'newton µs':>9}"
+        f" {'sw':>4}"
     )
     for r in rows:
         print(
             f"{r['feeds']:>9} {r['grid']:>8} {r['cavitation']:>9} {r['warm_median_us']:>9}"
             f" {r['warm_median_cpu_us']:>8} {r['warm_p90_us']:>8}"
             f" {r['iterations_median']:>7} {r['ns_per_node_sweep']:>10} {r['cold_us']:>10}"
-            f" {r['cold_iterations']:>8}"
+            f" {r['cold_iterations']:>8} {r['newton_resolve_median_us']:>9}"
+            f" {r['newton_resolve_iterations_median']:>4}"
         )
     if comp:
         print(f"first-call compile (empty cache): {comp[0]:.2f} s; with cache: {comp[1]:.2f} s")
