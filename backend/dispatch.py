@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import logging
+
 from sqlalchemy.orm import Session
 
 from backend.db import repo
@@ -10,20 +12,31 @@ from backend.settings import get_settings
 
 TASK_NAME = "ringwhirl.run_design"
 POINT_TASK_NAME = "ringwhirl.run_point"
+log = logging.getLogger(__name__)
 
 
-def enqueue_run(run_id: int) -> None:
+def _send(task: str, args: list[int]) -> bool:
+    """Publish one message; False when the broker is unreachable (the run stays queued in the
+    database and the reconciler publishes it later: nothing submitted is lost)."""
     from worker.celery_app import celery_app
 
-    celery_app.send_task(TASK_NAME, args=[run_id], queue="runs")
+    try:
+        celery_app.send_task(task, args=args, queue="runs", retry=True,
+                             retry_policy={"max_retries": 2, "interval_start": 0.2,
+                                           "interval_step": 0.5, "interval_max": 1.0})
+    except Exception:  # noqa: BLE001 - kombu raises several kinds of connection errors
+        log.exception("broker unreachable: %s%s kept queued in the database", task, args)
+        return False
+    return True
 
 
-def enqueue_points(run_id: int, indices: list[int]) -> None:
+def enqueue_run(run_id: int) -> bool:
+    return _send(TASK_NAME, [run_id])
+
+
+def enqueue_points(run_id: int, indices: list[int]) -> bool:
     """One message per speed point: idle workers on any machine take them."""
-    from worker.celery_app import celery_app
-
-    for idx in indices:
-        celery_app.send_task(POINT_TASK_NAME, args=[run_id, idx], queue="runs")
+    return all([_send(POINT_TASK_NAME, [run_id, idx]) for idx in indices])
 
 
 def reconcile(session: Session) -> list[int]:
@@ -33,14 +46,16 @@ def reconcile(session: Session) -> list[int]:
     ids = []
     for run in repo.runs_to_reconcile(session, settings.stale_queued_s,
                                       settings.stale_heartbeat_s):
-        run.enqueued_at = utcnow()
         if run.status == "assembling":  # its assembler died: any point task re-assembles
             run.status = "running"
         session.commit()
         if run.fan_out:
             pending = [p.idx for p in repo.stale_points(session, run)]
-            enqueue_points(run.id, pending or [run.n_points - 1])
+            published = enqueue_points(run.id, pending or [run.n_points - 1])
         else:
-            enqueue_run(run.id)
-        ids.append(run.id)
+            published = enqueue_run(run.id)
+        if published:
+            run.enqueued_at = utcnow()
+            session.commit()
+            ids.append(run.id)
     return ids

@@ -70,8 +70,9 @@ def submit_run(design_id: int, session: SessionDep, body: RunIn | None = None) -
                                    "rule": "needs a stepped run-up (operating.mode = 'stepped')",
                                    "msg": "fan_out = True: needs a stepped run-up"}])
     run = repo.add_run(session, row, fidelity, design.speed_points_rpm(), fan_out=fan_out)
-    if fan_out:
-        enqueue_points(run.id, list(range(run.n_points)))
-    else:
-        enqueue_run(run.id)
+    published = (enqueue_points(run.id, list(range(run.n_points))) if fan_out
+                 else enqueue_run(run.id))
+    if not published:  # broker down: the reconciler publishes it when the broker is back
+        run.enqueued_at = None
+        session.commit()
     return RunOut.of(run)

@@ -160,11 +160,13 @@ def request_cancel(session: Session, run: RunRow) -> RunRow:
 
 def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: int
                       ) -> list[RunRow]:
-    """Runs the broker may have lost: queued for long, or running with a stale heartbeat."""
+    """Runs the broker may have lost: never published (``enqueued_at`` NULL), queued for long,
+    or running with a stale heartbeat."""
     now = utcnow()
     q = select(RunRow).where(or_(
         (RunRow.status == "queued")
-        & (RunRow.enqueued_at < now - dt.timedelta(seconds=stale_queued_s)),
+        & (RunRow.enqueued_at.is_(None)
+           | (RunRow.enqueued_at < now - dt.timedelta(seconds=stale_queued_s))),
         RunRow.status.in_(("running", "assembling"))
         & (RunRow.heartbeat_at < now - dt.timedelta(seconds=stale_heartbeat_s)),
     ))

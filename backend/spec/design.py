@@ -238,7 +238,9 @@ class FullOptions(_Strict):
     cavitation: Literal["jfo", "reynolds", "half_sommerfeld"] = "jfo"
     rotor_f_cut_Hz: Annotated[float, Field(gt=0, le=200_000)] = 25_000.0
     rotor_damping_ratio: Annotated[float, Field(ge=0, le=0.2)] = 0.0
-    newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-4
+    newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-3
+    asperity_contact: bool = True
+    roughness_um: Annotated[float, Field(gt=0, le=5)] = 0.3
 
 
 class Housing(_Strict):

@@ -58,3 +58,37 @@ def test_killed_worker_run_is_finished_by_another(fragile_stack) -> None:  # typ
     assert run["status"] == "succeeded", run["error"]
     assert run["attempts"] == 2
     assert run["worker"].startswith(devstack.socket.gethostname() + ":second@")
+
+
+def test_submission_while_broker_is_down_is_kept_and_run_later(redis_port: int, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Nothing submitted is lost: with the broker down the design and the run are stored
+    (HTTP 201/202); when the broker is back the reconciler publishes the run and it completes."""
+    port = devstack.free_port()
+    stack = devstack.start(
+        tmp_path, api_port=devstack.free_port(), redis_port=port, own_redis=True,
+        database_url=f"sqlite:///{tmp_path / 'ringwhirl.db'}",
+        extra_env={"RINGWHIRL_RECONCILE_PERIOD_S": "1"})
+    redis_proc = stack.procs[0]
+    try:
+        redis_proc.terminate()
+        redis_proc.wait(10)
+        with httpx.Client(base_url=stack.api_url, timeout=60) as client:
+            assert client.get("/health").status_code == 503
+            d = client.post("/api/v1/designs", json={"spec": reduced_demo(speeds=(30000.0,))})
+            assert d.status_code == 201
+            run = client.post(f"/api/v1/designs/{d.json()['id']}/runs", json={})
+            assert run.status_code == 202 and run.json()["status"] == "queued"
+            stack.procs[0] = subprocess.Popen(
+                ["redis-server", "--port", str(port), "--bind", "127.0.0.1", "--save", "",
+                 "--appendonly", "no", "--dir", str(tmp_path)],
+                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            deadline = time.monotonic() + 180
+            while True:
+                body = client.get(f"/api/v1/runs/{run.json()['id']}").json()
+                if body["status"] not in ("queued", "running"):
+                    break
+                assert time.monotonic() < deadline, f"run never ran: {body}"
+                time.sleep(0.5)
+            assert body["status"] == "succeeded", body["error"]
+    finally:
+        stack.stop()
