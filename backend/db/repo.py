@@ -232,7 +232,7 @@ def take_assembly(session: Session, run: RunRow) -> bool:
         .values(status="assembling")
     )
     session.commit()
-    return res.rowcount == 1  # type: ignore[attr-defined,no-any-return]
+    return res.rowcount == 1  # type: ignore[attr-defined]
 
 
 def stale_points(session: Session, run: RunRow) -> list[RunPointRow]:

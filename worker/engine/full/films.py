@@ -19,12 +19,13 @@ import time
 
 import numpy as np
 
+from worker.engine.contact import GreenwoodTripp
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
 from worker.engine.full.model import FullModel
 
 # outputs per film (row of FilmSet.out)
-FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER = range(8)
-N_OUT = 8
+FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC = range(9)
+N_OUT = 9
 
 
 class FilmSet:
@@ -34,6 +35,10 @@ class FilmSet:
         self.model = model
         fo = model.design.analysis.full
         self.solvers: list[FilmSolver] = []
+        contact = None
+        if fo.asperity_contact:  # Greenwood-Tripp, ηβσ = 0.04, σ/β = 0.01 (analytic.md)
+            sg = fo.roughness_um * 1e-6
+            contact = GreenwoodTripp(sigma=sg, beta=100 * sg, eta=0.04 / (sg * 100 * sg))
         self.mu: list[float] = []
         self.kind: list[str] = []
         for k, (b, bs) in enumerate(zip(model.inputs.bearings, model.design.bearings,
@@ -47,7 +52,7 @@ class FilmSet:
                          axial_length=min(fh.diameter_mm * 1e-3, L))
                     for fh in bs.feed_holes)
                 s = FilmSolver(FilmGeometry(R, c, L), FilmGrid(gr.n_theta, gr.n_z),
-                               fo.cavitation, Supply(feeds=feeds), tol=tol)
+                               fo.cavitation, Supply(feeds=feeds), contact, tol=tol)
                 self.solvers.append(s)
                 self.mu.append(mu)
                 self.kind.append(kind)
@@ -95,6 +100,7 @@ class FilmSet:
             o[FX], o[FY] = r.force_x, r.force_y
             o[T_IN], o[T_OUT] = r.torque_inner, r.torque_outer
             o[PMAX], o[HMIN], o[POW], o[ITER] = r.p_max, r.h_min, r.power_loss, r.iterations
+            o[FC] = math.hypot(r.contact_force_x, r.contact_force_y)
             if outer:
                 self.pressure_outer[k] = r.pressure.ravel().copy()
         self.n_solves += 4

@@ -179,6 +179,8 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     t = 0.0
     total = n_skip + n_rec
     y = st.y
+    eps_fail = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
+                else T.EPS_FAIL)
     for i in range(total):
         t1 = (i + 1) * dt
         om0 = itg.om0
@@ -190,7 +192,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
                                               hist[0])) from None
         emax = max(max(e) for e in _eps(model, y))
         hmin_rel = min(out[f, HMIN] / films.solvers[f].geometry.clearance for f in range(4))
-        if emax >= T.EPS_FAIL or hmin_rel <= 1.0 - T.EPS_FAIL:
+        if emax >= eps_fail or hmin_rel <= 1.0 - eps_fail:
             raise FullFailure(_failure_reason(
                 model, TransientFailure("film rupture", t1, y),
                 speed_txt or f"at {speed_rpm:.0f} rpm", y))
@@ -230,7 +232,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "n_jacobians": float(s.n_jac), "n_newton_iterations": float(s.n_newton),
         "n_film_solves": float(films.n_solves - n0),
         "film_solves_per_revolution": float((films.n_solves - n0) / max(n_rev, 1e-12)),
-        "lte_max_rel": s.lte_max_rel,
+        "lte_max_rel": s.lte_max_rel, "n_substepped_steps": float(s.n_substepped),
         "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
         "films_s": t_films, "linalg_s": s.t_linalg,
         "rest_s": (t_red - t_int) - t_films - s.t_linalg,
@@ -329,14 +331,11 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
             "film_temperature_outer_C": [b.outer_film_temperature_C for b in bs],
             "viscosity_inner_mPas": [oil.viscosity_mPas(b.inner_film_temperature_C) for b in bs],
             "viscosity_outer_mPas": [oil.viscosity_mPas(b.outer_film_temperature_C) for b in bs],
-            # no asperity-contact model in the full films yet: share of the recording with
-            # h_min below 1 % of the clearance (a run fails before that; 0 when it finished)
-            "contact_share_inner": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_HI]
-                                                  < 0.01 * b.c_i))
-                                    for k, b in enumerate(model.inputs.bearings)],
-            "contact_share_outer": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_HO]
-                                                  < 0.01 * b.c_o))
-                                    for k, b in enumerate(model.inputs.bearings)],
+            # share of the recording with asperity contact (Greenwood-Tripp load > 0)
+            "contact_share_inner": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_FCI]
+                                                  > 0.0)) for k in range(2)],
+            "contact_share_outer": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_FCO]
+                                                  > 0.0)) for k in range(2)],
         },
     )
     res.record = rec  # full-rate rows for tests/diagnostics (not serialized)

@@ -28,22 +28,24 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg as sla
 
-from worker.engine.full.films import FX, FY, HMIN, PMAX, POW, T_IN, T_OUT, FilmSet
+from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, T_OUT, FilmSet
 from worker.engine.full.model import FullModel
 
 MAX_ITERS = 12
-SLOW_ITERS = 3
-SLOW_RATE = 0.5
+SLOW_ITERS = 4
+SLOW_RATE = 0.6
 MAX_AGE = 200
-EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture / contact
+N_SUB = 4
+EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
+EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
 
 # recorded columns
 (C_T, C_ANG, C_X0, C_Y0, C_VX0, C_VY0, C_XN, C_YN, C_VXN, C_VYN, C_HU, C_HV,
  C_PDRIVE, C_PEXT, C_PDAMP, C_PFILM, C_ENERGY) = range(17)
 C_B0 = 17
 (B_XJ, B_YJ, B_XR, B_YR, B_OMR, B_EPSI, B_EPSO, B_PI, B_PO, B_HI, B_HO, B_POWI, B_POWO,
- B_WI, B_WO) = range(15)
-B_STRIDE = 15
+ B_WI, B_WO, B_FCI, B_FCO) = range(17)
+B_STRIDE = 17
 N_COLS = C_B0 + 2 * B_STRIDE
 
 
@@ -74,6 +76,7 @@ class Stats:
     t_jac_films: float = 0.0
     t_linalg: float = 0.0
     lte_max_rel: float = 0.0
+    n_substepped: int = 0
 
 
 class Integrator:
@@ -98,7 +101,7 @@ class Integrator:
         for k, b in enumerate(model.inputs.bearings):
             s = films.solvers[2 * k + 1]
             self.cells_area.append(b.R_o * (2 * math.pi / s.grid.n_theta) * b.L_o / s.grid.n_z)
-        self.last_out = np.zeros((4, 8))
+        self.last_out = np.zeros((4, 9))
 
     # ------------------------------------------------------------------ f(t, y)
     def omega(self, t: float) -> float:
@@ -164,32 +167,16 @@ class Integrator:
         self.age = 0
 
     # ------------------------------------------------------------------ one step
-    def step(self, t: float, hist: list[np.ndarray], phi1: float,
-             ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Advance from t to t + dt; ``hist`` = [y_n, y_{n−1}, y_{n−2}] (most recent first,
-        as many as available). Returns (y_{n+1}, film outputs, Q)."""
-        h = self.dt
-        t1 = t + h
-        if len(hist) >= 2:
-            gamma = 2.0 / 3.0
-            psi = (4.0 * hist[0] - hist[1]) / 3.0
-        else:
-            gamma = 1.0
-            psi = hist[0].copy()
-        if len(hist) >= 3:
-            y = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
-        elif len(hist) == 2:
-            y = 2.0 * hist[0] - hist[1]
-        else:
-            y = hist[0].copy()
-        y_pred = y.copy()
-        gh = gamma * h
+    def _newton(self, t1: float, psi: np.ndarray, y: np.ndarray, gh: float, phi1: float,
+                ring_angle: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Solve y − ψ − γh f(t₁, y) = 0 by modified Newton from the predictor ``y``."""
         if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
             self._factor(t1, y, ring_angle, gh)
         refreshed = False
         scale = self.tol * self.typ
         it = 0
         prev = math.inf
+        rate = 0.0
         while True:
             dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
             r = y - psi - gh * dy
@@ -199,6 +186,7 @@ class Integrator:
             self.stats.t_linalg += time.perf_counter() - t0
             y = y - delta
             it += 1
+            self.stats.n_newton += 1
             nrm = float(np.max(np.abs(delta) / scale))
             if not math.isfinite(nrm):
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
@@ -206,23 +194,75 @@ class Integrator:
             prev = nrm
             if nrm <= 1.0:
                 break
-            if it >= MAX_ITERS or (it >= 2 and rate > 0.9):
+            if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
                 if refreshed:
                     raise TransientFailure("Newton did not converge", t1, y)
                 self._factor(t1, y, ring_angle, gh)
                 refreshed = True
                 it = 0
                 prev = math.inf
-        self.stats.n_newton += it
-        self.stats.n_steps += 1
         self.age += 1
         if it > SLOW_ITERS or rate > SLOW_RATE:
             self.lu = None  # refresh at the next step
+        return y, out, Q
+
+    def step(self, t: float, hist: list[np.ndarray], phi1: float,
+             ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance from t to t + dt; ``hist`` = [y_n, y_{n−1}, y_{n−2}] (most recent first,
+        as many as available). Returns (y_{n+1}, film outputs, Q). A BDF2 step whose Newton
+        fails is retried as N_SUB, then N_SUB² backward-Euler sub-steps (films accepted after
+        each) before :class:`TransientFailure` is raised."""
+        h = self.dt
+        t1 = t + h
+        if len(hist) >= 2:
+            gamma = 2.0 / 3.0
+            psi = (4.0 * hist[0] - hist[1]) / 3.0
+        else:
+            gamma = 1.0
+            psi = hist[0].copy()
         if len(hist) >= 3:
-            lte = float(np.max(np.abs(y - y_pred) / self.typ)) * 2.0 / 9.0
+            y0 = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
+        elif len(hist) == 2:
+            y0 = 2.0 * hist[0] - hist[1]
+        else:
+            y0 = hist[0].copy()
+        states = [s.get_state() for s in self.films.solvers]
+        try:
+            y, out, Q = self._newton(t1, psi, y0, gamma * h, phi1, ring_angle, h)
+            self.films.accept()
+        except TransientFailure as exc:
+            failure = exc
+            y = None
+            for n_sub in (N_SUB, N_SUB * N_SUB):
+                for s, st in zip(self.films.solvers, states, strict=True):
+                    s.set_state(st)
+                self.lu = None
+                try:
+                    y, out, Q = self._substeps(t, hist[0], n_sub, phi1, ring_angle)
+                    break
+                except TransientFailure as exc2:
+                    failure = exc2
+            if y is None:
+                raise failure from None
+            self.stats.n_substepped += 1
+            self.lu = None
+        self.stats.n_steps += 1
+        if len(hist) >= 3:
+            lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
             self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
-        self.films.accept()
         self.last_out = out
+        return y, out, Q
+
+    def _substeps(self, t: float, y: np.ndarray, n_sub: int, phi1: float,
+                  ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        h = self.dt / n_sub
+        om = self.omega(t)
+        phi_end = phi1
+        for j in range(n_sub):
+            tj = t + (j + 1) * h
+            phi = phi_end - om * (self.dt - (j + 1) * h)
+            y, out, Q = self._newton(tj, y.copy(), y.copy(), h, phi, ring_angle, h)
+            self.films.accept()
         return y, out, Q
 
 
@@ -270,6 +310,7 @@ def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.nd
         row[o + B_POWI], row[o + B_POWO] = fi[POW], fo[POW]
         row[o + B_WI] = math.hypot(fi[FX], fi[FY])
         row[o + B_WO] = math.hypot(fo[FX], fo[FY])
+        row[o + B_FCI], row[o + B_FCO] = fi[FC], fo[FC]
     row[C_PDRIVE] = pdrive
     row[C_PFILM] = pfilm
     del Q

@@ -81,12 +81,16 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
         psi[:, cols] = -lu.solve(Kom[:, cols].toarray())
     t3 = time.perf_counter()
     Kbb = K[m, m].toarray() + Kom.T @ psi
-    G = Mom.toarray() + Moo @ psi
-    Mbb = M[m, m].toarray() + Mom.T @ psi + psi.T @ G
-    Mqb = phi.T @ G
+    Mbb = M[m, m].toarray() + Mom.T @ psi
+    Mqb = np.empty((n_modes, nb))
+    for a in range(0, nb, block):  # G = M_om + M_oo Psi in column blocks (memory)
+        cols = slice(a, min(a + block, nb))
+        G = Mom[:, cols].toarray() + Moo @ psi[:, cols]
+        Mbb[:, cols] += psi.T @ G
+        Mqb[:, cols] = phi.T @ G
     out_o = fe.output_row[:, o]
     out_rows_b = fe.output_row[:, m].toarray() + out_o @ psi
-    del psi, G
+    del psi
     t4 = time.perf_counter()
     timings = {
         "t_factor_s": t1 - t0,
