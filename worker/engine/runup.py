@@ -236,7 +236,8 @@ def run_runup(design: Design, *,
 
     Fidelity "full" runs :mod:`worker.engine.full` (stepped: each point continues from the
     previous one, the first from the static equilibrium; ramp: consecutive segments). Raises
-    :class:`RunCancelled` when ``should_cancel()`` is true between points, :class:`EngineFailure` on failure.
+    :class:`RunCancelled` when ``should_cancel()`` is true between points,
+    :class:`EngineFailure` on failure.
     """
     t0 = time.perf_counter()
     if design.analysis.fidelity == "full":

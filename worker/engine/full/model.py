@@ -92,7 +92,8 @@ class FullModel:
         rm = rotor_model_from_spec(spec["rotor"], journal_nodes=jn)
         rotor = reduce_rotor(rm, f_cut_Hz=fo.rotor_f_cut_Hz, damping_ratio=fo.rotor_damping_ratio)
         if isinstance(housing_part, str):
-            housing_part = build_housing(design, inputs) if design.housing.model != "rigid" else None
+            rigid = design.housing.model == "rigid"
+            housing_part = None if rigid else build_housing(design, inputs)
         n_r = rotor.n
         n_h = 0 if housing_part is None else housing_part.K.shape[0]
         n_d = n_r + n_h + 4

@@ -28,7 +28,7 @@ N_ORBIT = 512
 _DEBUG = False
 
 
-class FullFailure(RuntimeError):
+class FullFailure(RuntimeError):  # noqa: N818 - mirrors EngineFailure
     """Physical failure message of a full-model speed point (wrapped into EngineFailure)."""
 
     def __init__(self, reason: str) -> None:
@@ -80,8 +80,8 @@ def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
             delta = sla.solve(Jr, -g)
             # globalization: no film eccentricity may change by more than 0.2 c in one step
             du = delta[:n_d]
-            lim = max(max(float(np.hypot(*(E[k] @ du))) / (0.2 * c[k])
-                          for k in range(2)) for E, c in ((model.E_inner, c_i), (model.E_outer, c_o)))
+            lim = max(float(np.hypot(*(E[k] @ du))) / (0.2 * c[k]) for k in range(2)
+                      for E, c in ((model.E_inner, c_i), (model.E_outer, c_o)))
             if lim > 1.0:
                 delta /= lim
             y[idx] += delta

@@ -49,7 +49,7 @@ B_STRIDE = 17
 N_COLS = C_B0 + 2 * B_STRIDE
 
 
-class TransientFailure(RuntimeError):
+class TransientFailure(RuntimeError):  # noqa: N818 - mirrors EngineFailure
     """Newton failure or film rupture; ``reason`` is physical, ``t`` the time into the run."""
 
     def __init__(self, reason: str, t: float, y: np.ndarray) -> None:

@@ -1,0 +1,72 @@
+"""Full model: time-step convergence and failure reporting.
+
+Reference for convergence: the same speed point at half the step (Richardson-style self
+convergence of a second-order scheme): 1X amplitudes and whirl frequencies (Hann peak,
+log-parabolic interpolation between bins, Grandke 1983) change by < 1 %.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from backend.spec.design import Design
+from tests.engine.test_full_linear import design
+from worker.engine.full.films import FilmSet
+from worker.engine.full.model import FullModel
+from worker.engine.full.runup import simulate_speed_point_full
+from worker.engine.runup import EngineFailure, run_runup
+
+
+def _with(des: Design, **bearing: float) -> Design:
+    d = des.model_dump()
+    for b in d["bearings"]:
+        b.update(bearing)
+    return Design.model_validate(d)
+
+
+def _peak_frequency(freqs: np.ndarray, amp: np.ndarray, k: int) -> float:
+    y0, y1, y2 = np.log(amp[k - 1:k + 2])
+    return float(freqs[k] + 0.5 * (y0 - y2) / (y0 - 2 * y1 + y2) * (freqs[1] - freqs[0]))
+
+
+def _subsync_peaks(freqs: np.ndarray, amp: np.ndarray, f1: float, n: int = 2) -> list[int]:
+    idx = [i for i in range(2, len(amp) - 1) if freqs[i] < 0.9 * f1
+           and amp[i] > amp[i - 1] and amp[i] >= amp[i + 1]]
+    return sorted(idx, key=lambda i: -amp[i])[:n]
+
+
+@pytest.mark.slow
+def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> None:
+    rpm = 60000.0
+    out = []
+    for spr in (32, 64):
+        des = _with(design(0.1, settle=0.02, record=0.02, spr=spr), outer_clearance_um=30.0)
+        m = FullModel.build(des)
+        res, _ = simulate_speed_point_full(m, rpm, None, FilmSet(m))
+        out.append(res)
+    a, b = out
+    for loc in ("compressor", "turbine"):
+        assert b.rotor_velocity_1x_mm_s[loc] == pytest.approx(a.rotor_velocity_1x_mm_s[loc],
+                                                              rel=0.01)
+    f = a.frequencies_Hz
+    ka = _subsync_peaks(f, a.spectrum_compressor_mm_s, rpm / 60.0)
+    kb = _subsync_peaks(f, b.spectrum_compressor_mm_s, rpm / 60.0)
+    assert ka == kb and len(ka) == 2  # the same whirl peaks (bins) at both steps
+    for k in ka:
+        fa = _peak_frequency(f, a.spectrum_compressor_mm_s, k)
+        fb = _peak_frequency(f, b.spectrum_compressor_mm_s, k)
+        assert fb == pytest.approx(fa, rel=0.01)
+
+
+def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> None:
+    """2 g·mm per wheel, no asperity contact: 20 krpm runs, 150 krpm drives a film to rupture."""
+    des = design(2.0, settle=0.005, record=0.005, asperity_contact=False)
+    d = des.model_dump()
+    d["operating"] = {"mode": "stepped", "speeds_rpm": [20000, 150000]}
+    with pytest.raises(EngineFailure) as ei:
+        run_runup(Design.model_validate(d))
+    exc = ei.value
+    assert len(exc.completed) == 1 and exc.completed[0].speed_rpm == 20000
+    assert "150000 rpm" in exc.reason
+    assert "touches" in exc.reason and "eccentricity ratio" in exc.reason
