@@ -246,13 +246,15 @@ class FullOptions(_Strict):
 class Housing(_Strict):
     """The housing for fidelity "full": the built-in parametric housing (``builtin``, meshed
     ``standard`` or ``coarse``), an imported Craig-Bampton ``.npz`` (``npz_path``) or a rigid
-    bore (``rigid``). Output node for the housing surface velocity in the housing frame
+    bore (``rigid``). ``bore_radius_mm`` None: ring outer radius + outer clearance of the first
+    bearing, rounded to 0.1 mm (the mesh does not resolve µm). Output node for the housing surface velocity in the housing frame
     (z along the rotor axis from the housing's compressor end, y up).
     """
 
     model: Literal["builtin", "npz", "rigid"] = "builtin"
     mesh: Literal["standard", "coarse"] = "standard"
     npz_path: str | None = None
+    bore_radius_mm: PositiveFloat | None = None
     outer_radius_mm: PositiveFloat = 20.0
     margin_mm: PositiveFloat = 12.0
     n_modes: Annotated[int, Field(ge=1, le=200)] = 30

@@ -164,15 +164,21 @@ def _housing_geometry(design: Design, inputs: EngineInputs):  # type: ignore[no-
     b0, b1 = inputs.bearings
     margin = hs.margin_mm * 1e-3
     span = abs(b1.s_m - b0.s_m)
-    # the FE mesh cannot resolve µm: bore radius rounded to 0.1 mm (the film uses exact c_o)
-    bore = round(b0.R_o + b0.c_o, 4)
+    # the FE mesh cannot resolve µm: bore radius rounded to 0.1 mm (the film uses exact c_o);
+    # lengths rounded to 1 µm so that equal geometries hash equally (housing cache key)
+    bore = hs.bore_radius_mm * 1e-3 if hs.bore_radius_mm else round(b0.R_o + b0.c_o, 4)
     out = hs.output_point_mm
+
+    def r6(x: float) -> float:
+        return round(x, 6)
+
     kw: dict = dict(
-        bore_radius=bore, outer_radius=hs.outer_radius_mm * 1e-3, length=span + 2 * margin,
-        bearing_z=(margin, margin + span), land_length=max(b0.L_o, b1.L_o),
-        output_point=((0.0, hs.outer_radius_mm * 1e-3, margin) if out is None
-                      else tuple(x * 1e-3 for x in out)),
-        output_direction=tuple(hs.output_direction),
+        bore_radius=r6(bore), outer_radius=r6(hs.outer_radius_mm * 1e-3),
+        length=r6(span + 2 * margin), bearing_z=(r6(margin), r6(margin + span)),
+        land_length=r6(max(b0.L_o, b1.L_o)),
+        output_point=((0.0, r6(hs.outer_radius_mm * 1e-3), r6(margin)) if out is None
+                      else tuple(r6(x * 1e-3) for x in out)),
+        output_direction=tuple(float(x) for x in hs.output_direction),
     )
     if hs.mesh == "coarse":
         return HousingGeometry.coarse(**kw)

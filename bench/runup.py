@@ -1,0 +1,86 @@
+"""Bench: stepped run-up at fidelity "full" (prints figures, asserts nothing).
+
+    .venv/bin/python bench/runup.py [design.json] [--points N] [--record S] [--settle S]
+                                    [--grid NTxNZ] [--spr N] [--housing standard|coarse|rigid]
+
+Default: examples/demo_turbocharger_full.json (10 points, four 64×16 JFO films, reduced
+built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per point and in
+total, split into films (solves incl. Jacobian perturbations), Newton linear algebra and the
+rest (Python step loop, structure, recording), and film solves per revolution.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("design", nargs="?", default=str(ROOT / "examples/demo_turbocharger_full.json"))
+    ap.add_argument("--points", type=int, default=None)
+    ap.add_argument("--record", type=float, default=None)
+    ap.add_argument("--settle", type=float, default=None)
+    ap.add_argument("--grid", default=None)
+    ap.add_argument("--spr", type=int, default=None)
+    ap.add_argument("--housing", default=None)
+    args = ap.parse_args()
+
+    from backend.spec.design import Design
+    from worker.engine.runup import run_runup
+
+    d = json.loads(Path(args.design).read_text())
+    d["analysis"]["fidelity"] = "full"
+    full = d["analysis"].setdefault("full", {})
+    if args.points is not None:
+        d["operating"]["speeds_rpm"] = d["operating"]["speeds_rpm"][: args.points]
+    if args.record is not None:
+        d["analysis"]["record_time_s"] = args.record
+    if args.settle is not None:
+        d["analysis"]["settle_time_s"] = args.settle
+    if args.grid:
+        nt, nz = (int(x) for x in args.grid.lower().split("x"))
+        full["inner_grid"] = full["outer_grid"] = {"n_theta": nt, "n_z": nz}
+    if args.spr:
+        full["steps_per_revolution"] = args.spr
+    if args.housing:
+        h = d.setdefault("housing", {})
+        if args.housing == "rigid":
+            h["model"] = "rigid"
+        else:
+            h.update(model="builtin", mesh=args.housing)
+    design = Design.model_validate(d)
+    t0 = time.perf_counter()
+
+    def on_point(i: int, n: int, r) -> None:  # type: ignore[no-untyped-def]
+        s = r.stats
+        print(f"  {r.speed_rpm:8.0f} rpm  {s['wall_time_s']:7.2f} s  steps {s['n_steps']:6.0f}"
+              f"  newton/step {s['n_newton_iterations'] / s['n_steps']:.2f}"
+              f"  jac {s['n_jacobians']:4.0f}  films {s['films_s']:6.2f} s"
+              f"  linalg {s['linalg_s']:5.2f} s  rest {s['rest_s']:5.2f} s"
+              f"  solves/rev {s['film_solves_per_revolution']:5.0f}"
+              f"  1X comp {r.rotor_velocity_1x_mm_s['compressor']:6.2f} mm/s"
+              f"  housing 1X {r.housing_velocity_1x_mm_s or 0:6.3f} mm/s", flush=True)
+
+    res = run_runup(design, on_point=on_point)
+    wall = time.perf_counter() - t0
+    st = [p.stats for p in res.points]
+    tot = {k: sum(s[k] for s in st) for k in ("films_s", "linalg_s", "rest_s", "integrate_s",
+                                              "equilibrium_s", "n_film_solves", "n_steps")}
+    other = wall - tot["integrate_s"]
+    print(f"total wall {wall:.1f} s for {len(res.points)} points "
+          f"({tot['n_steps']:.0f} steps, {tot['n_film_solves']:.0f} film solves)")
+    print(f"  films {tot['films_s']:.1f} s | Newton linear algebra {tot['linalg_s']:.1f} s | "
+          f"step loop/structure {tot['rest_s']:.1f} s | equilibrium + build + reduce "
+          f"{other:.1f} s (equilibrium {tot['equilibrium_s']:.1f} s)")
+    print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs")
+
+
+if __name__ == "__main__":
+    main()
