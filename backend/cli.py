@@ -123,6 +123,8 @@ def cmd_db_upgrade(_args: argparse.Namespace) -> int:
 def cmd_submit(args: argparse.Namespace) -> int:
     import httpx
 
+    from backend.db.repo import ACTIVE
+
     design = load_design(args.design, args.fidelity)
     base = args.server.rstrip("/")
     spec = _read_json(args.design)
@@ -140,7 +142,7 @@ def cmd_submit(args: argparse.Namespace) -> int:
                               "dashboard": f"{base}/#/runs/{run['id']}"}), flush=True)
             if not args.wait:
                 return 0
-            while run["status"] in ("queued", "running"):
+            while run["status"] in ACTIVE:
                 time.sleep(1.0)
                 run = client.get(f"/api/v1/runs/{run['id']}").json()
                 p = run["progress"]

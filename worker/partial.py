@@ -3,17 +3,23 @@
 from __future__ import annotations
 
 from backend.spec import Design
-from worker.engine.results import RunupResult
+from worker.engine.results import RunupResult, SpeedPointResult
+
+
+def result_of_points(design: Design, points: list[SpeedPointResult],
+                     wall_time_s: float) -> RunupResult:
+    """Speed points computed separately (a partial run, a fanned-out point) as a RunupResult."""
+    from worker.engine.runup import ENGINE_VERSION, ENGINE_VERSION_FULL
+
+    full = design.analysis.fidelity == "full"
+    return RunupResult(fidelity=design.analysis.fidelity,
+                       bearings=[b.name for b in design.bearings], points=list(points),
+                       wall_time_s=wall_time_s,
+                       engine_version=ENGINE_VERSION_FULL if full else ENGINE_VERSION,
+                       design_name=design.name, mode=design.operating.mode)
 
 
 def partial_result(design: Design, exc: BaseException, wall_time_s: float) -> RunupResult | None:
     """The completed speed points carried by an EngineFailure/RunCancelled, or None."""
     completed = list(getattr(exc, "completed", []) or [])
-    if not completed:
-        return None
-    from worker.engine.runup import ENGINE_VERSION
-
-    return RunupResult(fidelity=design.analysis.fidelity,
-                       bearings=[b.name for b in design.bearings], points=completed,
-                       wall_time_s=wall_time_s, engine_version=ENGINE_VERSION,
-                       design_name=design.name, mode=design.operating.mode)
+    return result_of_points(design, completed, wall_time_s) if completed else None

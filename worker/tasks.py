@@ -18,7 +18,7 @@ from backend.settings import get_settings
 from backend.spec import Design, format_errors
 from worker.celery_app import celery_app
 from worker.engine.results import RunupResult
-from worker.partial import partial_result
+from worker.partial import partial_result, result_of_points
 
 log = logging.getLogger(__name__)
 
@@ -134,12 +134,13 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow) -> None:
 
 
 def _single_point(design: Design, idx: int) -> RunupResult:
-    """The engine on one speed point of the design, from a fresh start."""
-    from worker.engine.runup import run_runup
+    """The engine on one speed point of the design, from the static equilibrium (full) or the
+    centred state with the rings at the Petroff ratio (quick)."""
+    from worker.engine.runup import run_speed_point
 
-    spec = design.model_dump()
-    spec["operating"] = {"mode": "stepped", "speeds_rpm": [design.speed_points_rpm()[idx]]}
-    return run_runup(Design.model_validate(spec))
+    t0 = time.perf_counter()
+    point = run_speed_point(design, idx, start="equilibrium")
+    return result_of_points(design, [point], time.perf_counter() - t0)
 
 
 def _assemble(session: Session, run: RunRow) -> None:

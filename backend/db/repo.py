@@ -18,6 +18,7 @@ from sqlalchemy.orm import Session
 from backend.db.models import DesignRow, RunPointRow, RunResultRow, RunRow, utcnow
 
 TERMINAL = ("succeeded", "failed", "cancelled")
+ACTIVE = ("queued", "running", "assembling")
 
 
 def spec_sha256(spec: dict[str, Any]) -> str:

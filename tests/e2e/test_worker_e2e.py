@@ -19,7 +19,7 @@ def _wait(client: httpx.Client, run_id: int, timeout_s: float = 240) -> dict:
     while time.monotonic() < deadline:
         run = client.get(f"/api/v1/runs/{run_id}").json()
         seen_fractions.add(run["progress"]["fraction"])
-        if run["status"] not in ("queued", "running"):
+        if run["status"] not in ("queued", "running", "assembling"):
             run["_seen_fractions"] = sorted(seen_fractions)
             return run
         time.sleep(0.3)
