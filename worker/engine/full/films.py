@@ -119,7 +119,8 @@ class FilmSet:
                  ring_angle: np.ndarray, dt: float | None) -> list[np.ndarray]:
         """Per film J (3 × 4): ∂(F_x, F_y, T_ring)/∂(e_x, e_y, ė_x, ė_y) by forward differences
         (δe = 1e-3 c, δė = δe · max(|Ω_in + Ω_out|/2, 1/s)); T_ring is the torque on the ring
-        surface (outer surface of the inner film, inner surface of the outer film)."""
+        surface (outer surface of the inner film, inner surface of the outer film). Outer films
+        with a housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load."""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         jac = []
@@ -134,18 +135,26 @@ class FilmSet:
             c = s.geometry.clearance
             de = 1e-3 * c
             dv = de * max(abs(oi + oo) / 2.0, 1.0)
+            hmap = (self.model.housing.deformation[k]
+                    if outer and self.model.housing is not None else None)
+            area = s.geometry.radius * (2 * math.pi / s.grid.n_theta) * (
+                s.geometry.length / s.grid.n_z)
 
             def outs(x: np.ndarray, s: FilmSolver = s, f: int = f, oi: float = oi,
                      oo: float = oo, extra: np.ndarray | None = extra,
-                     rot: float = rot, outer: bool = outer) -> np.ndarray:
+                     rot: float = rot, outer: bool = outer,
+                     hmap: np.ndarray | None = hmap, area: float = area) -> np.ndarray:
                 r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], extra_gap=extra,
                             dt=dt, feed_rotation=rot)
-                return np.array([r.force_x, r.force_y,
+                head = np.array([r.force_x, r.force_y,
                                  r.torque_inner if outer else r.torque_outer])
+                if outer and hmap is not None:
+                    return np.concatenate([head, hmap.T @ (r.pressure.ravel() * area)])
+                return head
 
             try:
                 f0 = outs(x0)
-                J = np.zeros((3, 4))
+                J = np.zeros((f0.size, 4))
                 for j, step in enumerate((de, de, dv, dv)):
                     xp = x0.copy()
                     xp[j] += step

@@ -26,16 +26,17 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg as sla
 
 from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, T_OUT, FilmSet
 from worker.engine.full.model import FullModel
+from worker.engine.integrate import lu_factor, lu_solve
 
 MAX_ITERS = 12
 SLOW_ITERS = 4
 SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
+DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
 EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
 
@@ -89,6 +90,10 @@ class Integrator:
         self.alpha = accel_rad_s2
         self.dt = dt
         self.typ = model.scales(max(speed_rpm, 1.0))
+        # velocities: u̇ increments of a BDF2 Newton step are Δu/(γh) — judge them on the
+        # displacement scale (typ_u / h), else the velocity rows (×Ω) are ~10× stricter
+        n_d0 = model.n_d
+        self.typ[n_d0:2 * n_d0] = np.maximum(self.typ[n_d0:2 * n_d0], self.typ[:n_d0] / dt)
         self.tol = tol
         self.stats = Stats()
         self.lu: tuple[np.ndarray, np.ndarray] | None = None
@@ -151,6 +156,10 @@ class Integrator:
                 Ct -= E.T @ Jf[:2, 2:] @ E
                 J[2 * n_d + k, :n_d] += Jf[2, :2] @ E / self.J_R[k]
                 J[2 * n_d + k, n_d:2 * n_d] += Jf[2, 2:] @ E / self.J_R[k]
+                if Jf.shape[0] > 3:  # elastic housing load of the outer film
+                    h = slice(n_d + m.n_r, n_d + m.n_r + m.n_h)
+                    J[h, :n_d] += Jf[3:, :2] @ E
+                    J[h, n_d:2 * n_d] += Jf[3:, 2:] @ E
             J[2 * n_d + k, 2 * n_d + k] = slope[k] / self.J_R[k]
         J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
         J[n_d:2 * n_d, n_d:2 * n_d] = -Ct / m.mass[:, None]
@@ -160,8 +169,11 @@ class Integrator:
     def _factor(self, t: float, y: np.ndarray, ring_angle: np.ndarray, gamma_h: float) -> None:
         J = self.jacobian(t, y, ring_angle, self.dt)
         t0 = time.perf_counter()
-        A = np.eye(J.shape[0]) - gamma_h * J
-        self.lu = sla.lu_factor(A, check_finite=False)
+        A = np.ascontiguousarray(np.eye(J.shape[0]) - gamma_h * J)
+        piv = np.zeros(A.shape[0], dtype=np.int64)
+        if lu_factor(A, piv) != 0:
+            raise TransientFailure("singular Newton matrix", t, y)
+        self.lu = (A, piv)  # Numba LU: no BLAS threads (LAPACK via OpenBLAS thrashed here)
         self.gamma_lu = gamma_h
         self.stats.t_linalg += time.perf_counter() - t0
         self.age = 0
@@ -182,12 +194,16 @@ class Integrator:
             r = y - psi - gh * dy
             t0 = time.perf_counter()
             assert self.lu is not None
-            delta = sla.lu_solve(self.lu, r, check_finite=False)
+            delta = np.ascontiguousarray(r)
+            lu_solve(self.lu[0], self.lu[1], delta)
             self.stats.t_linalg += time.perf_counter() - t0
             y = y - delta
             it += 1
             self.stats.n_newton += 1
-            nrm = float(np.max(np.abs(delta) / scale))
+            wz = np.abs(delta) / scale
+            nrm = float(np.max(wz))
+            if DEBUG is not None:
+                DEBUG.append((it, int(np.argmax(wz)), nrm))
             if not math.isfinite(nrm):
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
             rate = nrm / prev if math.isfinite(prev) else 0.0
