@@ -36,7 +36,7 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def median_time(fn, repeats: int) -> float:  # type: ignore[no-untyped-def]
+def median_time(fn, repeats: int) -> float:
     ts = []
     for _ in range(repeats):
         t = time.perf_counter()
