@@ -33,6 +33,8 @@ import numpy as np
 
 from ..contact import GreenwoodTripp, gt_table
 from . import loads as ld
+from .fast import POWER as _POWER
+from .fast import fast_step, packed_shapes
 from .fv import QX, QZ, face_fluxes, new_work
 from .step import (
     NP,
@@ -51,6 +53,7 @@ from .step import (
     P_EXTRAP,
     P_EY,
     P_FULLSHEAR,
+    P_HASX,
     P_HFLOOR,
     P_KX,
     P_KZ,
@@ -59,6 +62,8 @@ from .step import (
     P_MODE,
     P_MU,
     P_OMEGA,
+    P_OMIN,
+    P_OMOUT,
     P_R,
     P_ROT,
     P_TOL,
@@ -195,6 +200,9 @@ class FilmSolver:
     pressure scale 6μU_mR/c², and absolute on θ); coarse_every: apply the additive column
     correction (``relaxation.column_correction``) every n sweeps (0: off; it halves the sweep
     count but costs about a sweep, so it does not pay on warm starts at ω ≈ 1.6).
+    kernel: 'fast' (default; ``fast.fast_step``: one fused compiled call, same iteration) or
+    'reference' (``step.journal_step``, the original per-stage kernels); they agree to
+    rounding. coarse_every > 0 always uses the reference path.
     """
 
     def __init__(
@@ -213,9 +221,13 @@ class FilmSolver:
         long_bearing: bool = False,
         h_floor: float | None = None,
         coarse_every: int = 0,
+        kernel: str = "fast",
     ) -> None:
         if cavitation not in MODES:
             raise ValueError(f"cavitation = {cavitation!r}: must be one of {sorted(MODES)}")
+        if kernel not in ("fast", "reference"):
+            raise ValueError(f"kernel = {kernel!r}: must be 'fast' or 'reference'")
+        self._fast = kernel == "fast" and coarse_every == 0 and grid.n_theta % 2 == 0
         self.geometry = geometry
         self.grid = grid
         self.cavitation = cavitation
@@ -239,10 +251,18 @@ class FilmSolver:
         self._extra0 = np.zeros((nx, nz))
         self._wk, self._co = new_work(nx, nz)
         self._ws = np.zeros((8, nx))
-        self._st = np.zeros((nx, nz + 2, 2))  # p, θ interleaved; ghost z-columns stay 0
-        self._st[:, 1 : nz + 1, 1] = 1.0
-        self._acc = self._st.copy()  # last accepted time level
-        self._acc2 = self._st.copy()  # the one before
+        # current, last accepted and the one before: (nx, nz + 2, 2) each, p and θ
+        # interleaved, ghost z-columns stay 0; stacked so the fast kernel takes one array
+        self._stall = np.zeros((3, nx, nz + 2, 2))
+        self._stall[:, :, 1 : nz + 1, 1] = 1.0
+        self._st = self._stall[0]
+        self._acc = self._stall[1]  # last accepted time level
+        self._acc2 = self._stall[2]  # the one before
+        qs, cs = packed_shapes(nx, nz)
+        self._qp = np.zeros(qs)
+        self._c8 = np.zeros(cs)
+        self._accw = np.zeros(2 * qs[1] * qs[2])
+        self._flist = np.zeros(nx * nz, dtype=np.int64)
         self._n_accepted = 0
         self._p = self._st[:, 1 : nz + 1, 0]
         self._th = self._st[:, 1 : nz + 1, 1]
@@ -398,14 +418,32 @@ class FilmSolver:
         P[P_AY] = tilt[1]
         P[P_DAX] = tilt_rate[0]
         P[P_DAY] = tilt_rate[1]
-        R = P[P_R]
+        R = self.geometry.radius
         P[P_UIN] = omega_in * R
         P[P_UOUT] = omega_out * R
         P[P_MU] = viscosity
         P[P_DT] = dt if dt is not None else 0.0
         P[P_ROT] = feed_rotation
-        extra = self._extra0 if extra_gap is None else extra_gap
         out = self._out
+        if self._fast:
+            P[P_OMIN] = omega_in
+            P[P_OMOUT] = omega_out
+            if extra_gap is None:
+                P[P_HASX] = 0.0
+                extra = self._extra0
+            else:
+                P[P_HASX] = 1.0
+                extra = extra_gap
+            fast_step(
+                P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed,
+                self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw, self._cp,
+                self._logf52, out,
+            )  # fmt: skip
+            o = out.copy()
+            if copy_fields:
+                return FilmResult(o, self._p.copy(), self._th.copy(), self.gap.copy(), o[_POWER])
+            return FilmResult(o, self._p, self._th, self.gap, o[_POWER])
+        extra = self._extra0 if extra_gap is None else extra_gap
         journal_step(
             P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed, self._pfix,
             self._st, self._acc, self._acc2, self._wk, self._co, self._cp, self._logf52, out,

@@ -29,9 +29,9 @@ from .thickness import journal_thickness
 (
     P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
     P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
-    P_ROT, P_EXTRAP, P_ACM,
-) = range(28)  # fmt: skip
-NP = 28
+    P_ROT, P_EXTRAP, P_ACM, P_HASX, P_OMIN, P_OMOUT,
+) = range(31)  # fmt: skip
+NP = 31  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
 
 
 @njit(cache=True, fastmath=True)

@@ -1,0 +1,683 @@
+"""Fast path of one journal-film evaluation (``FilmSolver(kernel='fast')``, the default).
+
+Same discretisation, sweep ordering and convergence test as the reference path
+(``step.journal_step`` → ``thickness``, ``fv.assemble``, ``relaxation.relax``,
+``loads.journal_outputs``); it differs only in how the work is laid out:
+
+* one compiled call does feeds → gap → coefficients → start → sweeps → loads → power;
+  the gap and the coefficients are computed in one pass, the loads in one pass with the
+  per-column sums factored (results agree with the reference to rounding);
+* the sweep reads 8 coefficients per cell (one 64-byte line): of the two Couette inflow
+  coefficients v_W, v_E only the upstream one can be non-zero (c_x has the sign of U_m since
+  h ≥ h_floor > 0), and the conductance G (used by the column correction only) is not stored;
+* p* is summed as a tree (shorter dependency chain than the left-to-right sum);
+* no extra-gap reads when ``extra_gap`` is None.
+
+Periodic (journal) films only; ``coarse_every`` > 0 falls back to the reference path.
+"""
+
+from __future__ import annotations
+
+import math
+from types import ModuleType
+
+import numpy as np
+from numba import njit
+
+from .cache_guard import guard
+from .fv import CX, GX, GZ, HAVG, HDOT, HX, HZ, S0, S1, H
+from .loads import (
+    CAVF,
+    FCX,
+    FCY,
+    FX,
+    FY,
+    HMIN,
+    ITERS,
+    MX,
+    MY,
+    PCMAX,
+    PMAX,
+    QEND_IN,
+    QFEED,
+    QSIDE,
+    QX0,
+    QXN,
+    STORE,
+    TIN,
+    TOUT,
+    _qx,
+    _qz,
+    reference_pressure,
+)
+from ..contact import contact_pressure
+from .step import (
+    P_AX,
+    P_AY,
+    P_C,
+    P_DAX,
+    P_DAY,
+    P_DEX,
+    P_DEY,
+    P_DT,
+    P_DX,
+    P_DZ,
+    P_EX,
+    P_EXTRAP,
+    P_EY,
+    P_FULLSHEAR,
+    P_HASX,
+    P_HFLOOR,
+    P_KX,
+    P_KZ,
+    P_LEN,
+    P_MAXIT,
+    P_MODE,
+    P_MU,
+    P_OMEGA,
+    P_OMIN,
+    P_OMOUT,
+    P_R,
+    P_ROT,
+    P_TOL,
+    P_UIN,
+    P_UOUT,
+    feed_cells,
+)
+
+# coefficient slots of the fast sweep, c8[i, j, :]
+C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
+NC = 8
+POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
+
+_U = tuple(np.uint64(k) for k in range(NC))
+U_B, U_WW, U_WE, U_VU, U_SN, U_WS, U_WN, U_R = _U
+U1 = np.uint64(1)
+
+
+@njit(cache=True, fastmath=True)
+def feed_list(fixed: np.ndarray, nx: int, nz: int, flist: np.ndarray) -> int:
+    """Flat indices i·n_z + j of the fixed (feed) cells into flist; returns their number."""
+    nf = 0
+    for i in range(nx):
+        for j in range(nz):
+            if fixed[i, j] != 0:
+                flist[nf] = i * nz + j
+                nf += 1
+    return nf
+
+
+@njit(cache=True, fastmath=True)
+def gap_and_coefficients(
+    P: np.ndarray,
+    bc: np.ndarray,
+    trig: np.ndarray,
+    zz: np.ndarray,
+    extra: np.ndarray,
+    pfix: np.ndarray,
+    flist: np.ndarray,
+    nfix: int,
+    theta_prev: np.ndarray,
+    wk: np.ndarray,
+    c8: np.ndarray,
+    nx: int,
+    nz: int,
+) -> None:
+    """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HAVG,
+    HDOT, HX, HZ, GX, CX, GZ, S1, S0) and the sweep coefficients c8 (packed layout, see
+    ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
+    the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
+    theta_prev: (nx, nz + 2) view of the accepted θ (z-padded)."""
+    c = P[P_C]
+    ex = P[P_EX]
+    ey = P[P_EY]
+    tx = P[P_AX]
+    ty = P[P_AY]
+    dex = P[P_DEX]
+    dey = P[P_DEY]
+    dtx = P[P_DAX]
+    dty = P[P_DAY]
+    hf = P[P_HFLOOR]
+    mu = P[P_MU]
+    dx = P[P_DX]
+    dz = P[P_DZ]
+    u_mean = 0.5 * (P[P_UIN] + P[P_UOUT])
+    dt = P[P_DT]
+    has_x = P[P_HASX] != 0.0
+    forward = not (u_mean < 0.0)
+    half = math.pi / nx
+    sig = math.sin(half) / half
+    area = dx * dz
+    ax_ = P[P_KX] * dz / (12.0 * mu * dx)
+    az_ = P[P_KZ] * dx / (12.0 * mu * dz)
+    zend = 2.0 if bc[5] == 0.0 else 0.0  # end-face conductance factor (Dirichlet / no flux)
+    transient = dt > 0.0
+    idt = 1.0 / dt if transient else 0.0
+    st_w = area * idt if transient else 0.0  # s1 = st_w·h̄ + st_s·∂h̄/∂t
+    st_s = 0.0 if transient else area
+    sb = 1.0 if transient else 0.0
+    pz0 = bc[6]
+    pz1 = bc[7]
+    zc = zz[0]
+    zf = zz[1]
+    hx = wk[HX]
+    hz = wk[HZ]
+    # θ-face gaps (nx + 1 faces; face nx duplicates face 0)
+    for i in range(nx + 1):
+        cf = trig[2, i]
+        sf = trig[3, i]
+        for j in range(nz):
+            v = c - (ex + tx * zc[j]) * cf - (ey + ty * zc[j]) * sf
+            hx[i, j] = max(v, hf)
+    # z-face gaps
+    for i in range(nx):
+        ci = trig[0, i]
+        si = trig[1, i]
+        for j in range(nz + 1):
+            v = c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si
+            hz[i, j] = max(v, hf)
+    if has_x:
+        for i in range(nx + 1):
+            iw = i - 1 if i > 0 else nx - 1
+            ie = i if i < nx else 0
+            cf = trig[2, i]
+            sf = trig[3, i]
+            for j in range(nz):
+                v = c - (ex + tx * zc[j]) * cf - (ey + ty * zc[j]) * sf
+                hx[i, j] = max(v + 0.5 * (extra[iw, j] + extra[ie, j]), hf)
+        for i in range(nx):
+            ci = trig[0, i]
+            si = trig[1, i]
+            for j in range(nz + 1):
+                if 0 < j < nz:
+                    dz_ = 0.5 * (extra[i, j - 1] + extra[i, j])
+                elif nz == 1:
+                    dz_ = extra[i, 0]
+                elif j == 0:
+                    dz_ = 1.5 * extra[i, 0] - 0.5 * extra[i, 1]
+                else:
+                    dz_ = 1.5 * extra[i, nz - 1] - 0.5 * extra[i, nz - 2]
+                v = c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si
+                hz[i, j] = max(v + dz_, hf)
+    # cell gaps, face coefficients, storage (unit stride in z)
+    wh = wk[H]
+    wha = wk[HAVG]
+    whd = wk[HDOT]
+    wgx = wk[GX]
+    wcx = wk[CX]
+    wgz = wk[GZ]
+    ws1 = wk[S1]
+    ws0 = wk[S0]
+    for i in range(nx + 1):
+        for j in range(nz):
+            hw = hx[i, j]
+            wgx[i, j] = ax_ * hw * hw * hw
+            wcx[i, j] = u_mean * hw * dz
+    for i in range(nx):
+        ci = trig[0, i]
+        si = trig[1, i]
+        for j in range(nz + 1):
+            hs = hz[i, j]
+            fe = zend if (j == 0 or j == nz) else 1.0
+            wgz[i, j] = fe * (az_ * hs * hs * hs)
+        for j in range(nz):
+            d = (ex + tx * zc[j]) * ci + (ey + ty * zc[j]) * si
+            xv = extra[i, j] if has_x else 0.0
+            wh[i, j] = c - d + xv
+            havg = c - sig * d + xv
+            wha[i, j] = havg
+            hdot = -sig * ((dex + dtx * zc[j]) * ci + (dey + dty * zc[j]) * si)
+            whd[i, j] = hdot
+            ws1[i, j] = st_w * havg + st_s * hdot
+            ws0[i, j] = sb * (area * theta_prev[i, j + 1] * (havg - dt * hdot) * idt)
+    # normalised sweep coefficients, per column and z-parity (unit stride in c8)
+    nb = nx // 2
+    for i in range(nx):
+        g_i = column_position(i, nb) - 1
+        for par in range(2):
+            for m in range((nz - par + 1) // 2):
+                j = 2 * m + par
+                gw = wgx[i, j]
+                ge = wgx[i + 1, j]
+                gs = wgz[i, j]
+                gn = wgz[i, j + 1]
+                cw = wcx[i, j]
+                ce = wcx[i + 1, j]
+                s1 = ws1[i, j]
+                s1p = max(s1, 0.0)
+                cc = (ce + s1p) if forward else (s1p - cw)
+                vu = cw if forward else -ce
+                g = (gw + ge) + (gs + gn)
+                b = ws0[i, j]
+                b = b + (gs * pz0 if j == 0 else 0.0) + (gn * pz1 if j == nz - 1 else 0.0)
+                ig = 1.0 / g if g > 0.0 else 0.0
+                sl = m + par
+                c8[C_B, par, g_i, sl] = (b - cc) * ig
+                c8[C_WW, par, g_i, sl] = gw * ig
+                c8[C_WE, par, g_i, sl] = ge * ig
+                c8[C_VU, par, g_i, sl] = vu * ig
+                c8[C_SN, par, g_i, sl] = max(-s1, 0.0) * ig
+                c8[C_WS, par, g_i, sl] = (0.0 if j == 0 else gs) * ig
+                c8[C_WN, par, g_i, sl] = (0.0 if j == nz - 1 else gn) * ig
+                c8[C_R, par, g_i, sl] = g / cc if cc * 1e30 > g else 1e30
+    for f in range(nfix):
+        i = flist[f] // nz
+        j = flist[f] - i * nz
+        g_i = column_position(i, nb) - 1
+        par = j & 1
+        sl = (j >> 1) + par
+        for k in range(NC):
+            c8[k, par, g_i, sl] = 0.0
+        c8[C_B, par, g_i, sl] = pfix[i, j]
+
+
+def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int, int, int]]:
+    """Shapes of the packed state Q (4, nx + 2, W) and coefficients c8 (NC, 2, nx, W)."""
+    w = (nz + 1) // 2 + 1
+    return (4, nx + 2, w), (NC, 2, nx, w)
+
+
+@njit(cache=True, inline="always")
+def column_position(i: int, nb: int) -> int:
+    """Position of θ-column i in the packed layout (1 … nx; 0 and nx + 1 are ghosts)."""
+    if i % 2 == 0:
+        return 1 + i // 2
+    return 1 + nb + ((i + 1) // 2) % nb
+
+
+@njit(cache=True, fastmath=True)
+def pack(st: np.ndarray, q: np.ndarray, nx: int, nz: int) -> None:
+    """st (nx, nz + 2, 2) → Q; ghost slots p = 0, θ = 1; ghost columns refreshed."""
+    nb = nx // 2
+    w = q.shape[2]
+    for r in range(4):
+        v = 0.0 if r % 2 == 0 else 1.0
+        for c in range(nx + 2):
+            for m in range(w):
+                q[r, c, m] = v
+    for i in range(nx):
+        c = column_position(i, nb)
+        for j in range(nz):
+            par = j & 1
+            sl = (j >> 1) + par
+            q[2 * par, c, sl] = st[i, j + 1, 0]
+            q[2 * par + 1, c, sl] = st[i, j + 1, 1]
+    for r in range(4):
+        for m in range(w):
+            q[r, 0, m] = q[r, nb, m]
+            q[r, 2 * nb + 1, m] = q[r, nb + 1, m]
+
+
+@njit(cache=True, fastmath=True)
+def unpack(q: np.ndarray, st: np.ndarray, nx: int, nz: int) -> None:
+    """Q → st (cells only)."""
+    nb = nx // 2
+    for i in range(nx):
+        c = column_position(i, nb)
+        for j in range(nz):
+            par = j & 1
+            sl = (j >> 1) + par
+            st[i, j + 1, 0] = q[2 * par, c, sl]
+            st[i, j + 1, 1] = q[2 * par + 1, c, sl]
+
+
+@njit(cache=True, fastmath=True)
+def _phase(
+    q: np.ndarray,
+    cf: np.ndarray,
+    acc: np.ndarray,
+    n: int,
+    bp: int,
+    bt: int,
+    bw: int,
+    be: int,
+    bu: int,
+    bs: int,
+    bn: int,
+    cb: int,
+    cs: int,
+    omega: float,
+    jfo: bool,
+    clamp: bool,
+) -> None:
+    """Update n independent cells (one colour block, one z-parity) as a vector loop."""
+    ubp = np.uint64(bp)
+    ubt = np.uint64(bt)
+    ubw = np.uint64(bw)
+    ube = np.uint64(be)
+    ubu = np.uint64(bu)
+    ubs = np.uint64(bs)
+    ubn = np.uint64(bn)
+    c_b = np.uint64(cb + C_B * cs)
+    c_ww = np.uint64(cb + C_WW * cs)
+    c_we = np.uint64(cb + C_WE * cs)
+    c_vu = np.uint64(cb + C_VU * cs)
+    c_sn = np.uint64(cb + C_SN * cs)
+    c_ws = np.uint64(cb + C_WS * cs)
+    c_wn = np.uint64(cb + C_WN * cs)
+    c_r = np.uint64(cb + C_R * cs)
+    un = np.uint64(n)
+    if jfo:
+        for xi in range(n):
+            x = np.uint64(xi)
+            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
+            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
+            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
+            e = cf[c_wn + x] * q[ubn + x]
+            ps = (a + b) + (d + e)
+            po = q[ubp + x]
+            pn = max(po + omega * (ps - po), 0.0)
+            acc[x] = max(acc[x], abs(pn - po))
+            q[ubp + x] = pn
+            tn = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+            acc[x + un] = max(acc[x + un], abs(tn - q[ubt + x]))
+            q[ubt + x] = tn
+    else:
+        for xi in range(n):
+            x = np.uint64(xi)
+            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
+            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
+            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
+            e = cf[c_wn + x] * q[ubn + x]
+            ps = (a + b) + (d + e)
+            po = q[ubp + x]
+            pn = po + omega * (ps - po)
+            if clamp:
+                pn = max(pn, 0.0)
+            acc[x] = max(acc[x], abs(pn - po))
+            q[ubp + x] = pn
+
+
+@njit(cache=True, fastmath=True)
+def relax_rb(
+    c8: np.ndarray,
+    q3: np.ndarray,
+    acc: np.ndarray,
+    nx: int,
+    nz: int,
+    mode: int,
+    omega: float,
+    tol: float,
+    p_scale: float,
+    max_sweeps: int,
+    reverse: bool,
+) -> int:
+    """Elrod–Adams / projected SOR sweeps, red-black in θ × two-colour in z (nx even).
+
+    Per sweep: the even θ-columns (block 0), even then odd z-cells, then the odd θ-columns
+    (block 1) likewise (reversed block order when U_m < 0). Each of the four phases updates
+    independent cells with the update of ``relaxation.relax``, as one unit-stride vector loop
+    over a colour block (Q rows: p, θ of even z-cells, p, θ of odd z-cells; columns at
+    ``column_position``; z-slot m of an odd cell is its index + 1, so the z-neighbours of
+    either parity are the other parity's slots m − 1 + par, m + par). Ghost columns 0 and
+    nx + 1 mirror the θ-periodic neighbours; ghost slots have zero coefficients. Same
+    convergence test as ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep).
+    acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
+    tol_p = tol * p_scale
+    jfo = mode == 0
+    clamp = mode < 2
+    nb = nx // 2
+    w = q3.shape[2]
+    cp_ = nx + 2  # columns per Q row
+    n = nb * w
+    q = q3.reshape(-1)
+    cf = c8.reshape(-1)
+    cs = 2 * nx * w  # stride of a coefficient plane
+    for it in range(1, max_sweeps + 1):
+        for x in range(2 * n):
+            acc[x] = 0.0
+        for kb in range(2):
+            blk = 1 - kb if reverse else kb
+            p0 = 1 + blk * nb  # first column of the block
+            offw = nb if blk == 0 else -(nb + 1)
+            offe = nb + 1 if blk == 0 else -nb
+            offu = offe if reverse else offw
+            for par in range(2):
+                bp = (2 * par * cp_ + p0) * w
+                bt = ((2 * par + 1) * cp_ + p0) * w
+                bo = (2 * (1 - par) * cp_ + p0) * w
+                _phase(
+                    q, cf, acc, n, bp, bt, bp + offw * w, bp + offe * w, bt + offu * w,
+                    bo - par, bo + 1 - par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
+                )  # fmt: skip
+            # refresh the ghost column that mirrors this block's periodic neighbour
+            src = nb if blk == 0 else nb + 1
+            dst = 0 if blk == 0 else 2 * nb + 1
+            for r in range(4):
+                for m in range(w):
+                    q3[r, dst, m] = q3[r, src, m]
+        dpm = 0.0
+        dtm = 0.0
+        for x in range(n):
+            dpm = max(dpm, acc[x])
+            dtm = max(dtm, acc[x + n])
+        if dpm <= tol_p and dtm <= tol:
+            return it
+    return -max_sweeps
+
+
+@njit(cache=True, fastmath=True)
+def outputs(
+    P: np.ndarray,
+    wk: np.ndarray,
+    nx: int,
+    nz: int,
+    bc: np.ndarray,
+    st: np.ndarray,
+    flist: np.ndarray,
+    nfix: int,
+    trig: np.ndarray,
+    zz: np.ndarray,
+    cp: np.ndarray,
+    logf52: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``loads.journal_outputs`` (periodic x) with branch-free per-column sums (vectorised);
+    feed-cell flows over flist[:nfix]; also out[POWER]."""
+    mu = P[P_MU]
+    radius = P[P_R]
+    dx = P[P_DX]
+    dz = P[P_DZ]
+    u_in = P[P_UIN]
+    u_out = P[P_UOUT]
+    mode = int(P[P_MODE])
+    full_shear = P[P_FULLSHEAR] != 0.0
+    h_floor = P[P_HFLOOR]
+    area = dx * dz
+    du = u_out - u_in
+    sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
+    contact = cp[1] > 0.0
+    plo = 0.0 if mode == 2 else -np.inf  # half-Sommerfeld integrates max(p, 0)
+    jfo_shear = mode == 0 and not full_shear
+    cav_on = mode != 3
+    th_cav = 1.0 - 1e-12 if mode == 0 else 2.0  # θ threshold of a cavitated JFO cell
+    zc = zz[0]
+    wh = wk[H]
+    whx = wk[HX]
+    ws1 = wk[S1]
+    ws0 = wk[S0]
+    fx = 0.0
+    fy = 0.0
+    mx = 0.0
+    my = 0.0
+    tc = 0.0
+    tp = 0.0
+    ncav = 0.0
+    store = 0.0
+    qside = 0.0
+    qend_in = 0.0
+    pmax = 0.0
+    hmin = 1e300
+    for i in range(nx):
+        ci = trig[0, i]
+        si = trig[1, i]
+        iw = i - 1 if i > 0 else nx - 1
+        sp = 0.0
+        spz = 0.0
+        sphi = 0.0
+        stp = 0.0
+        sst = 0.0
+        scav = 0.0
+        for j in range(nz):
+            praw = st[i, j + 1, 0]
+            th = st[i, j + 1, 1]
+            pij = max(praw, plo)
+            h = wh[i, j]
+            sp += pij
+            spz += pij * zc[j]
+            phi = th if jfo_shear else 1.0
+            sphi += phi / max(h, h_floor)
+            scav += 1.0 if (cav_on and praw <= 0.0 and th < th_cav) else 0.0
+            sst += ws1[i, j] * th - ws0[i, j]
+            stp += whx[i, j] * (pij - max(st[iw, j + 1, 0], plo))
+        for j in range(nz):
+            pmax = max(pmax, max(st[i, j + 1, 0], plo))
+            hmin = min(hmin, wh[i, j])
+        fx -= sp * ci * area
+        fy -= sp * si * area
+        mx -= spz * ci * area
+        my -= spz * si * area
+        tc += sphi * mu * du * area
+        tp -= 0.5 * stp * dz
+        ncav += scav
+        store += sst
+        a = -_qz(wk, st, i, 0, nz, bc)
+        qside += a
+        qend_in += max(-a, 0.0)
+        b = _qz(wk, st, i, nz, nz, bc)
+        qside += b
+        qend_in += max(-b, 0.0)
+    fcx = 0.0
+    fcy = 0.0
+    tb = 0.0
+    pcmax = 0.0
+    if contact:
+        for i in range(nx):
+            ci = trig[0, i]
+            si = trig[1, i]
+            for j in range(nz):
+                pc = contact_pressure(wh[i, j], cp, logf52)
+                pcmax = max(pcmax, pc)
+                fcx -= pc * ci * area
+                fcy -= pc * si * area
+                tb += cp[2] * pc * sgn * area
+                fx -= pc * ci * area
+                fy -= pc * si * area
+                mx -= pc * ci * zc[j] * area
+                my -= pc * si * zc[j] * area
+    feed = 0.0
+    for f in range(nfix):
+        i = flist[f] // nz
+        j = flist[f] - i * nz
+        s = ws1[i, j] * st[i, j + 1, 1] - ws0[i, j]
+        feed += (
+            _qx(wk, st, i + 1, j, nx, bc)
+            - _qx(wk, st, i, j, nx, bc)
+            + _qz(wk, st, i, j + 1, nz, bc)
+            - _qz(wk, st, i, j, nz, bc)
+            + s
+        )
+    out[FX] = fx
+    out[FY] = fy
+    out[MX] = mx
+    out[MY] = my
+    out[FCX] = fcx
+    out[FCY] = fcy
+    tin = radius * (tc + tp + tb)
+    tout = radius * (-tc + tp - tb)
+    out[TIN] = tin
+    out[TOUT] = tout
+    out[PMAX] = pmax
+    out[HMIN] = hmin
+    out[QSIDE] = qside
+    out[QFEED] = feed
+    out[STORE] = store
+    out[CAVF] = ncav / (nx * nz)
+    out[QX0] = 0.0
+    out[QXN] = 0.0
+    out[PCMAX] = pcmax
+    out[QEND_IN] = qend_in
+    out[POWER] = -(tin * P[P_OMIN] + tout * P[P_OMOUT]) - (
+        fx * P[P_DEX] + fy * P[P_DEY] + mx * P[P_DAX] + my * P[P_DAY]
+    )
+
+
+@njit(cache=True, fastmath=True)
+def fast_step(
+    P: np.ndarray,
+    bc: np.ndarray,
+    trig: np.ndarray,
+    zz: np.ndarray,
+    extra: np.ndarray,
+    feeds: np.ndarray,
+    fixed: np.ndarray,
+    pfix: np.ndarray,
+    flist: np.ndarray,
+    stall: np.ndarray,
+    wk: np.ndarray,
+    c8: np.ndarray,
+    qp: np.ndarray,
+    acc_w: np.ndarray,
+    cp: np.ndarray,
+    logf52: np.ndarray,
+    out: np.ndarray,
+) -> int:
+    """One film evaluation (see the module doc); stall = (st, acc, acc2) stacked, (3, nx,
+    nz + 2, 2); flist (nx·nz,) int64 work array. Clears P[P_EXTRAP]. Returns the sweeps used
+    (negative: limit hit)."""
+    st = stall[0]
+    acc = stall[1]
+    acc2 = stall[2]
+    nx = st.shape[0]
+    nz = st.shape[1] - 2
+    mode = int(P[P_MODE])
+    nfix = 0
+    if feeds.shape[0] > 0:
+        feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
+        nfix = feed_list(fixed, nx, nz, flist)
+    gap_and_coefficients(
+        P, bc, trig, zz, extra, pfix, flist, nfix, acc[:, :, 1], wk, c8, nx, nz
+    )  # fmt: skip
+    if P[P_EXTRAP] != 0.0:
+        full = mode >= 2
+        for i in range(nx):
+            for j in range(1, nz + 1):
+                pe = 2.0 * acc[i, j, 0] - acc2[i, j, 0]
+                st[i, j, 0] = pe if (full or pe > 0.0) else 0.0
+                st[i, j, 1] = min(max(2.0 * acc[i, j, 1] - acc2[i, j, 1], 0.0), 1.0)
+        P[P_EXTRAP] = 0.0
+    u_mean = 0.5 * (P[P_UIN] + P[P_UOUT])
+    half_l = 0.5 * P[P_LEN]
+    vdot = math.hypot(P[P_DEX], P[P_DEY]) + half_l * math.hypot(P[P_DAX], P[P_DAY])
+    pbc = max(abs(bc[1]), abs(bc[2]), abs(bc[6]), abs(bc[7]))
+    for f in range(nfix):
+        i = flist[f] // nz
+        j = flist[f] - i * nz
+        st[i, j + 1, 0] = pfix[i, j]
+        st[i, j + 1, 1] = 1.0
+        pbc = max(pbc, abs(pfix[i, j]))
+    if mode != 0:
+        for i in range(nx):
+            for j in range(1, nz + 1):
+                st[i, j, 1] = 1.0
+    p_scale = reference_pressure(P[P_MU], P[P_R], P[P_C], u_mean, vdot, pbc)
+    pack(st, qp, nx, nz)
+    its = relax_rb(
+        c8, qp, acc_w, nx, nz, mode, P[P_OMEGA], P[P_TOL], p_scale, int(P[P_MAXIT]),
+        u_mean < 0.0,
+    )  # fmt: skip
+    unpack(qp, st, nx, nz)
+    outputs(P, wk, nx, nz, bc, st, flist, nfix, trig, zz, cp, logf52, out)
+    out[ITERS] = its
+    return its
+
+
+def _deps() -> list[ModuleType]:
+    from .. import contact
+    from . import fv, loads, relaxation, step, thickness
+
+    return [contact, fv, loads, relaxation, step, thickness]
+
+
+for _f in (fast_step, gap_and_coefficients, relax_rb, outputs, pack, unpack, _phase, feed_list):
+    guard(_f, _deps())
