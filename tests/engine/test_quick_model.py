@@ -224,11 +224,15 @@ def test_huge_unbalance_raises_physical_failure_with_completed_points():
     assert again.reason == err.reason and len(again.completed) == 1
 
 
-def test_full_fidelity_is_not_implemented():
-    d = _design([20_000.0])
-    full = d.model_copy(update={"analysis": d.analysis.model_copy(update={"fidelity": "full"})})
-    with pytest.raises(NotImplementedError, match="issue 4"):
-        run_runup(full)
+def test_full_fidelity_dispatches_to_the_full_engine():
+    """Issue 4 implemented: fidelity "full" runs worker.engine.full (tests/engine/test_full_*)."""
+    d = _design([20_000.0]).model_dump()
+    g = {"n_theta": 16, "n_z": 4}
+    d["analysis"].update(fidelity="full", settle_time_s=0.0, record_time_s=0.002,
+                         full={"inner_grid": g, "outer_grid": g})
+    d["housing"] = {"model": "rigid"}
+    res = run_runup(Design.model_validate(d))
+    assert res.fidelity == "full" and len(res.points) == 1
 
 
 def test_short_ramp_runup_with_order_tracking():
