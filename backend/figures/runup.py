@@ -74,14 +74,73 @@ def _h_min(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
                         "Minimum film thickness", "h_min (µm)")
 
 
+def _waterfall(key: str, where: str) -> Callable[[dict, dict], Figure]:
+    """Engineers' waterfall: one spectrum line per speed, drawn at its speed (2D, no WebGL)."""
+    def build(_summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+        f = arrays["frequencies_Hz"]
+        s = arrays["speeds_rpm"]
+        z = arrays[key]
+        zmax = float(np.nanmax(z)) if z.size else 1.0
+        step = float(np.min(np.diff(s))) if s.size > 1 else max(float(s[0]), 1.0)
+        scale = 0.9 * step / (zmax or 1.0)
+        data = []
+        for i in range(s.size):
+            data.append({"type": "scatter", "mode": "lines", "x": f.tolist(),
+                         "y": (s[i] + scale * z[i]).tolist(), "name": f"{s[i]:.0f} rpm",
+                         "line": {"color": _COLOURS[i % len(_COLOURS)], "width": 1},
+                         "customdata": z[i].tolist(), "showlegend": False,
+                         "hovertemplate": f"{s[i]:.0f} rpm, " + "%{x:.0f} Hz: %{customdata:.3g}"
+                         " mm/s<extra></extra>"})
+        for order, name in ((1.0, "1X"), (0.5, "½X")):
+            data.append({"type": "scatter", "mode": "lines", "name": name,
+                         "x": (order * s / 60.0).tolist(), "y": s.tolist(),
+                         "line": {"color": "#888", "dash": "dot", "width": 1}})
+        return {"data": data, "layout": _layout(
+            f"Waterfall, {where} (line height: {zmax:.3g} mm/s = {0.9 * step:.0f} rpm)",
+            "frequency (Hz)", "rotor speed (rpm) + amplitude",
+            xaxis={"title": {"text": "frequency (Hz)"}, "range": [0, float(f[-1])]})}
+    return build
+
+
+def _orbits(_summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    """Journal orbits relative to the ring bore (µm), inner film, one line per speed point."""
+    s = arrays["speeds_rpm"]
+    orb = arrays["orbit_journal_um"]  # n_s × 2 bearings × n_t × 2
+    names = _summary.get("bearings", ["bearing 0", "bearing 1"])
+    data = []
+    for b in range(orb.shape[1]):
+        for i in range(s.size):
+            xy = orb[i, b]
+            keep = ~np.isnan(xy).any(axis=1)
+            data.append({"type": "scatter", "mode": "lines", "x": xy[keep, 0].tolist(),
+                         "y": xy[keep, 1].tolist(), "name": f"{names[b]}, {s[i]:.0f} rpm",
+                         "visible": True if i in (0, s.size // 2, s.size - 1) else "legendonly",
+                         "xaxis": "x" if b == 0 else "x2", "yaxis": "y" if b == 0 else "y2",
+                         "line": {"width": 1}})
+    layout = _layout("Journal orbits in the ring bore", "x (µm)", "y (µm)")
+    layout.update({"grid": {"rows": 1, "columns": 2, "pattern": "independent"},
+                   "xaxis": {"title": {"text": f"x (µm), {names[0]}"}},
+                   "yaxis": {"title": {"text": "y (µm)"}, "scaleanchor": "x"},
+                   "xaxis2": {"title": {"text": f"x (µm), {names[-1]}"}},
+                   "yaxis2": {"scaleanchor": "x2"}})
+    return {"data": data, "layout": layout}
+
+
 _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
     "cascade_compressor": (("cascade_compressor_mm_s",),
                            _cascade("cascade_compressor_mm_s", "compressor end")),
     "cascade_turbine": (("cascade_turbine_mm_s",), _cascade("cascade_turbine_mm_s",
                                                             "turbine end")),
+    "cascade_housing": (("cascade_housing_mm_s",),
+                        _cascade("cascade_housing_mm_s", "housing output node (normal)")),
+    "waterfall_housing": (("cascade_housing_mm_s",),
+                          _waterfall("cascade_housing_mm_s", "housing output node (normal)")),
+    "waterfall_compressor": (("cascade_compressor_mm_s",),
+                             _waterfall("cascade_compressor_mm_s", "rotor, compressor end")),
     "ring_speed_ratio": (("ring_speed_ratio",), _ring_speed_ratio),
     "peak_pressures": (("peak_pressure_inner_MPa", "peak_pressure_outer_MPa"), _peak_pressures),
     "h_min": (("h_min_inner_um", "h_min_outer_um"), _h_min),
+    "orbits": (("orbit_journal_um",), _orbits),
 }
 
 
@@ -91,7 +150,7 @@ def available(summary: dict, arrays: dict[str, np.ndarray]) -> list[str]:
     if "speeds_rpm" not in have:
         return []
     return [name for name, (needs, _) in _BUILDERS.items() if set(needs) <= have
-            and ("frequencies_Hz" in have or not name.startswith("cascade"))]
+            and ("frequencies_Hz" in have or not name.startswith(("cascade", "waterfall")))]
 
 
 def build(name: str, summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
