@@ -446,11 +446,23 @@ def relax_rb(
             for r in range(4):
                 for m in range(w):
                     q3[r, dst, m] = q3[r, src, m]
-        dpm = 0.0
-        dtm = 0.0
-        for x in range(n):
-            dpm = max(dpm, acc[x])
-            dtm = max(dtm, acc[x + n])
+        # max over the slots: 8 independent chains (a single running max is latency-bound)
+        m0 = m1 = m2 = m3 = 0.0
+        t0 = t1 = t2 = t3 = 0.0
+        for x in range(0, n - 3, 4):
+            m0 = max(m0, acc[x])
+            m1 = max(m1, acc[x + 1])
+            m2 = max(m2, acc[x + 2])
+            m3 = max(m3, acc[x + 3])
+            t0 = max(t0, acc[n + x])
+            t1 = max(t1, acc[n + x + 1])
+            t2 = max(t2, acc[n + x + 2])
+            t3 = max(t3, acc[n + x + 3])
+        for x in range(n - n % 4, n):
+            m0 = max(m0, acc[x])
+            t0 = max(t0, acc[n + x])
+        dpm = max(max(m0, m1), max(m2, m3))
+        dtm = max(max(t0, t1), max(t2, t3))
         if dpm <= tol_p and dtm <= tol:
             return it
     return -max_sweeps

@@ -187,6 +187,14 @@ class StiffnessDamping:
     extra: dict[str, float] = field(default_factory=dict)
 
 
+def default_omega(n_theta: int, n_z: int) -> float:
+    """SOR factor of the fast (red-black) sweep: 1.6 up to 256 cells, rising by 0.047 per
+    doubling of the cell count, at most 1.85 (the measured optimum on the bench orbit:
+    32×8 ≤ 1.6, 64×16 ≈ 1.7, 128×24 ≈ 1.75–1.8 for both JFO and Swift–Stieber)."""
+    n = max(n_theta * n_z, 256)
+    return min(1.6 + 0.047 * math.log2(n / 256.0), 1.85)
+
+
 class FilmSolver:
     """Keeps work arrays and the last p, θ for warm starts; see the module docstring.
 
@@ -200,6 +208,7 @@ class FilmSolver:
     pressure scale 6μU_mR/c², and absolute on θ); coarse_every: apply the additive column
     correction (``relaxation.column_correction``) every n sweeps (0: off; it halves the sweep
     count but costs about a sweep, so it does not pay on warm starts at ω ≈ 1.6).
+    omega None: 1.6 for the reference kernel, ``default_omega`` for the fast one.
     kernel: 'fast' (default; ``fast.fast_step``: one fused compiled call, same iteration) or
     'reference' (``step.journal_step``, the original per-stage kernels); they agree to
     rounding. coarse_every > 0 always uses the reference path.
@@ -213,7 +222,7 @@ class FilmSolver:
         supply: Supply | None = None,
         contact: GreenwoodTripp | None = None,
         *,
-        omega: float = 1.6,
+        omega: float | None = None,
         tol: float = 1e-6,
         max_sweeps: int = 20000,
         full_film_shear: bool | None = None,
@@ -307,6 +316,9 @@ class FilmSolver:
         P[P_LEN] = Lz
         P[P_KX] = 0.0 if short_bearing else 1.0
         P[P_KZ] = 0.0 if long_bearing else 1.0
+        if omega is None:
+            omega = default_omega(nx, nz) if self._fast else 1.6
+        self.omega = omega
         P[P_OMEGA] = omega
         P[P_TOL] = tol
         P[P_MAXIT] = max_sweeps
