@@ -4,8 +4,12 @@
 SHELL := /bin/bash
 PY    := .venv/bin/python
 PIP   := .venv/bin/pip
-APT_PACKAGES_RUN  := redis-server
-APT_PACKAGES_TEST := redis-server chromium docker-compose
+# gmsh's PyPI wheel links X11/OpenGL libraries (docs/structure.md, "System packages").
+APT_GMSH_LIBS := libglu1-mesa libgl1 libglx0 libopengl0 libglvnd0 libxrender1 libxcursor1 \
+                 libxfixes3 libxext6 libxft2 libfontconfig1 libfreetype6 libxinerama1 libx11-6 \
+                 libxcb1 libgomp1
+APT_PACKAGES_RUN  := redis-server $(APT_GMSH_LIBS)
+APT_PACKAGES_TEST := redis-server chromium docker-compose $(APT_GMSH_LIBS)
 export NUMBA_CACHE_DIR ?= $(CURDIR)/var/numba_cache
 
 .PHONY: run stop test install apt-run apt-test npm services-test lint bench
