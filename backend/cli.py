@@ -224,7 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
     rm = ros.add_parser("modes", help="damped modes vs speed, print JSON")
     rm.add_argument("design")
     rm.add_argument("--speeds-rpm", default="0,100000,200000")
-    rm.add_argument("--supports", default="linear", choices=["linear"])
+    rm.add_argument("--supports", default="linear", choices=["linear", "none"])
     rm.set_defaults(func=cmd_rotor_modes)
     return p
 

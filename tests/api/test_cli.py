@@ -1,0 +1,67 @@
+"""The ``ringwhirl`` command end to end, in subprocesses: local run (summary contract, arrays,
+self-contained report), film solve and rotor modes (JSON contracts), exit 2 on bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.conftest import ROOT, reduced_demo
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "backend.cli", *args], capture_output=True,
+                          text=True, cwd=ROOT, timeout=600)
+
+
+def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> None:
+    design = tmp_path / "d.json"
+    design.write_text(json.dumps(reduced_demo(speeds=(20000.0, 60000.0))))
+    p = _cli("run", str(design), "--out", str(tmp_path / "out"))
+    assert p.returncode == 0, p.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    for key in ("speed_rpm", "ring_speed_ratio", "peak_pressure_inner_MPa",
+                "peak_pressure_outer_MPa", "h_min_inner_um", "h_min_outer_um",
+                "housing_velocity_1x_mm_s", "housing_velocity_subsync_max_mm_s", "peaks"):
+        assert key in summary["speed_points"][0]
+    assert (tmp_path / "out" / "arrays" / "ring_speed_ratio.csv").exists()
+    html = (tmp_path / "out" / "report.html").read_text()
+    assert "Plotly.newPlot" in html and "<script src=" not in html  # plotly.js inlined
+
+
+def test_film_solve_prints_the_contract(tmp_path: Path) -> None:
+    problem = {"radius_mm": 4.0, "clearance_um": 15.0, "length_mm": 5.0,
+               "eccentricity_ratio": 0.5, "inner_rpm": 100000, "outer_rpm": 30000,
+               "viscosity_mPas": 5.0, "cavitation": "reynolds",
+               "grid": {"n_theta": 48, "n_z": 12}}
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps(problem))
+    p = _cli("film", "solve", str(f))
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    for key in ("load_N", "force_radial_N", "force_tangential_N", "attitude_deg", "p_max_MPa",
+                "h_min_um", "friction_torque_inner_Nm", "friction_torque_outer_Nm",
+                "power_loss_W", "side_flow_m3_s", "cavitated_fraction", "sommerfeld",
+                "iterations", "solve_s"):
+        assert key in out
+    assert abs(out["h_min_um"] - 7.5) < 0.5  # c (1 − ε) = 7.5 µm
+    problem["eccentricity_ratio"] = 1.2
+    f.write_text(json.dumps(problem))
+    bad = _cli("film", "solve", str(f))
+    assert bad.returncode == 2 and "eccentricity_ratio" in bad.stderr
+
+
+def test_rotor_modes_prints_the_contract() -> None:
+    p = _cli("rotor", "modes", str(ROOT / "examples" / "rotor_only.json"),
+             "--speeds-rpm", "0,100000")
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["speeds_rpm"] == [0.0, 100000.0] and len(out["modes"]) == 2
+    mode = out["modes"][1][0]
+    assert set(mode) >= {"frequency_Hz", "whirl", "log_dec"}
+    assert mode["whirl"] in ("forward", "backward")
+    bad = _cli("rotor", "modes", str(ROOT / "examples" / "rotor_only.json"),
+               "--speeds-rpm", "zero")
+    assert bad.returncode == 2 and "--speeds-rpm" in bad.stderr
