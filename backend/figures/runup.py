@@ -12,7 +12,7 @@ import numpy as np
 
 Figure = dict[str, Any]
 _LAYOUT = {"margin": {"l": 60, "r": 20, "t": 40, "b": 90}, "plot_bgcolor": "white",
-           "legend": {"orientation": "h", "y": -0.3, "yanchor": "top"}}
+           "legend": {"orientation": "h", "y": -0.3}}
 _COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
 
 

@@ -55,6 +55,7 @@ export const api = {
   demo: () => get("/designs/demo"),
   designs: () => get("/designs"),
   design: (id) => get(`/designs/${id}`),
+  designStructure: (id) => get(`/designs/${id}/structure`),
   createDesign: (name, spec) => post("/designs", { name, spec }),
   submitRun: (designId, fidelity, fanOut = false) =>
     post(`/designs/${designId}/runs`, { ...(fidelity ? { fidelity } : {}), ...(fanOut ? { fan_out: true } : {}) }),

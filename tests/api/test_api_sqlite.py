@@ -84,3 +84,10 @@ def test_designs_table_carries_key_parameters(api_client) -> None:  # type: igno
     assert abs(kp["unbalance_gmm"] - 0.2) < 1e-12
     assert (kp["speed_min_rpm"], kp["speed_max_rpm"]) == (20000, 200000)
     assert item["key_results"] is None
+
+
+def test_design_structure_gives_campbell_and_mode_shapes(api_client) -> None:  # type: ignore[no-untyped-def]
+    d = api_client.post("/api/v1/designs", json={"spec": demo_spec()}).json()
+    body = api_client.get(f"/api/v1/designs/{d['id']}/structure").json()
+    assert body["supports"].startswith("none")
+    assert body["figures"]["campbell"]["data"] and body["figures"]["mode_shapes"]["data"]

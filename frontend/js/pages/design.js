@@ -5,6 +5,7 @@ import { h, clear, fmtTime } from "../dom.js";
 import { api } from "../api.js";
 import { workbench } from "./workbench.js";
 import { runsTable, ACTIVE } from "../lists.js";
+import { figureCard, drawFigure, figureError } from "../plots.js";
 
 export async function designPage(ctx, main, id) {
   main.append(h("p.muted", `Loading design #${id}…`));
@@ -20,11 +21,14 @@ export async function designPage(ctx, main, id) {
   const wb = workbench(ctx, { spec: design.spec, designId: design.id, resetLabel: "Revert edits",
     onReset: (editor) => editor.setSpec(design.spec) });
   const jsonLink = h("a", { href: `/api/v1/designs/${design.id}`, download: `design_${design.id}.json` }, "spec JSON");
+  const structSlot = h("section.panel#structure-panel", h("h2", "Rotor: Campbell diagram and mode shapes"),
+    h("p.muted", "Computing…"));
   clear(main).append(
     h("div.page-head", h("h1", `Design #${design.id} — ${design.name}`),
       h("span.muted", `created ${fmtTime(design.created_at)} · `, jsonLink)),
     h("section.panel", h("p.muted.small", "Submit runs this design as stored; after edits a new design is stored first (the original stays unchanged)."), wb.el),
-    runsSlot);
+    runsSlot, structSlot);
+  loadStructure(ctx, structSlot, design.id);
 
   let table = null;
   const compareBtn = h("button.secondary", { type: "button", disabled: true }, "Compare selected");
@@ -47,4 +51,25 @@ export async function designPage(ctx, main, id) {
     ctx.timer(refresh, runs.some((r) => ACTIVE.has(r.status)) ? 2000 : 15000);
   };
   refresh();
+}
+
+async function loadStructure(ctx, slot, id) {
+  let body;
+  try {
+    body = await api.designStructure(id);
+  } catch (err) {
+    if (ctx.alive()) clear(slot).append(h("h2", "Rotor: Campbell diagram and mode shapes"), h("p.error", err.message));
+    return;
+  }
+  if (!ctx.alive()) return;
+  const crit = body.critical_speeds_rpm.length
+    ? `1X critical speeds: ${body.critical_speeds_rpm.map((s) => `${Math.round(s).toLocaleString()} rpm`).join(", ")}.`
+    : "No 1X critical speed in the range.";
+  const cards = Object.keys(body.figures).map((name) => figureCard(name));
+  clear(slot).append(h("h2", "Rotor: Campbell diagram and mode shapes"),
+    h("p.muted.small", `Supports: ${body.supports}. ${crit} Film coefficients of the floating rings are not included here.`),
+    h("div.figure-grid", ...cards));
+  for (const card of cards) {
+    drawFigure(card.plot, body.figures[card.plot.dataset.figure]).catch((err) => figureError(card.plot, err));
+  }
 }

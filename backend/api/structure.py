@@ -1,0 +1,48 @@
+"""A design's rotor on its own: Campbell diagram and mode shapes (linear analyses).
+
+With the design's linear supports when it lists any, otherwise the free-free rotor (its bending
+modes against 1X tell how far the operating range is from the first flexible mode). Film
+coefficients linearized at the floating-ring equilibrium are not used here yet."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from fastapi import APIRouter, HTTPException
+
+from backend.api.deps import SessionDep, design_or_404
+
+router = APIRouter(prefix="/designs", tags=["structure"])
+
+
+@router.get("/{design_id}/structure")
+def design_structure(design_id: int, session: SessionDep, n_speeds: int = 11,
+                     n_modes: int = 8) -> dict[str, Any]:
+    from worker.engine.linear import campbell
+    from worker.engine.rotor.spec import RotorSpecError, rotor_model_from_spec
+    from worker.engine.structure_figures import campbell_figure, mode_shape_figure
+
+    row = design_or_404(session, design_id)
+    if not 2 <= n_speeds <= 41 or not 1 <= n_modes <= 20:
+        raise HTTPException(422, [{"field": "n_speeds", "value": n_speeds,
+                                   "rule": "2 ≤ n_speeds ≤ 41 and 1 ≤ n_modes ≤ 20",
+                                   "msg": "n_speeds/n_modes out of range"}])
+    try:
+        model = rotor_model_from_spec(row.spec["rotor"])
+    except RotorSpecError as exc:
+        raise HTTPException(422, [{"field": exc.field, "value": exc.value, "rule": exc.rule,
+                                   "msg": str(exc)}]) from exc
+    speeds = list(row.spec.get("operating", {}).get("speeds_rpm") or [2e5])
+    top = max(float(max(speeds)), 1.0) * 1.2
+    grid = np.linspace(0.0, top, n_speeds)
+    with_supports = bool(model.supports)
+    res = campbell(model, grid, n_modes=n_modes, include_supports=with_supports)
+    return {
+        "supports": "linear" if with_supports else "none (free-free)",
+        "critical_speeds_rpm": [c.speed_rpm for c in res.critical_speeds],
+        "figures": {
+            "campbell": campbell_figure(res),
+            "mode_shapes": mode_shape_figure(res, speed_index=0),
+        },
+    }
