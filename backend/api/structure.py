@@ -38,11 +38,14 @@ def design_structure(design_id: int, session: SessionDep, n_speeds: int = 11,
     grid = np.linspace(0.0, top, n_speeds)
     with_supports = bool(model.supports)
     res = campbell(model, grid, n_modes=n_modes, include_supports=with_supports)
+    figures = {"campbell": campbell_figure(res),
+               "mode_shapes": mode_shape_figure(res, speed_index=0)}
+    for fig in figures.values():  # legends below the axes (the dashboard sizes the margin)
+        fig["layout"]["legend"] = {"orientation": "h", "y": -0.3}
     return {
         "supports": "linear" if with_supports else "none (free-free)",
-        "critical_speeds_rpm": [c.speed_rpm for c in res.critical_speeds],
-        "figures": {
-            "campbell": campbell_figure(res),
-            "mode_shapes": mode_shape_figure(res, speed_index=0),
-        },
+        # crossings below 1 % of the range are the free-free rotor's rigid-body remnants
+        "critical_speeds_rpm": [c.speed_rpm for c in res.critical_speeds
+                                if c.speed_rpm > 0.01 * top],
+        "figures": figures,
     }
