@@ -33,6 +33,22 @@ def reduced_demo(speeds=(20000.0, 100000.0, 200000.0), settle=0.02, record=0.02)
     return spec
 
 
+def wait_for_run(client, run_id: int, timeout_s: float = 240) -> dict:  # type: ignore[no-untyped-def]
+    """Poll GET /runs/{id} (an httpx client on the API) until the run has ended."""
+    import time
+
+    from backend.db.repo import ACTIVE
+
+    deadline = time.monotonic() + timeout_s
+    while True:
+        run = client.get(f"/api/v1/runs/{run_id}").json()
+        if run["status"] not in ACTIVE:
+            return run
+        if time.monotonic() > deadline:
+            raise AssertionError(f"run {run_id} still {run['status']} after {timeout_s} s: {run}")
+        time.sleep(0.3)
+
+
 @pytest.fixture(scope="session")
 def redis_port(tmp_path_factory: pytest.TempPathFactory) -> Iterator[int]:
     """A redis-server of our own (real, not the machine's shared one)."""

@@ -8,22 +8,12 @@ import time
 import httpx
 import pytest
 
-from tests.conftest import reduced_demo
+from tests.conftest import reduced_demo, wait_for_run
 
 pytestmark = pytest.mark.e2e
 
 
-def _wait(client: httpx.Client, run_id: int, timeout_s: float = 240) -> dict:
-    deadline = time.monotonic() + timeout_s
-    seen_fractions = set()
-    while time.monotonic() < deadline:
-        run = client.get(f"/api/v1/runs/{run_id}").json()
-        seen_fractions.add(run["progress"]["fraction"])
-        if run["status"] not in ("queued", "running", "assembling"):
-            run["_seen_fractions"] = sorted(seen_fractions)
-            return run
-        time.sleep(0.3)
-    raise AssertionError(f"run {run_id} still {run['status']} after {timeout_s} s")
+_wait = wait_for_run
 
 
 def test_reduced_demo_runs_through_the_queue(live_stack) -> None:  # type: ignore[no-untyped-def]

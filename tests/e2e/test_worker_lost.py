@@ -13,7 +13,7 @@ import httpx
 import pytest
 
 from backend import devstack
-from tests.conftest import reduced_demo
+from tests.conftest import reduced_demo, wait_for_run
 
 pytestmark = pytest.mark.e2e
 
@@ -48,13 +48,7 @@ def test_killed_worker_run_is_finished_by_another(fragile_stack) -> None:  # typ
         for child in _children(first_worker.pid):  # the pool process doing the work
             os.kill(child, signal.SIGKILL)
         first_worker.send_signal(signal.SIGTERM)
-        deadline = time.monotonic() + 240
-        while True:
-            run = client.get(f"/api/v1/runs/{run_id}").json()
-            if run["status"] not in ("queued", "running"):
-                break
-            assert time.monotonic() < deadline, f"run stuck: {run}"
-            time.sleep(0.3)
+        run = wait_for_run(client, run_id)
     assert run["status"] == "succeeded", run["error"]
     assert run["attempts"] == 2
     assert run["worker"].startswith(devstack.socket.gethostname() + ":second@")
@@ -82,13 +76,7 @@ def test_submission_while_broker_is_down_is_kept_and_run_later(redis_port: int, 
                 ["redis-server", "--port", str(port), "--bind", "127.0.0.1", "--save", "",
                  "--appendonly", "no", "--dir", str(tmp_path)],
                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-            deadline = time.monotonic() + 180
-            while True:
-                body = client.get(f"/api/v1/runs/{run.json()['id']}").json()
-                if body["status"] not in ("queued", "running"):
-                    break
-                assert time.monotonic() < deadline, f"run never ran: {body}"
-                time.sleep(0.5)
+            body = wait_for_run(client, run.json()["id"], timeout_s=180)
             assert body["status"] == "succeeded", body["error"]
     finally:
         stack.stop()
