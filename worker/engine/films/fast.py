@@ -123,8 +123,8 @@ def gap_and_coefficients(
     nx: int,
     nz: int,
 ) -> None:
-    """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HAVG,
-    HDOT, HX, HZ, GX, CX, GZ, S1, S0) and the sweep coefficients c8 (packed layout, see
+    """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HX, GX,
+    CX, GZ, S1, S0; not HAVG, HDOT, HZ, which only feed these) and the sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
     theta_prev: (nx, nz + 2) view of the accepted θ (z-padded)."""
@@ -161,7 +161,6 @@ def gap_and_coefficients(
     zc = zz[0]
     zf = zz[1]
     hx = wk[HX]
-    hz = wk[HZ]
     # θ-face gaps (nx + 1 faces; face nx duplicates face 0)
     for i in range(nx + 1):
         cf = trig[2, i]
@@ -169,13 +168,15 @@ def gap_and_coefficients(
         for j in range(nz):
             v = c - (ex + tx * zc[j]) * cf - (ey + ty * zc[j]) * sf
             hx[i, j] = max(v, hf)
-    # z-face gaps
+    # z-face gaps (only the conductances GZ are kept; plane HZ is not filled)
+    wgz = wk[GZ]
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
         for j in range(nz + 1):
-            v = c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si
-            hz[i, j] = max(v, hf)
+            v = max(c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si, hf)
+            fe = zend if (j == 0 or j == nz) else 1.0
+            wgz[i, j] = fe * (az_ * v * v * v)
     if has_x:
         for i in range(nx + 1):
             iw = i - 1 if i > 0 else nx - 1
@@ -197,15 +198,13 @@ def gap_and_coefficients(
                     dz_ = 1.5 * extra[i, 0] - 0.5 * extra[i, 1]
                 else:
                     dz_ = 1.5 * extra[i, nz - 1] - 0.5 * extra[i, nz - 2]
-                v = c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si
-                hz[i, j] = max(v + dz_, hf)
+                v = max(c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si + dz_, hf)
+                fe = zend if (j == 0 or j == nz) else 1.0
+                wgz[i, j] = fe * (az_ * v * v * v)
     # cell gaps, face coefficients, storage (unit stride in z)
     wh = wk[H]
-    wha = wk[HAVG]
-    whd = wk[HDOT]
     wgx = wk[GX]
     wcx = wk[CX]
-    wgz = wk[GZ]
     ws1 = wk[S1]
     ws0 = wk[S0]
     for i in range(nx + 1):
@@ -216,50 +215,75 @@ def gap_and_coefficients(
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
-        for j in range(nz + 1):
-            hs = hz[i, j]
-            fe = zend if (j == 0 or j == nz) else 1.0
-            wgz[i, j] = fe * (az_ * hs * hs * hs)
         for j in range(nz):
             d = (ex + tx * zc[j]) * ci + (ey + ty * zc[j]) * si
             xv = extra[i, j] if has_x else 0.0
             wh[i, j] = c - d + xv
-            havg = c - sig * d + xv
-            wha[i, j] = havg
+            havg = c - sig * d + xv  # cell averages (not stored)
             hdot = -sig * ((dex + dtx * zc[j]) * ci + (dey + dty * zc[j]) * si)
-            whd[i, j] = hdot
             ws1[i, j] = st_w * havg + st_s * hdot
             ws0[i, j] = sb * (area * theta_prev[i, j + 1] * (havg - dt * hdot) * idt)
-    # normalised sweep coefficients, per column and z-parity (unit stride in c8)
+    # normalised sweep coefficients, per column and z-parity (unit stride in c8; flat
+    # unsigned indices, the wk planes read with stride 2)
     nb = nx // 2
+    wf = wk.reshape(-1)
+    cf8 = c8.reshape(-1)
+    w8 = c8.shape[3]
+    cs = 2 * nx * w8  # stride of a coefficient plane
+    sp = wk.shape[1] * wk.shape[2]  # stride of a wk plane
+    sr = wk.shape[2]  # stride of a wk row
     for i in range(nx):
         g_i = column_position(i, nb) - 1
         for par in range(2):
-            for m in range((nz - par + 1) // 2):
-                j = 2 * m + par
-                gw = wgx[i, j]
-                ge = wgx[i + 1, j]
-                gs = wgz[i, j]
-                gn = wgz[i, j + 1]
-                cw = wcx[i, j]
-                ce = wcx[i + 1, j]
-                s1 = ws1[i, j]
+            n = (nz - par + 1) // 2
+            o = i * sr + par  # wk offset of cell (i, par)
+            ugw = np.uint64(GX * sp + o)
+            uge = np.uint64(GX * sp + o + sr)
+            ucw = np.uint64(CX * sp + o)
+            uce = np.uint64(CX * sp + o + sr)
+            ugs = np.uint64(GZ * sp + o)
+            us1 = np.uint64(S1 * sp + o)
+            us0 = np.uint64(S0 * sp + o)
+            cb = (par * nx + g_i) * w8 + par
+            ub = np.uint64(cb + C_B * cs)
+            uww = np.uint64(cb + C_WW * cs)
+            uwe = np.uint64(cb + C_WE * cs)
+            uvu = np.uint64(cb + C_VU * cs)
+            usn = np.uint64(cb + C_SN * cs)
+            uws = np.uint64(cb + C_WS * cs)
+            uwn = np.uint64(cb + C_WN * cs)
+            ur = np.uint64(cb + C_R * cs)
+            for mi in range(n):
+                m = np.uint64(mi)
+                m2 = np.uint64(2 * mi)
+                j = 2 * mi + par
+                gw = wf[ugw + m2]
+                ge = wf[uge + m2]
+                gs = wf[ugs + m2]
+                gn = wf[ugs + m2 + U1]
+                cw = wf[ucw + m2]
+                ce = wf[uce + m2]
+                s1 = wf[us1 + m2]
                 s1p = max(s1, 0.0)
                 cc = (ce + s1p) if forward else (s1p - cw)
                 vu = cw if forward else -ce
                 g = (gw + ge) + (gs + gn)
-                b = ws0[i, j]
+                b = wf[us0 + m2]
                 b = b + (gs * pz0 if j == 0 else 0.0) + (gn * pz1 if j == nz - 1 else 0.0)
-                ig = 1.0 / g if g > 0.0 else 0.0
-                sl = m + par
-                c8[C_B, par, g_i, sl] = (b - cc) * ig
-                c8[C_WW, par, g_i, sl] = gw * ig
-                c8[C_WE, par, g_i, sl] = ge * ig
-                c8[C_VU, par, g_i, sl] = vu * ig
-                c8[C_SN, par, g_i, sl] = max(-s1, 0.0) * ig
-                c8[C_WS, par, g_i, sl] = (0.0 if j == 0 else gs) * ig
-                c8[C_WN, par, g_i, sl] = (0.0 if j == nz - 1 else gn) * ig
-                c8[C_R, par, g_i, sl] = g / cc if cc * 1e30 > g else 1e30
+                # one division for 1/G and G/C (divisions are scalar and slow); selects
+                gg = max(g, 1e-150)
+                cq = max(cc, 1e-150)
+                r_ = 1.0 / (gg * cq)
+                ig = cq * r_ if g > 0.0 else 0.0
+                rr = gg * gg * r_
+                cf8[ub + m] = (b - cc) * ig
+                cf8[uww + m] = gw * ig
+                cf8[uwe + m] = ge * ig
+                cf8[uvu + m] = vu * ig
+                cf8[usn + m] = max(-s1, 0.0) * ig
+                cf8[uws + m] = (0.0 if j == 0 else gs) * ig
+                cf8[uwn + m] = (0.0 if j == nz - 1 else gn) * ig
+                cf8[ur + m] = rr if cc * 1e30 > g else 1e30
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
@@ -518,8 +542,8 @@ def outputs(
     store = 0.0
     qside = 0.0
     qend_in = 0.0
-    pmax = 0.0
-    hmin = 1e300
+    pm = np.zeros(nz)
+    hm = np.full(nz, 1e300)
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
@@ -539,19 +563,19 @@ def outputs(
             spz += pij * zc[j]
             phi = th if jfo_shear else 1.0
             sphi += phi / max(h, h_floor)
-            scav += 1.0 if (cav_on and praw <= 0.0 and th < th_cav) else 0.0
+            scav += 1.0 if ((praw <= 0.0) & (th < th_cav)) else 0.0  # no short-circuit
             sst += ws1[i, j] * th - ws0[i, j]
             stp += whx[i, j] * (pij - max(st[iw, j + 1, 0], plo))
-        for j in range(nz):
-            pmax = max(pmax, max(st[i, j + 1, 0], plo))
-            hmin = min(hmin, wh[i, j])
+        for j in range(nz):  # elementwise (a scalar max-reduction is not vectorised)
+            pm[j] = max(pm[j], st[i, j + 1, 0])
+            hm[j] = min(hm[j], wh[i, j])
         fx -= sp * ci * area
         fy -= sp * si * area
         mx -= spz * ci * area
         my -= spz * si * area
         tc += sphi * mu * du * area
         tp -= 0.5 * stp * dz
-        ncav += scav
+        ncav += scav if cav_on else 0.0
         store += sst
         a = -_qz(wk, st, i, 0, nz, bc)
         qside += a
@@ -559,6 +583,11 @@ def outputs(
         b = _qz(wk, st, i, nz, nz, bc)
         qside += b
         qend_in += max(-b, 0.0)
+    pmax = 0.0  # max(p, 0) for every model
+    hmin = 1e300
+    for j in range(nz):
+        pmax = max(pmax, pm[j])
+        hmin = min(hmin, hm[j])
     fcx = 0.0
     fcy = 0.0
     tb = 0.0

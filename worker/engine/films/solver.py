@@ -73,6 +73,10 @@ from .step import (
 )
 
 MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 3}
+# the fast path of ``FilmSolver.solve`` fills these P ranges by slice assignment
+assert (P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU) == tuple(range(P_EX, P_MU + 1))
+assert (P_UIN, P_UOUT, P_DT) == tuple(range(P_UIN, P_DT + 1))
+assert (P_HASX, P_OMIN, P_OMOUT) == tuple(range(P_HASX, P_OMOUT + 1))
 
 
 @dataclass(frozen=True)
@@ -272,6 +276,8 @@ class FilmSolver:
         self._c8 = np.zeros(cs)
         self._accw = np.zeros(2 * qs[1] * qs[2])
         self._flist = np.zeros(nx * nz, dtype=np.int64)
+        self._radius = R
+        self._gapv = self._wk[0, :nx, :nz]
         self._n_accepted = 0
         self._p = self._st[:, 1 : nz + 1, 0]
         self._th = self._st[:, 1 : nz + 1, 1]
@@ -344,8 +350,7 @@ class FilmSolver:
     @property
     def gap(self) -> np.ndarray:
         """Film thickness of the last solve h[θ_i, z_j] [m] (view)."""
-        nx, nz = self.grid.n_theta, self.grid.n_z
-        return self._wk[0, :nx, :nz]
+        return self._gapv
 
     def circumferential_flow(self, face: int) -> float:
         """Volume flow [m³/s] along +θ through θ-face ``face`` (between cells face − 1 and
@@ -422,6 +427,26 @@ class FilmSolver:
         transient of the film content θh from the accepted level (see ``accept``).
         """
         P = self._P
+        if self._fast:
+            # P[1:10] = e, tilt, ė, tilt rate, μ (one NumPy call instead of nine)
+            P[P_EX : P_MU + 1] = (
+                e_x, e_y, tilt[0], tilt[1], de_x, de_y, tilt_rate[0], tilt_rate[1], viscosity
+            )  # fmt: skip
+            R = self._radius
+            P[P_UIN : P_DT + 1] = (omega_in * R, omega_out * R, dt if dt is not None else 0.0)
+            P[P_ROT] = feed_rotation
+            P[P_HASX : P_OMOUT + 1] = (extra_gap is not None, omega_in, omega_out)
+            out = self._out
+            fast_step(
+                P, self._bc, self._trig, self._zz,
+                self._extra0 if extra_gap is None else extra_gap, self._feeds, self._fixed,
+                self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
+                self._cp, self._logf52, out,
+            )  # fmt: skip
+            o = out.copy()
+            if copy_fields:
+                return FilmResult(o, self._p.copy(), self._th.copy(), self._gapv.copy(), o[_POWER])
+            return FilmResult(o, self._p, self._th, self._gapv, o[_POWER])
         P[P_EX] = e_x
         P[P_EY] = e_y
         P[P_DEX] = de_x
@@ -430,31 +455,13 @@ class FilmSolver:
         P[P_AY] = tilt[1]
         P[P_DAX] = tilt_rate[0]
         P[P_DAY] = tilt_rate[1]
-        R = self.geometry.radius
+        R = P[P_R]
         P[P_UIN] = omega_in * R
         P[P_UOUT] = omega_out * R
         P[P_MU] = viscosity
         P[P_DT] = dt if dt is not None else 0.0
         P[P_ROT] = feed_rotation
         out = self._out
-        if self._fast:
-            P[P_OMIN] = omega_in
-            P[P_OMOUT] = omega_out
-            if extra_gap is None:
-                P[P_HASX] = 0.0
-                extra = self._extra0
-            else:
-                P[P_HASX] = 1.0
-                extra = extra_gap
-            fast_step(
-                P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed,
-                self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw, self._cp,
-                self._logf52, out,
-            )  # fmt: skip
-            o = out.copy()
-            if copy_fields:
-                return FilmResult(o, self._p.copy(), self._th.copy(), self.gap.copy(), o[_POWER])
-            return FilmResult(o, self._p, self._th, self.gap, o[_POWER])
         extra = self._extra0 if extra_gap is None else extra_gap
         journal_step(
             P, self._bc, self._trig, self._zz, extra, self._feeds, self._fixed, self._pfix,
