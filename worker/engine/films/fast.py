@@ -85,7 +85,7 @@ from .step import (
     feed_cells,
 )
 
-# coefficient slots of the fast sweep, c8[i, j, :]
+# coefficient planes of the fast sweep, c8[k, parity, column, slot]
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
@@ -244,7 +244,7 @@ def gap_and_coefficients(
             ugs = np.uint64(GZ * sp + o)
             us1 = np.uint64(S1 * sp + o)
             us0 = np.uint64(S0 * sp + o)
-            cb = (par * nx + g_i) * w8 + par
+            cb = (par * nx + g_i) * w8
             ub = np.uint64(cb + C_B * cs)
             uww = np.uint64(cb + C_WW * cs)
             uwe = np.uint64(cb + C_WE * cs)
@@ -289,7 +289,7 @@ def gap_and_coefficients(
         j = flist[f] - i * nz
         g_i = column_position(i, nb) - 1
         par = j & 1
-        sl = (j >> 1) + par
+        sl = j >> 1
         for k in range(NC):
             c8[k, par, g_i, sl] = 0.0
         c8[C_B, par, g_i, sl] = pfix[i, j]
@@ -297,7 +297,7 @@ def gap_and_coefficients(
 
 def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int, int, int]]:
     """Shapes of the packed state Q (4, nx + 2, W) and coefficients c8 (NC, 2, nx, W)."""
-    w = (nz + 1) // 2 + 1
+    w = (nz + 1) // 2
     return (4, nx + 2, w), (NC, 2, nx, w)
 
 
@@ -323,7 +323,7 @@ def pack(st: np.ndarray, q: np.ndarray, nx: int, nz: int) -> None:
         c = column_position(i, nb)
         for j in range(nz):
             par = j & 1
-            sl = (j >> 1) + par
+            sl = j >> 1
             q[2 * par, c, sl] = st[i, j + 1, 0]
             q[2 * par + 1, c, sl] = st[i, j + 1, 1]
     for r in range(4):
@@ -340,7 +340,7 @@ def unpack(q: np.ndarray, st: np.ndarray, nx: int, nz: int) -> None:
         c = column_position(i, nb)
         for j in range(nz):
             par = j & 1
-            sl = (j >> 1) + par
+            sl = j >> 1
             st[i, j + 1, 0] = q[2 * par, c, sl]
             st[i, j + 1, 1] = q[2 * par + 1, c, sl]
 
@@ -431,11 +431,13 @@ def relax_rb(
     Per sweep: the even θ-columns (block 0), even then odd z-cells, then the odd θ-columns
     (block 1) likewise (reversed block order when U_m < 0). Each of the four phases updates
     independent cells with the update of ``relaxation.relax``, as one unit-stride vector loop
-    over a colour block (Q rows: p, θ of even z-cells, p, θ of odd z-cells; columns at
-    ``column_position``; z-slot m of an odd cell is its index + 1, so the z-neighbours of
-    either parity are the other parity's slots m − 1 + par, m + par). Ghost columns 0 and
-    nx + 1 mirror the θ-periodic neighbours; ghost slots have zero coefficients. Same
-    convergence test as ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep).
+    over a colour block. Q rows: p, θ of the even z-cells, p, θ of the odd z-cells, W = ⌈n_z/2⌉
+    slots per column (cell j in slot j // 2), columns at ``column_position``; so the south and
+    north neighbours of slot m are the other parity's slots m − 1, m (even cells) or m, m + 1
+    (odd cells). Reads past a column's end land in the next column with a zero coefficient
+    (film ends); ghost columns 0 and nx + 1 mirror the θ-periodic neighbours; an unused slot
+    (odd n_z) has zero coefficients and stays p = 0, θ = 1. Same convergence test as
+    ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep).
     acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
@@ -462,7 +464,7 @@ def relax_rb(
                 bo = (2 * (1 - par) * cp_ + p0) * w
                 _phase(
                     q, cf, acc, n, bp, bt, bp + offw * w, bp + offe * w, bt + offu * w,
-                    bo - par, bo + 1 - par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
+                    bo - 1 + par, bo + par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
                 )  # fmt: skip
             # refresh the ghost column that mirrors this block's periodic neighbour
             src = nb if blk == 0 else nb + 1
