@@ -40,8 +40,9 @@ def _subsync_peaks(freqs: np.ndarray, amp: np.ndarray, f1: float, n: int = 2) ->
 def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> None:
     rpm = 60000.0
     out = []
-    for spr in (32, 64):
-        des = _with(design(0.1, settle=0.02, record=0.02, spr=spr), outer_clearance_um=30.0)
+    for spr in (64, 128):
+        des = _with(design(0.1, settle=0.02, record=0.02, spr=spr, newton_tol=1e-4),
+                    outer_clearance_um=30.0)
         m = FullModel.build(des)
         res, _ = simulate_speed_point_full(m, rpm, None, FilmSet(m))
         out.append(res)

@@ -31,7 +31,7 @@ N_OUT = 9
 class FilmSet:
     """Four FilmSolvers (order: bearing 0 inner, bearing 0 outer, bearing 1 inner, outer)."""
 
-    def __init__(self, model: FullModel, *, tol: float = 1e-6) -> None:
+    def __init__(self, model: FullModel, *, tol: float = 1e-7) -> None:
         self.model = model
         fo = model.design.analysis.full
         self.solvers: list[FilmSolver] = []

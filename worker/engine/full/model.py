@@ -10,8 +10,9 @@ Film kinematics are linear maps of u (and u̇): inner film of bearing k, e = x_J
 (journal rows of the reduced rotor minus the ring); outer film, e = r_k − b_k (ring minus the
 bore centre, ``BoreInterface.centre``), plus the bore's elastic deformation as an additive gap
 field δ(θ, z) = D_k q (``BoreInterface.deformation``). Generalized film loads by virtual work:
-Q = E_fᵀ F_f for the rigid parts; the outer-film pressure loads the housing through the full
-radial map, Q_h = −(radial map)ᵀ (p A) (pressure pushes the bore outward). Ring spin:
+Q = E_fᵀ F_f for the rigid parts (the bore gets −centreᵀ F_outer, contact included) plus the
+elastic part of the outer-film pressure load, Q_h += deformationᵀ (p A) (pressure pushes the
+bore outward; ``BoreInterface.load`` minus its rigid part). Ring spin:
 J_R Ω̇_R = T_ring,inner film + T_ring,outer film.
 """
 
