@@ -247,8 +247,9 @@ class Housing(_Strict):
     """The housing for fidelity "full": the built-in parametric housing (``builtin``, meshed
     ``standard`` or ``coarse``), an imported Craig-Bampton ``.npz`` (``npz_path``) or a rigid
     bore (``rigid``). ``bore_radius_mm`` None: ring outer radius + outer clearance of the first
-    bearing, rounded to 0.1 mm (the mesh does not resolve µm). Output node for the housing surface velocity in the housing frame
-    (z along the rotor axis from the housing's compressor end, y up).
+    bearing, rounded to 0.1 mm (the mesh does not resolve µm). Output node for the housing
+    surface velocity in the housing frame (z along the rotor axis from the housing's compressor
+    end, y up); None: on top of the housing above the compressor-side bearing.
     """
 
     model: Literal["builtin", "npz", "rigid"] = "builtin"
