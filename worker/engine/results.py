@@ -173,9 +173,10 @@ class RunupResult:
                 keep = ~np.isnan(a[0].reshape(a.shape[1], -1)).all(axis=1)
                 return a[:, keep]
 
+            per_bearing: dict[str, Any] = {k: list(sp[k]) for k in PER_BEARING}
             pts.append(SpeedPointResult(
                 speed_rpm=sp["speed_rpm"],
-                **{k: list(sp[k]) for k in PER_BEARING},
+                **per_bearing,
                 rotor_velocity_1x_mm_s=dict(sp["rotor_velocity_1x_mm_s"]),
                 peaks=[dict(p) for p in sp["peaks"]],
                 frequencies_Hz=freqs,

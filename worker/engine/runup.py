@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -360,7 +361,7 @@ def _run_ramp(model: QuickModel, design: Design, t0: float,
 
 
 # --------------------------------------------------------------------------- fidelity "full"
-def _full_model(design: Design):  # type: ignore[no-untyped-def]
+def _full_model(design: Design) -> tuple[Any, Any]:
     from worker.engine.full.films import FilmSet
     from worker.engine.full.model import FullModel
 
@@ -440,7 +441,7 @@ def _run_full(design: Design, t0: float,
                        design_name=design.name, mode=inputs.mode)
 
 
-def _settle_full(model, films, rpm):  # type: ignore[no-untyped-def]
+def _settle_full(model: Any, films: Any, rpm: float) -> tuple[None, Any]:
     """Static equilibrium at ``rpm`` integrated for settle_time_s (ramp start)."""
     from worker.engine.full.runup import integrate, static_equilibrium, time_grid
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -158,7 +159,7 @@ class FullModel:
         return np.concatenate([typ_u, typ_u * om, [om, om]])
 
 
-def _housing_geometry(design: Design, inputs: EngineInputs):  # type: ignore[no-untyped-def]
+def _housing_geometry(design: Design, inputs: EngineInputs) -> Any:
     from worker.engine.housing import HousingGeometry
 
     hs = design.housing

@@ -267,6 +267,7 @@ class Integrator:
             lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
             self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
         self.last_out = out
+        assert y is not None
         return y, out, Q
 
     def _substeps(self, t: float, y: np.ndarray, n_sub: int, phi1: float,
@@ -297,10 +298,10 @@ def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.nd
         q, dq = u[m.n_r:m.n_r + m.n_h], v[m.n_r:m.n_r + m.n_h]
         row[C_HU] = m.housing.output_row @ q
         row[C_HV] = m.housing.output_row @ dq
-    om = itg.omega(t)
+    om = float(itg.omega(t))
     # power bookkeeping (energy theorem, for the power-balance check)
-    c, s = math.cos(phi), math.sin(phi)
-    f_unb = om * om * (c * m.unb_cos + s * m.unb_sin)
+    cph, sph = math.cos(phi), math.sin(phi)
+    f_unb = om * om * (cph * m.unb_cos + sph * m.unb_sin)
     row[C_PEXT] = float((f_unb + m.f_grav) @ v)
     row[C_PDAMP] = float(v @ (m.D @ v))
     row[C_ENERGY] = 0.5 * float(v @ (m.mass * v)) + 0.5 * float(u @ (m.K @ u)) + 0.5 * float(
