@@ -273,7 +273,8 @@ def gap_and_coefficients(
                 # one division for 1/G and G/C (divisions are scalar and slow); selects
                 gg = max(g, 1e-150)
                 cq = max(cc, 1e-150)
-                r_ = 1.0 / (gg * cq)
+                # (the select form is vectorised by LLVM; a bare 1/x, oddly, is not)
+                r_ = 1.0 / (gg * cq) if gg > 0.0 else 0.0
                 ig = cq * r_ if g > 0.0 else 0.0
                 rr = gg * gg * r_
                 cf8[ub + m] = (b - cc) * ig
@@ -564,7 +565,8 @@ def outputs(
             sp += pij
             spz += pij * zc[j]
             phi = th if jfo_shear else 1.0
-            sphi += phi / max(h, h_floor)
+            hh = max(h, h_floor)
+            sphi += phi / hh if hh > 0.0 else 0.0  # select form: vectorised (see above)
             scav += 1.0 if ((praw <= 0.0) & (th < th_cav)) else 0.0  # no short-circuit
             sst += ws1[i, j] * th - ws0[i, j]
             stp += whx[i, j] * (pij - max(st[iw, j + 1, 0], plo))
