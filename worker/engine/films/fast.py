@@ -88,6 +88,7 @@ from .step import (
 # coefficient planes of the fast sweep, c8[k, parity, column, slot]
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
+CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
@@ -364,8 +365,10 @@ def _phase(
     omega: float,
     jfo: bool,
     clamp: bool,
+    track: bool,
 ) -> None:
-    """Update n independent cells (one colour block, one z-parity) as a vector loop."""
+    """Update n independent cells (one colour block, one z-parity) as a vector loop;
+    track: keep the per-slot maxima of |Δp|, |Δθ| in acc (only on convergence-test sweeps)."""
     ubp = np.uint64(bp)
     ubt = np.uint64(bt)
     ubw = np.uint64(bw)
@@ -382,7 +385,18 @@ def _phase(
     c_wn = np.uint64(cb + C_WN * cs)
     c_r = np.uint64(cb + C_R * cs)
     un = np.uint64(n)
-    if jfo:
+    if jfo and not track:
+        for xi in range(n):
+            x = np.uint64(xi)
+            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
+            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
+            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
+            e = cf[c_wn + x] * q[ubn + x]
+            ps = (a + b) + (d + e)
+            po = q[ubp + x]
+            q[ubp + x] = max(po + omega * (ps - po), 0.0)
+            q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+    elif jfo:
         for xi in range(n):
             x = np.uint64(xi)
             a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
@@ -409,7 +423,8 @@ def _phase(
             pn = po + omega * (ps - po)
             if clamp:
                 pn = max(pn, 0.0)
-            acc[x] = max(acc[x], abs(pn - po))
+            if track:
+                acc[x] = max(acc[x], abs(pn - po))
             q[ubp + x] = pn
 
 
@@ -438,7 +453,9 @@ def relax_rb(
     (odd cells). Reads past a column's end land in the next column with a zero coefficient
     (film ends); ghost columns 0 and nx + 1 mirror the θ-periodic neighbours; an unused slot
     (odd n_z) has zero coefficients and stays p = 0, θ = 1. Same convergence test as
-    ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep).
+    ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep), applied on every
+    CHECK_EVERY-th sweep (and the last one): at most one sweep more than needed, but the
+    other sweeps skip the |Δ| bookkeeping.
     acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
@@ -451,8 +468,10 @@ def relax_rb(
     cf = c8.reshape(-1)
     cs = 2 * nx * w  # stride of a coefficient plane
     for it in range(1, max_sweeps + 1):
-        for x in range(2 * n):
-            acc[x] = 0.0
+        track = it % CHECK_EVERY == 0 or it == max_sweeps
+        if track:
+            for x in range(2 * n):
+                acc[x] = 0.0
         for kb in range(2):
             blk = 1 - kb if reverse else kb
             p0 = 1 + blk * nb  # first column of the block
@@ -466,6 +485,7 @@ def relax_rb(
                 _phase(
                     q, cf, acc, n, bp, bt, bp + offw * w, bp + offe * w, bt + offu * w,
                     bo - 1 + par, bo + par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
+                    track,
                 )  # fmt: skip
             # refresh the ghost column that mirrors this block's periodic neighbour
             src = nb if blk == 0 else nb + 1
@@ -473,6 +493,8 @@ def relax_rb(
             for r in range(4):
                 for m in range(w):
                     q3[r, dst, m] = q3[r, src, m]
+        if not track:
+            continue
         # max over the slots: 8 independent chains (a single running max is latency-bound)
         m0 = m1 = m2 = m3 = 0.0
         t0 = t1 = t2 = t3 = 0.0
