@@ -85,7 +85,7 @@ from .step import (
     feed_cells,
 )
 
-# coefficient planes of the fast sweep, c8[k, parity, column, slot]
+# coefficient planes of the fast sweep, c8[k, (parity·nx + column)·W + slot]
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
 CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
@@ -125,7 +125,7 @@ def gap_and_coefficients(
     nz: int,
 ) -> None:
     """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HX, GX,
-    CX, GZ, S1, S0; not HAVG, HDOT, HZ, which only feed these) and the sweep coefficients c8 (packed layout, see
+    CX, GZ, S1, S0; not HDOT, HZ, which only feed these; HAVG is used as scratch) and the sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
     theta_prev: (nx, nz + 2) view of the accepted θ (z-padded)."""
@@ -224,13 +224,23 @@ def gap_and_coefficients(
             hdot = -sig * ((dex + dtx * zc[j]) * ci + (dey + dty * zc[j]) * si)
             ws1[i, j] = st_w * havg + st_s * hdot
             ws0[i, j] = sb * (area * theta_prev[i, j + 1] * (havg - dt * hdot) * idt)
+    # 1/(G·C) per cell, unit stride (plane HAVG as scratch): a division in the stride-2
+    # coefficient loop below would keep LLVM from vectorising it
+    wri = wk[HAVG]
+    for i in range(nx):
+        for j in range(nz):
+            g = (wgx[i, j] + wgx[i + 1, j]) + (wgz[i, j] + wgz[i, j + 1])
+            s1p = max(ws1[i, j], 0.0)
+            cc = (wcx[i + 1, j] + s1p) if forward else (s1p - wcx[i, j])
+            gc = max(g, 1e-150) * max(cc, 1e-150)
+            wri[i, j] = 1.0 / gc if gc > 0.0 else 0.0
     # normalised sweep coefficients, per column and z-parity (unit stride in c8; flat
     # unsigned indices, the wk planes read with stride 2)
     nb = nx // 2
     wf = wk.reshape(-1)
     cf8 = c8.reshape(-1)
-    w8 = c8.shape[3]
-    cs = 2 * nx * w8  # stride of a coefficient plane
+    w8 = (nz + 1) // 2
+    cs = c8.shape[1]  # stride of a coefficient plane (padded, see ``packed_shapes``)
     sp = wk.shape[1] * wk.shape[2]  # stride of a wk plane
     sr = wk.shape[2]  # stride of a wk row
     for i in range(nx):
@@ -245,6 +255,7 @@ def gap_and_coefficients(
             ugs = np.uint64(GZ * sp + o)
             us1 = np.uint64(S1 * sp + o)
             us0 = np.uint64(S0 * sp + o)
+            uri = np.uint64(HAVG * sp + o)
             cb = (par * nx + g_i) * w8
             ub = np.uint64(cb + C_B * cs)
             uww = np.uint64(cb + C_WW * cs)
@@ -271,11 +282,10 @@ def gap_and_coefficients(
                 g = (gw + ge) + (gs + gn)
                 b = wf[us0 + m2]
                 b = b + (gs * pz0 if j == 0 else 0.0) + (gn * pz1 if j == nz - 1 else 0.0)
-                # one division for 1/G and G/C (divisions are scalar and slow); selects
+                # 1/G and G/C from r_ = 1/(G·C) (one division per cell, in the loop above)
                 gg = max(g, 1e-150)
                 cq = max(cc, 1e-150)
-                # (the select form is vectorised by LLVM; a bare 1/x, oddly, is not)
-                r_ = 1.0 / (gg * cq) if gg > 0.0 else 0.0
+                r_ = wf[uri + m2]
                 ig = cq * r_ if g > 0.0 else 0.0
                 rr = gg * gg * r_
                 cf8[ub + m] = (b - cc) * ig
@@ -293,14 +303,17 @@ def gap_and_coefficients(
         par = j & 1
         sl = j >> 1
         for k in range(NC):
-            c8[k, par, g_i, sl] = 0.0
-        c8[C_B, par, g_i, sl] = pfix[i, j]
+            cf8[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
+        cf8[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
 
 
-def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int, int, int]]:
-    """Shapes of the packed state Q (4, nx + 2, W) and coefficients c8 (NC, 2, nx, W)."""
+def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int]]:
+    """Shapes of the packed state Q (4, nx + 2, W) and coefficients c8 (NC, ≥ 2·nx·W): plane
+    k holds [parity][column][slot]."""
     w = (nz + 1) // 2
-    return (4, nx + 2, w), (NC, 2, nx, w)
+    # coefficient planes (k) of 2·nx·W values, padded by 24 so that the 8 planes do not sit
+    # a multiple of 4 KiB apart (same L1 sets) on the grids in use
+    return (4, nx + 2, w), (NC, 2 * nx * w + 24)
 
 
 @njit(cache=True, inline="always")
@@ -466,7 +479,7 @@ def relax_rb(
     n = nb * w
     q = q3.reshape(-1)
     cf = c8.reshape(-1)
-    cs = 2 * nx * w  # stride of a coefficient plane
+    cs = c8.shape[1]  # stride of a coefficient plane
     for it in range(1, max_sweeps + 1):
         track = it % CHECK_EVERY == 0 or it == max_sweeps
         if track:
