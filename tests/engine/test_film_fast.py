@@ -1,0 +1,129 @@
+"""The fast film kernel (``FilmSolver(kernel='fast')``, the default) against the reference
+kernel (``kernel='reference'``, the original per-stage Numba kernels).
+
+The fast path sweeps in a different (red-black) order, so the two agree to the solver
+tolerance, not to rounding: both are run at a tight tol and compared to a bound well above it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+
+R, C, LEN, MU = 4e-3, 15e-6, 5e-3, 6e-3
+OJ = 100e3 * 2 * math.pi / 60
+OR = 0.35 * OJ
+FEEDS = tuple(
+    Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3) for k in range(4)
+)
+
+
+def _pair(model: str, nx: int = 32, nz: int = 8, **kw: object) -> tuple[FilmSolver, FilmSolver]:
+    mk = lambda k: FilmSolver(  # noqa: E731
+        FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=FEEDS), kernel=k,
+        tol=1e-10, **kw,
+    )  # fmt: skip
+    return mk("reference"), mk("fast")
+
+
+def _close(ra, rb) -> None:  # type: ignore[no-untyped-def]
+    f = math.hypot(*ra.force)
+    assert math.hypot(ra.force_x - rb.force_x, ra.force_y - rb.force_y) < 1e-6 * f
+    assert abs(ra.torque_inner - rb.torque_inner) < 1e-6 * abs(ra.torque_inner)
+    assert abs(ra.torque_outer - rb.torque_outer) < 1e-6 * abs(ra.torque_outer)
+    m = max(abs(ra.moment_x), abs(ra.moment_y), 1e-3 * f * LEN)  # M ≈ 0 without tilt
+    assert abs(ra.moment_x - rb.moment_x) < 1e-5 * m
+    assert abs(ra.moment_y - rb.moment_y) < 1e-5 * m
+    assert np.max(np.abs(ra.pressure - rb.pressure)) < 1e-6 * ra.p_max
+    assert np.max(np.abs(ra.fluid_fraction - rb.fluid_fraction)) < 1e-6
+    assert np.array_equal(ra.gap, rb.gap) or np.allclose(ra.gap, rb.gap, rtol=1e-14, atol=0)
+    assert abs(ra.p_max - rb.p_max) < 1e-6 * ra.p_max
+    assert ra.h_min == pytest.approx(rb.h_min, rel=1e-14)
+    q = max(abs(ra.side_flow), abs(ra.feed_inflow), 1e-12)
+    for k in ("side_flow", "feed_inflow", "storage", "end_inflow"):
+        assert abs(getattr(ra, k) - getattr(rb, k)) < 1e-5 * q, k
+    assert abs(ra.power_loss - rb.power_loss) < 1e-6 * abs(ra.power_loss)
+    assert ra.converged and rb.converged
+
+
+@pytest.mark.parametrize("model", ["jfo", "reynolds", "half_sommerfeld"])
+def test_fast_equals_reference_on_a_transient_orbit(model: str) -> None:
+    """Rotating feeds, whirling journal, 40 transient steps with accept() (θ history)."""
+    sa, sb = _pair(model)
+    dt = 2 * math.pi / OJ / 50
+    w = 0.5 * (OJ + OR)
+    for k in range(40):
+        t = k * dt
+        eps = 0.45 + 0.15 * math.sin(w * t / 1.3)
+        ex, ey = eps * C * math.cos(w * t), eps * C * math.sin(w * t)
+        dex, dey = -w * ey, w * ex
+        args = (ex, ey, dex, dey, OJ, OR, MU)
+        ra = sa.solve(*args, dt=dt, feed_rotation=OR * t)
+        rb = sb.solve(*args, dt=dt, feed_rotation=OR * t)
+        _close(ra, rb)
+        sa.accept()
+        sb.accept()
+
+
+@pytest.mark.parametrize("model", ["jfo", "reynolds", "full_film"])
+def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None:
+    rng = np.random.default_rng(3)
+    extra = 2e-7 * rng.standard_normal((32, 8))
+    cases = [
+        ((5e-6, 3e-6, 0.01, -0.02, 1000.0, 300.0, MU), {}),
+        ((5e-6, 3e-6, 0.01, -0.02, -1000.0, -300.0, MU), {}),  # U_m < 0: reversed sweep
+        (
+            (5e-6, 3e-6, 0.01, -0.02, 1000.0, 300.0, MU),
+            dict(extra_gap=extra, tilt=(1e-4, -2e-4), tilt_rate=(0.1, 0.3)),
+        ),
+        ((4e-6, -6e-6, 0.02, 0.0, -800.0, 2000.0, MU), dict(dt=1e-4, extra_gap=extra)),
+    ]
+    for args, kw in cases:
+        sa, sb = _pair(model)
+        _close(sa.solve(*args, **kw), sb.solve(*args, **kw))
+
+
+def test_fast_odd_nz_and_power_identity() -> None:
+    sa, sb = _pair("jfo", nx=24, nz=7)
+    r = sb.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
+    _close(sa.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0)), r)
+    p = -(r.torque_inner * OJ + r.torque_outer * OR) - (
+        r.force_x * 0.03 + r.force_y * -0.01 + r.moment_x * 0.2 + r.moment_y * -0.1
+    )
+    assert r.power_loss == pytest.approx(p, rel=1e-12)
+
+
+def test_odd_n_theta_falls_back_to_reference() -> None:
+    s = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(33, 8), "jfo", Supply(feeds=FEEDS))
+    ref = FilmSolver(
+        FilmGeometry(R, C, LEN), FilmGrid(33, 8), "jfo", Supply(feeds=FEEDS), kernel="reference"
+    )
+    a = s.solve(5e-6, 0.0, 0.0, 0.01, OJ, OR, MU)
+    b = ref.solve(5e-6, 0.0, 0.0, 0.01, OJ, OR, MU)
+    assert a.force == b.force and a.iterations == b.iterations
+
+
+def test_fast_state_round_trip() -> None:
+    """get_state/set_state restore the fast solver exactly (rejected steps, Newton)."""
+    s = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(32, 8), "jfo", Supply(feeds=FEEDS))
+    dt = 1e-5
+    s.solve(5e-6, 0.0, 0.0, 0.01, OJ, OR, MU, dt=dt)
+    s.accept()
+    s.solve(5e-6, 1e-6, 0.01, 0.01, OJ, OR, MU, dt=dt)
+    s.accept()
+    st = s.get_state()
+    a = s.solve(5e-6, 2e-6, 0.01, 0.01, OJ, OR, MU, dt=dt, copy_fields=True)
+    s.solve(7e-6, -2e-6, 0.0, 0.0, OJ, OR, MU, dt=dt)
+    s.set_state(st)
+    b = s.solve(5e-6, 2e-6, 0.01, 0.01, OJ, OR, MU, dt=dt)
+    assert a.force == b.force and a.iterations == b.iterations
+    assert np.array_equal(a.pressure, b.pressure)
+
+
+def test_kernel_argument_checked() -> None:
+    with pytest.raises(ValueError, match="kernel"):
+        FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(32, 8), kernel="gpu")
