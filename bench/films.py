@@ -14,6 +14,7 @@ first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in sub
 
     .venv/bin/python bench/films.py            # table
     .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
+    .venv/bin/python bench/films.py --kernel reference   # the original per-stage kernels
 """
 
 from __future__ import annotations
@@ -52,12 +53,17 @@ def cpu_model() -> str:
     return "unknown"
 
 
+KERNEL = "fast"
+
+
 def make_solver(nx: int, nz: int, model: str) -> FilmSolver:
     feeds = tuple(
         Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3)
         for k in range(4)
     )
-    return FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds))
+    return FilmSolver(
+        FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds), kernel=KERNEL
+    )
 
 
 def orbit(n: int) -> list[tuple[float, float, float, float, float]]:
@@ -116,6 +122,7 @@ def run_grid(
             newton_its.append(abs(r2.iterations))
     return {
         "grid": f"{nx}x{nz}",
+        "kernel": KERNEL,
         "cavitation": model,
         "feeds": "rotating" if rotating else "fixed",
         "warm_median_us": round(statistics.median(times) * 1e6, 2),
@@ -163,7 +170,11 @@ def main() -> None:
     ap.add_argument("--json", action="store_true", help="print a JSON list")
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time runs")
+    ap.add_argument("--kernel", choices=("fast", "reference"), default="fast")
     a = ap.parse_args()
+    global KERNEL
+    KERNEL = a.kernel
+    load0 = os.getloadavg()
     run_grid(32, 8, "jfo", 60)  # load/compile outside the timings
     rows = [
         run_grid(nx, nz, m, a.steps, rot)
@@ -172,14 +183,17 @@ def main() -> None:
         for m in MODELS
     ]
     comp = None if a.no_compile else compile_times()
+    load1 = os.getloadavg()
     if a.json:
         for r in rows:
+            r["loadavg_1min_start_end"] = [round(load0[0], 2), round(load1[0], 2)]
             if comp:
                 r["compile_first_call_s"] = round(comp[0], 2)
                 r["cached_first_call_s"] = round(comp[1], 2)
         print(json.dumps(rows))
         return
-    print(f"machine: {cpu_model()} ({os.cpu_count()} cpus)")
+    print(f"machine: {cpu_model()} ({os.cpu_count()} cpus); kernel {KERNEL}")
+    print(f"load average (1 min) at start / end: {load0[0]:.2f} / {load1[0]:.2f}")
     print(
         f"{'feeds':>9} {'grid':>8} {'model':>9} {'warm µs':>9} {'cpu µs':>8} {'p90 µs':>8}"
         f" {'sweeps':>7} {'ns/node/sw':>10} {'cold µs':>10} {'cold sw':>8} {'newton µs':>9}"

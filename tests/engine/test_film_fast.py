@@ -89,8 +89,9 @@ def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None
 
 def test_fast_odd_nz_and_power_identity() -> None:
     sa, sb = _pair("jfo", nx=24, nz=7)
-    r = sb.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
-    _close(sa.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0)), r)
+    kw = dict(tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
+    r = sb.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw)  # type: ignore[arg-type]
+    _close(sa.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw), r)  # type: ignore[arg-type]
     p = -(r.torque_inner * OJ + r.torque_outer * OR) - (
         r.force_x * 0.03 + r.force_y * -0.01 + r.moment_x * 0.2 + r.moment_y * -0.1
     )

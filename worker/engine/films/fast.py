@@ -24,8 +24,9 @@ from types import ModuleType
 import numpy as np
 from numba import njit
 
+from ..contact import contact_pressure
 from .cache_guard import guard
-from .fv import CX, GX, GZ, HAVG, HDOT, HX, HZ, S0, S1, H
+from .fv import CX, GX, GZ, HAVG, HDOT, HX, S0, S1, H
 from .loads import (
     CAVF,
     FCX,
@@ -50,7 +51,6 @@ from .loads import (
     _qz,
     reference_pressure,
 )
-from ..contact import contact_pressure
 from .step import (
     P_AX,
     P_AY,
@@ -125,7 +125,8 @@ def gap_and_coefficients(
     nz: int,
 ) -> None:
     """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HX, GX,
-    CX, GZ, S1, S0; not HDOT, HZ, which only feed these; HAVG is used as scratch) and the sweep coefficients c8 (packed layout, see
+    CX, GZ, S1, S0; not HZ, which only feeds GZ; HAVG and HDOT are used as scratch) and the
+    sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
     theta_prev: (nx, nz + 2) view of the accepted θ (z-padded)."""
@@ -226,7 +227,9 @@ def gap_and_coefficients(
             ws0[i, j] = sb * (area * theta_prev[i, j + 1] * (havg - dt * hdot) * idt)
     # 1/(G·C) per cell, unit stride (plane HAVG as scratch): a division in the stride-2
     # coefficient loop below would keep LLVM from vectorising it
+    # (and 1/max(h, h_floor) for the Couette shear in ``outputs``, plane HDOT as scratch)
     wri = wk[HAVG]
+    wrh = wk[HDOT]
     for i in range(nx):
         for j in range(nz):
             g = (wgx[i, j] + wgx[i + 1, j]) + (wgz[i, j] + wgz[i, j + 1])
@@ -234,6 +237,8 @@ def gap_and_coefficients(
             cc = (wcx[i + 1, j] + s1p) if forward else (s1p - wcx[i, j])
             gc = max(g, 1e-150) * max(cc, 1e-150)
             wri[i, j] = 1.0 / gc if gc > 0.0 else 0.0
+            hh = max(wh[i, j], hf)
+            wrh[i, j] = 1.0 / hh if hh > 0.0 else 0.0
     # normalised sweep coefficients, per column and z-parity (unit stride in c8; flat
     # unsigned indices, the wk planes read with stride 2)
     nb = nx // 2
@@ -556,7 +561,6 @@ def outputs(
     u_out = P[P_UOUT]
     mode = int(P[P_MODE])
     full_shear = P[P_FULLSHEAR] != 0.0
-    h_floor = P[P_HFLOOR]
     area = dx * dz
     du = u_out - u_in
     sgn = 1.0 if du > 0.0 else (-1.0 if du < 0.0 else 0.0)
@@ -567,6 +571,7 @@ def outputs(
     th_cav = 1.0 - 1e-12 if mode == 0 else 2.0  # θ threshold of a cavitated JFO cell
     zc = zz[0]
     wh = wk[H]
+    wrh = wk[HDOT]
     whx = wk[HX]
     ws1 = wk[S1]
     ws0 = wk[S0]
@@ -596,12 +601,10 @@ def outputs(
             praw = st[i, j + 1, 0]
             th = st[i, j + 1, 1]
             pij = max(praw, plo)
-            h = wh[i, j]
             sp += pij
             spz += pij * zc[j]
             phi = th if jfo_shear else 1.0
-            hh = max(h, h_floor)
-            sphi += phi / hh if hh > 0.0 else 0.0  # select form: vectorised (see above)
+            sphi += phi * wrh[i, j]  # 1/max(h, h_floor) from ``gap_and_coefficients``
             scav += 1.0 if ((praw <= 0.0) & (th < th_cav)) else 0.0  # no short-circuit
             sst += ws1[i, j] * th - ws0[i, j]
             stp += whx[i, j] * (pij - max(st[iw, j + 1, 0], plo))

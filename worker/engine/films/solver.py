@@ -74,9 +74,9 @@ from .step import (
 
 MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 3}
 # the fast path of ``FilmSolver.solve`` fills these P ranges by slice assignment
-assert (P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU) == tuple(range(P_EX, P_MU + 1))
-assert (P_UIN, P_UOUT, P_DT) == tuple(range(P_UIN, P_DT + 1))
-assert (P_HASX, P_OMIN, P_OMOUT) == tuple(range(P_HASX, P_OMOUT + 1))
+assert tuple(range(P_EX, P_MU + 1)) == (P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU)
+assert tuple(range(P_UIN, P_DT + 1)) == (P_UIN, P_UOUT, P_DT)
+assert tuple(range(P_HASX, P_OMOUT + 1)) == (P_HASX, P_OMIN, P_OMOUT)
 
 
 @dataclass(frozen=True)
