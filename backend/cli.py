@@ -174,10 +174,27 @@ def cmd_rotor_modes(args: argparse.Namespace) -> int:
         speeds = [float(s) for s in args.speeds_rpm.split(",") if s.strip()]
     except ValueError:
         _fail(f"--speeds-rpm = {args.speeds_rpm!r}: must be comma-separated numbers")
+    if args.supports == "films":
+        return _film_modes(args.design, speeds)
     try:
         print(json.dumps(rotor_modes(design, speeds, args.supports)))
     except RotorSpecError as exc:
         _fail(f"{args.design}: {exc}")
+    return 0
+
+
+def _film_modes(path: str, speeds: list[float]) -> int:
+    """Modes of rotor + rings on the films linearized at equilibrium (needs a whole design)."""
+    from worker.engine.full.linearized import film_supported_modes
+
+    design = load_design(path)
+    if any(s <= 0 for s in speeds):
+        _fail("--speeds-rpm: every speed must be > 0 with --supports films (no film at rest)")
+    try:
+        modes = film_supported_modes(design, speeds)
+    except RuntimeError as exc:
+        _fail(f"no static equilibrium: {exc}", 1)
+    print(json.dumps({"speeds_rpm": speeds, "supports": "films", "modes": modes}))
     return 0
 
 
@@ -224,7 +241,9 @@ def build_parser() -> argparse.ArgumentParser:
     rm = ros.add_parser("modes", help="damped modes vs speed, print JSON")
     rm.add_argument("design")
     rm.add_argument("--speeds-rpm", default="0,100000,200000")
-    rm.add_argument("--supports", default="linear", choices=["linear", "none"])
+    rm.add_argument("--supports", default="linear", choices=["linear", "none", "films"],
+                    help="linear: the rotor's supports; none: free-free; films: the floating-"
+                    "ring films linearized at the static equilibrium (needs a whole design)")
     rm.set_defaults(func=cmd_rotor_modes)
     return p
 

@@ -67,7 +67,8 @@ async function loadStructure(ctx, slot, id) {
     : "No 1X critical speed in the range.";
   const cards = Object.keys(body.figures).map((name) => figureCard(name));
   clear(slot).append(h("h2", "Rotor: Campbell diagram and mode shapes"),
-    h("p.muted.small", `Supports: ${body.supports}. ${crit} Film coefficients of the floating rings are not included here.`),
+    h("p.muted.small", `Rotor alone — supports: ${body.supports}. ${crit} `,
+      body.figures.campbell_floating_rings ? "Third figure: rotor + rings on the four films linearized at the static equilibrium (rigid housing); circled modes are unstable (oil whirl)." : "The film-supported Campbell diagram is unavailable for this design (no static equilibrium)."),
     h("div.figure-grid", ...cards));
   for (const card of cards) {
     drawFigure(card.plot, body.figures[card.plot.dataset.figure]).catch((err) => figureError(card.plot, err));
