@@ -83,8 +83,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         flat = arr.reshape(arr.shape[0], -1) if arr.ndim > 1 else arr[:, None]
         np.savetxt(arr_dir / f"{name}.csv", flat, delimiter=",", fmt="%.9g",
                    header=f"{name} shape={list(arr.shape)}")
-    (out / "report.html").write_text(render_report(design.name, summary,
-                                                   build_all(summary, arrays)))
+    figures = build_all(summary, arrays)
+    if not args.no_structure:
+        from backend.figures.structure import structure_report
+
+        figures.update(structure_report(design.model_dump())["figures"])
+    (out / "report.html").write_text(render_report(design.name, summary, figures))
     print(f"ringwhirl: wrote {out}/summary.json, arrays/, report.html "
           f"in {time.perf_counter() - t0:.1f} s", flush=True)
     return code
@@ -206,6 +210,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("design")
     r.add_argument("--out", required=True)
     r.add_argument("--fidelity", choices=["quick", "full"])
+    r.add_argument("--no-structure", action="store_true",
+                   help="leave the Campbell diagrams and mode shapes out of report.html")
     r.set_defaults(func=cmd_run)
 
     s = sub.add_parser("serve", help="serve the API and dashboard")

@@ -29,6 +29,7 @@ def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> 
     assert (tmp_path / "out" / "arrays" / "ring_speed_ratio.csv").exists()
     html = (tmp_path / "out" / "report.html").read_text()
     assert "Plotly.newPlot" in html and "<script src=" not in html  # plotly.js inlined
+    assert "fig-campbell_floating_rings" in html and "fig-mode_shapes" in html
 
 
 def test_film_solve_prints_the_contract(tmp_path: Path) -> None:
