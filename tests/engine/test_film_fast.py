@@ -8,11 +8,19 @@ tolerance, not to rounding: both are run at a tight tol and compared to a bound 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import pytest
 
-from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+from worker.engine.films.solver import (
+    Feed,
+    FilmGeometry,
+    FilmGrid,
+    FilmResult,
+    FilmSolver,
+    Supply,
+)
 
 R, C, LEN, MU = 4e-3, 15e-6, 5e-3, 6e-3
 OJ = 100e3 * 2 * math.pi / 60
@@ -22,7 +30,7 @@ FEEDS = tuple(
 )
 
 
-def _pair(model: str, nx: int = 32, nz: int = 8, **kw: object) -> tuple[FilmSolver, FilmSolver]:
+def _pair(model: str, nx: int = 32, nz: int = 8, **kw: Any) -> tuple[FilmSolver, FilmSolver]:
     mk = lambda k: FilmSolver(  # noqa: E731
         FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=FEEDS), kernel=k,
         tol=1e-10, **kw,
@@ -30,7 +38,7 @@ def _pair(model: str, nx: int = 32, nz: int = 8, **kw: object) -> tuple[FilmSolv
     return mk("reference"), mk("fast")
 
 
-def _close(ra, rb) -> None:  # type: ignore[no-untyped-def]
+def _close(ra: FilmResult, rb: FilmResult) -> None:
     f = math.hypot(*ra.force)
     assert math.hypot(ra.force_x - rb.force_x, ra.force_y - rb.force_y) < 1e-6 * f
     assert abs(ra.torque_inner - rb.torque_inner) < 1e-6 * abs(ra.torque_inner)
@@ -73,7 +81,7 @@ def test_fast_equals_reference_on_a_transient_orbit(model: str) -> None:
 def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None:
     rng = np.random.default_rng(3)
     extra = 2e-7 * rng.standard_normal((32, 8))
-    cases = [
+    cases: list[tuple[tuple[float, float, float, float, float, float, float], dict[str, Any]]] = [
         ((5e-6, 3e-6, 0.01, -0.02, 1000.0, 300.0, MU), {}),
         ((5e-6, 3e-6, 0.01, -0.02, -1000.0, -300.0, MU), {}),  # U_m < 0: reversed sweep
         (
@@ -89,9 +97,9 @@ def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None
 
 def test_fast_odd_nz_and_power_identity() -> None:
     sa, sb = _pair("jfo", nx=24, nz=7)
-    kw = dict(tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
-    r = sb.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw)  # type: ignore[arg-type]
-    _close(sa.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw), r)  # type: ignore[arg-type]
+    kw: dict[str, Any] = dict(tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
+    r = sb.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw)
+    _close(sa.solve(6e-6, 2e-6, 0.03, -0.01, OJ, OR, MU, **kw), r)
     p = -(r.torque_inner * OJ + r.torque_outer * OR) - (
         r.force_x * 0.03 + r.force_y * -0.01 + r.moment_x * 0.2 + r.moment_y * -0.1
     )
