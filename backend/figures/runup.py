@@ -144,16 +144,37 @@ _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
 }
 
 
+def _housing_modes(summary: dict, _arrays: dict[str, np.ndarray]) -> Figure:
+    """Table of the reduced housing's modes up to 1.5 × 6.4 kHz, and the highest retained."""
+    h = summary["housing"]
+    f = np.asarray(h["frequencies_Hz"])
+    z = np.asarray(h["damping_ratio"])
+    keep = np.flatnonzero(f <= 9600.0)
+    cells = [[str(i + 1) for i in keep] + ["highest"],
+             [f"{v:.1f}" for v in f[keep]] + [f"{h['highest_Hz']:.0f}"],
+             [f"{v:.3f}" for v in z[keep]] + [""]]
+    return {"data": [{"type": "table",
+                      "header": {"values": ["mode", "frequency (Hz)", "damping ratio"]},
+                      "cells": {"values": cells}}],
+            "layout": {"title": {"text": f"Housing modes (FE DOFs {h.get('n_fe_dofs')}, reduced "
+                                         f"to {h['n_coordinates']} coordinates)"}}}
+
+
 def available(summary: dict, arrays: dict[str, np.ndarray]) -> list[str]:
     """Names of the figures this run's arrays can draw."""
     have = set(arrays)
     if "speeds_rpm" not in have:
         return []
-    return [name for name, (needs, _) in _BUILDERS.items() if set(needs) <= have
-            and ("frequencies_Hz" in have or not name.startswith(("cascade", "waterfall")))]
+    names = [name for name, (needs, _) in _BUILDERS.items() if set(needs) <= have
+             and ("frequencies_Hz" in have or not name.startswith(("cascade", "waterfall")))]
+    if summary.get("housing"):
+        names.append("housing_modes")
+    return names
 
 
 def build(name: str, summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    if name == "housing_modes":
+        return _housing_modes(summary, arrays)
     return _BUILDERS[name][1](summary, arrays)
 
 

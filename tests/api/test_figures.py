@@ -50,3 +50,12 @@ def test_overlay_skips_runs_without_results() -> None:
     figs = overlay(["a", "b"], [summ, None])
     assert len(figs["ring_speed_ratio"]["data"]) == 2  # two bearings of the one run
     assert set(build_all({}, _arrays(True))) >= {"ring_speed_ratio", "peak_pressures"}
+
+
+def test_housing_mode_table_lists_modes_below_9600_hz() -> None:
+    summary = {"housing": {"frequencies_Hz": [2790.0, 2980.0, 12000.0],
+                           "damping_ratio": [0.02, 0.02, 0.02], "highest_Hz": 288000.0,
+                           "n_coordinates": 3, "n_fe_dofs": 41397}}
+    assert "housing_modes" in available(summary, _arrays(True))
+    cells = build("housing_modes", summary, _arrays(True))["data"][0]["cells"]["values"]
+    assert cells[1] == ["2790.0", "2980.0", "288000"]

@@ -104,6 +104,9 @@ class RunupResult:
     engine_version: str
     design_name: str = ""
     mode: str = "stepped"
+    # full fidelity: the reduced housing's modes {frequencies_Hz, damping_ratio, highest_Hz,
+    # n_coordinates, n_fe_dofs}
+    housing: dict[str, Any] | None = None
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable summary (the contract listed in docs/engine_quick.md)."""
@@ -115,6 +118,7 @@ class RunupResult:
             "wall_time_s": float(self.wall_time_s),
             "engine_version": self.engine_version,
             "speed_points": [p.summary() for p in self.points],
+            **({"housing": self.housing} if self.housing is not None else {}),
         }
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -206,4 +210,4 @@ class RunupResult:
         return cls(fidelity=summary["fidelity"], bearings=list(summary["bearings"]), points=pts,
                    wall_time_s=summary["wall_time_s"], engine_version=summary["engine_version"],
                    design_name=summary.get("design_name", ""),
-                   mode=summary.get("mode", "stepped"))
+                   mode=summary.get("mode", "stepped"), housing=summary.get("housing"))

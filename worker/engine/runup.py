@@ -438,7 +438,19 @@ def _run_full(design: Design, t0: float,
             on_point(i, len(jobs), res)
     return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION_FULL,
-                       design_name=design.name, mode=inputs.mode)
+                       design_name=design.name, mode=inputs.mode,
+                       housing=_housing_modes(model.housing))
+
+
+def _housing_modes(h: Any) -> dict[str, Any] | None:
+    """The reduced housing's modal data for the summary (None for a rigid housing)."""
+    if h is None:
+        return None
+    f = np.asarray(h.frequencies_Hz, dtype=float)
+    zeta = np.diag(h.D) / (2.0 * np.maximum(2.0 * np.pi * f, 1e-30))
+    return {"frequencies_Hz": f.tolist(), "damping_ratio": zeta.tolist(),
+            "highest_Hz": float(f.max()), "n_coordinates": int(f.size),
+            "n_fe_dofs": h.info.get("n_fe_dofs")}
 
 
 def _settle_full(model: Any, films: Any, rpm: float) -> tuple[None, Any]:
