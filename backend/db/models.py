@@ -65,6 +65,19 @@ class RunRow(Base):
     )
 
 
+class StudyRow(Base):
+    """A parameter study: one design field swept over values, one run per value."""
+
+    __tablename__ = "studies"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(200))
+    field: Mapped[str] = mapped_column(String(300))
+    values: Mapped[list[Any]] = mapped_column(JSON)
+    run_ids: Mapped[list[int]] = mapped_column(JSON)
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
 class RunPointRow(Base):
     """One speed point of a fanned-out run: its own state, attempts and stored result."""
 

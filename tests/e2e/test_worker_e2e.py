@@ -94,3 +94,19 @@ def test_fanned_out_points_are_assembled_in_speed_order(live_stack) -> None:  # 
         rd = client.post("/api/v1/designs", json={"spec": ramp}).json()
         bad = client.post(f"/api/v1/designs/{rd['id']}/runs", json={"fan_out": True})
         assert bad.status_code == 422 and bad.json()["detail"][0]["field"] == "fan_out"
+
+
+def test_unbalance_study_overlays_spectra_and_1x_grows(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """The seed's unbalance study in miniature: the 1X rotor velocity at one speed must grow
+    with the unbalance (a forced linear response is proportional to it at small amplitude)."""
+    spec = reduced_demo(speeds=(60000.0,), settle=0.05, record=0.02)
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        study = client.post("/api/v1/studies", json={
+            "name": "unbalance", "spec": spec, "field": "rotor.disks.0.unbalance_gmm",
+            "values": [0.05, 0.4]}).json()
+        for run in study["runs"]:
+            assert wait_for_run(client, run["id"])["status"] == "succeeded"
+        got = client.get(f"/api/v1/studies/{study['id']}?speed_rpm=60000").json()
+    assert len(got["spectra"]["data"]) == 2
+    small, large = got["trend"]
+    assert large["amplitude_1x_mm_s"] > small["amplitude_1x_mm_s"]
