@@ -8,6 +8,7 @@ import { homePage } from "./js/pages/home.js";
 import { designPage } from "./js/pages/design.js";
 import { runPage } from "./js/pages/run.js";
 import { comparePage } from "./js/pages/compare.js";
+import { studiesPage, studyPage } from "./js/pages/studies.js";
 
 const main = document.getElementById("app");
 let current = null;
@@ -61,6 +62,14 @@ function route() {
     document.title = `Ringwhirl — design #${num}`;
     page = designPage(ctx, main, num);
     nav = "";
+  } else if (section === "studies" && num !== null) {
+    document.title = `Ringwhirl — study #${num}`;
+    page = studyPage(ctx, main, num, query);
+    nav = "studies";
+  } else if (section === "studies") {
+    document.title = "Ringwhirl — studies";
+    page = studiesPage(ctx, main);
+    nav = "studies";
   } else if (section === "compare") {
     document.title = "Ringwhirl — compare";
     page = comparePage(ctx, main, query);

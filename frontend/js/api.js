@@ -53,6 +53,9 @@ export const post = (p, body) => request("POST", p, body);
 export const api = {
   health: () => get("/health"),
   demo: () => get("/designs/demo"),
+  studies: () => get("/studies"),
+  study: (id, speed) => get(`/studies/${id}${speed ? `?speed_rpm=${speed}` : ""}`),
+  createStudy: (body) => post("/studies", body),
   designs: () => get("/designs"),
   design: (id) => get(`/designs/${id}`),
   designStructure: (id) => get(`/designs/${id}/structure`),

@@ -173,3 +173,21 @@ def test_compare_page_differences_and_overlays(page) -> None:  # type: ignore[no
         fig.wait_for(timeout=30_000)
         assert fig.locator(".scatterlayer .trace").count() >= 2
     assert not page.js_errors, page.js_errors
+
+
+def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-def]
+    """A parameter study started from the Studies page: two unbalance values of a reduced demo
+    (put in the editor's draft), both runs finish, the overlaid spectra are drawn."""
+    page.goto(page.base + "/#/studies")
+    page.evaluate("d => sessionStorage.setItem('ringwhirl.draft', JSON.stringify(d))",
+                  reduced_demo(speeds=(60000.0,), settle=0.02, record=0.02))
+    page.fill("#study-field", "rotor.disks.0.unbalance_gmm")
+    page.fill("#study-values", "0.05, 0.4")
+    page.fill("#study-name", "browser study")
+    page.click("#submit-study")
+    page.wait_for_url(re.compile(r".*#/studies/\d+$"), timeout=20_000)
+    page.wait_for_selector("[data-figure=study_spectra].drawn", timeout=180_000)
+    assert page.locator("[data-figure=study_spectra] .scatterlayer .trace").count() == 2
+    Path("var/screenshots").mkdir(parents=True, exist_ok=True)
+    page.screenshot(path="var/screenshots/study_page.png", full_page=True)
+    assert not page.js_errors, page.js_errors
