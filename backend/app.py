@@ -8,8 +8,10 @@ import logging
 from collections.abc import AsyncIterator
 from pathlib import Path
 
-from fastapi import APIRouter, FastAPI
-from fastapi.responses import FileResponse
+from fastapi import APIRouter, FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from backend.api import compare, designs, health, runs, structure, studies
@@ -34,6 +36,22 @@ async def _reconcile_forever(period_s: float) -> None:
             log.exception("reconcile failed")
 
 
+async def _request_errors(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    """Bad request bodies, paths and queries get the same {field, value, rule} items as specs."""
+    items = []
+    for err in exc.errors():
+        loc = [str(p) for p in err.get("loc", ()) if p not in ("body", "path", "query")]
+        if err.get("type") == "json_invalid":
+            loc = ["<body>"]
+        field = ".".join(loc) or "<body>"
+        value = err.get("input")
+        if isinstance(value, dict | list):
+            value = f"<{type(value).__name__}>"
+        items.append({"field": field, "value": value, "rule": err.get("msg", ""),
+                      "msg": f"{field} = {value!r}: {err.get('msg', '')}"})
+    return JSONResponse({"detail": jsonable_encoder(items)}, status_code=422)
+
+
 def create_app(settings: Settings | None = None, *, migrate: bool = True) -> FastAPI:
     settings = settings or get_settings()
 
@@ -45,7 +63,8 @@ def create_app(settings: Settings | None = None, *, migrate: bool = True) -> Fas
         yield
         task.cancel()
 
-    app = FastAPI(title="Ringwhirl", version="0.1.0", lifespan=lifespan,
+    app = FastAPI(exception_handlers={RequestValidationError: _request_errors},
+                  title="Ringwhirl", version="0.1.0", lifespan=lifespan,
                   description="Turbocharger rotordynamics on floating ring bearings: designs, "
                   "run-ups, results and figures.")
     api = APIRouter(prefix="/api/v1")

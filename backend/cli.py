@@ -30,12 +30,16 @@ def _read_json(path: str) -> Any:
         _fail(f"{path}: no such file")
     except json.JSONDecodeError as exc:
         _fail(f"{path}: not valid JSON: {exc}")
+    except (OSError, UnicodeDecodeError) as exc:
+        _fail(f"{path}: cannot be read: {exc}")
 
 
 def load_design(path: str, fidelity: str | None = None) -> Design:
     raw = _read_json(path)
-    if fidelity:
-        raw.setdefault("analysis", {})["fidelity"] = fidelity
+    if not isinstance(raw, dict):
+        _fail(f"{path}: a design must be a JSON object, not {type(raw).__name__}")
+    if fidelity and isinstance(raw.setdefault("analysis", {}), dict):
+        raw["analysis"]["fidelity"] = fidelity
     try:
         return Design.model_validate(raw)
     except ValidationError as exc:
@@ -51,7 +55,10 @@ def cmd_run(args: argparse.Namespace) -> int:
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        _fail(f"--out = {args.out!r}: cannot be used as a results folder ({exc})")
     n = len(design.speed_points_rpm())
 
     def on_point(i: int, n_points: int, point: Any) -> None:
@@ -64,7 +71,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     try:
         result = run_runup(design, on_point=on_point)
     except NotImplementedError as exc:
-        _fail(f"not available: {exc}", 3)
+        _fail(f"not available: {exc}", 1)
     except (EngineFailure, RunCancelled) as exc:
         from worker.partial import partial_result
 
@@ -141,19 +148,23 @@ def cmd_submit(args: argparse.Namespace) -> int:
             r.raise_for_status()
             design_id = r.json()["id"]
             body = {"fidelity": args.fidelity} if args.fidelity else {}
-            run = client.post(f"/api/v1/designs/{design_id}/runs", json=body).json()
+            rr = client.post(f"/api/v1/designs/{design_id}/runs", json=body)
+            rr.raise_for_status()
+            run = rr.json()
             print(json.dumps({"design_id": design_id, "run_id": run["id"],
                               "dashboard": f"{base}/#/runs/{run['id']}"}), flush=True)
             if not args.wait:
                 return 0
             while run["status"] in ACTIVE:
                 time.sleep(1.0)
-                run = client.get(f"/api/v1/runs/{run['id']}").json()
+                got = client.get(f"/api/v1/runs/{run['id']}")
+                got.raise_for_status()
+                run = got.json()
                 p = run["progress"]
                 print(f"  {run['status']}: {p['points_done']}/{p['n_points']} speed points",
                       file=sys.stderr, flush=True)
-    except httpx.HTTPError as exc:
-        _fail(f"cannot reach {base}: {exc}", 1)
+    except (httpx.HTTPError, ValueError) as exc:  # ValueError: a reply that is not JSON
+        _fail(f"{base}: {exc}", 1)
     print(json.dumps(run), flush=True)
     return 0 if run["status"] == "succeeded" else 1
 
@@ -196,6 +207,8 @@ def _film_modes(path: str, speeds: list[float]) -> int:
         _fail("--speeds-rpm: every speed must be > 0 with --supports films (no film at rest)")
     try:
         modes = film_supported_modes(design, speeds)
+    except ValueError as exc:
+        _fail(f"--speeds-rpm: {exc}")
     except RuntimeError as exc:
         _fail(f"no static equilibrium: {exc}", 1)
     print(json.dumps({"speeds_rpm": speeds, "supports": "films", "modes": modes}))

@@ -36,7 +36,8 @@ def enqueue_run(run_id: int) -> bool:
 
 def enqueue_points(run_id: int, indices: list[int]) -> bool:
     """One message per speed point: idle workers on any machine take them."""
-    return all([_send(POINT_TASK_NAME, [run_id, idx]) for idx in indices])
+    # all() stops at the first failure: the reconciler later publishes every pending point
+    return all(_send(POINT_TASK_NAME, [run_id, idx]) for idx in indices)
 
 
 def reconcile(session: Session) -> list[int]:

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import logging
 import socket
+import threading
 import time
 import traceback
+from typing import Any
 
 from celery import Task
+from celery.exceptions import SoftTimeLimitExceeded
 from pydantic import ValidationError
 from sqlalchemy.orm import Session
 
@@ -18,7 +21,7 @@ from backend.settings import get_settings
 from backend.spec import Design, format_errors
 from worker.celery_app import celery_app
 from worker.engine.results import RunupResult
-from worker.partial import partial_result, result_of_points
+from worker.partial import result_of_points
 
 log = logging.getLogger(__name__)
 
@@ -38,18 +41,46 @@ def run_design(self: Task, run_id: int) -> str:
             repo.finish(session, run, "failed", "invalid design: " + format_errors(exc))
             return "failed"
         design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
-        return _execute(session, run, design)
+        with _Heartbeat(run.id, None, settings.stale_heartbeat_s / 3.0):
+            return _execute(session, run, design)
+
+
+class _Heartbeat:
+    """Touch the run (and point) row from a side thread while a long speed point computes, so
+    that a live run never looks orphaned to the reconciler or to another worker."""
+
+    def __init__(self, run_id: int, point_idx: int | None, period_s: float) -> None:
+        self.run_id, self.point_idx, self.period_s = run_id, point_idx, max(period_s, 0.5)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, daemon=True)
+
+    def _beat(self) -> None:
+        while not self._stop.wait(self.period_s):
+            try:
+                with session_factory()() as s:
+                    repo.touch(s, self.run_id, self.point_idx)
+            except Exception:  # noqa: BLE001 - a missed beat is retried next period
+                log.warning("heartbeat of run %s failed", self.run_id, exc_info=True)
+
+    def __enter__(self) -> _Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
 
 
 def _execute(session: Session, run: RunRow, design: Design) -> str:
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
-    def on_point(index: int, n_points: int, point: object) -> None:
-        next_speed = None
-        speeds = design.speed_points_rpm()
-        if index + 1 < len(speeds):
-            next_speed = speeds[index + 1]
-        repo.heartbeat(session, run, index + 1, next_speed)
+    completed: list[Any] = []  # owned here, so nothing computed is lost on any failure
+
+    def on_point(index: int, n_points: int, point: Any) -> None:
+        completed.append(point)
+        if n_points != run.n_points:  # a ramp reports its segments as points
+            run.n_points = n_points
+        repo.heartbeat(session, run, index + 1, None)
 
     def should_cancel() -> bool:
         session.refresh(run)
@@ -59,33 +90,38 @@ def _execute(session: Session, run: RunRow, design: Design) -> str:
     t0 = time.perf_counter()
     try:
         result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
+        repo.store_result(session, run, result.summary(), result.arrays(), complete=True)
     except EngineFailure as exc:
-        _store_partial(session, run, design, exc, time.perf_counter() - t0)
-        repo.finish(session, run, "failed", exc.reason)
-        return "failed"
-    except RunCancelled as exc:
-        _store_partial(session, run, design, exc, time.perf_counter() - t0)
-        repo.finish(session, run, "cancelled", "cancelled by user")
-        return "cancelled"
+        return _end(session, run, design, completed, t0, "failed", exc.reason)
+    except RunCancelled:
+        return _end(session, run, design, completed, t0, "cancelled", "cancelled by user")
     except NotImplementedError as exc:
-        repo.finish(session, run, "failed", f"not available: {exc}")
-        return "failed"
+        return _end(session, run, design, completed, t0, "failed", f"not available: {exc}")
+    except SoftTimeLimitExceeded:
+        return _end(session, run, design, completed, t0, "failed",
+                    f"time limit of {get_settings().run_time_limit_s} s reached")
     except Exception as exc:  # noqa: BLE001 - any engine bug ends the run, never the worker
         log.exception("run %s crashed", run.id)
-        repo.finish(session, run, "failed",
+        session.rollback()
+        return _end(session, run, design, completed, t0, "failed",
                     f"internal error: {exc!r}\n{traceback.format_exc(limit=5)}")
-        return "failed"
-    repo.store_result(session, run, result.summary(), result.arrays(), complete=True)
     repo.finish(session, run, "succeeded")
     return "succeeded"
 
 
-def _store_partial(session: Session, run: RunRow, design: Design, exc: BaseException,
-                   wall_time_s: float) -> None:
-    """Keep the speed points completed before a failure or a cancel."""
-    partial = partial_result(design, exc, wall_time_s)
-    if partial is not None:
-        repo.store_result(session, run, partial.summary(), partial.arrays(), complete=False)
+def _end(session: Session, run: RunRow, design: Design, completed: list[Any], t0: float,
+         status: str, reason: str) -> str:
+    """End a run that did not succeed, keeping the speed points completed before it."""
+    try:
+        if completed:
+            partial = result_of_points(design, completed, time.perf_counter() - t0)
+            repo.store_result(session, run, partial.summary(), partial.arrays(),
+                              complete=False)
+    except Exception:  # noqa: BLE001 - still end the run with its reason
+        log.exception("storing the partial result of run %s failed", run.id)
+        session.rollback()
+    repo.finish(session, run, status, reason)
+    return status
 
 
 # --------------------------------------------------------------------------- fanned-out points
@@ -102,9 +138,15 @@ def run_point(self: Task, run_id: int, idx: int) -> str:
         if run is None:
             return "skipped"
         if point is not None:
-            _compute_point(session, run, point)
+            with _Heartbeat(run_id, idx, settings.stale_heartbeat_s / 3.0):
+                _compute_point(session, run, point)
         if repo.take_assembly(session, run):
-            _assemble(session, run)
+            try:
+                _assemble(session, run)
+            except Exception as exc:  # noqa: BLE001 - the point rows stay; the run ends
+                log.exception("assembling run %s failed", run_id)
+                session.rollback()
+                repo.finish(session, run, "failed", f"assembling the points failed: {exc!r}")
             return "assembled"
         return "point done" if point is not None else "skipped"
 

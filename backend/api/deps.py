@@ -13,15 +13,18 @@ from backend.db.session import get_session
 SessionDep = Annotated[Session, Depends(get_session)]
 
 
+MAX_ID = 2**63 - 1  # a database integer; larger ids cannot exist (and overflow the driver)
+
+
 def design_or_404(session: Session, design_id: int) -> DesignRow:
-    row = session.get(DesignRow, design_id)
+    row = session.get(DesignRow, design_id) if 0 < design_id <= MAX_ID else None
     if row is None:
         raise HTTPException(404, f"design {design_id} not found")
     return row
 
 
 def run_or_404(session: Session, run_id: int) -> RunRow:
-    row = session.get(RunRow, run_id)
+    row = session.get(RunRow, run_id) if 0 < run_id <= MAX_ID else None
     if row is None:
         raise HTTPException(404, f"run {run_id} not found")
     return row

@@ -10,7 +10,7 @@ from fastapi import APIRouter, HTTPException
 from fastapi.responses import PlainTextResponse
 from sqlalchemy import select
 
-from backend.api.deps import SessionDep, run_or_404
+from backend.api.deps import MAX_ID, SessionDep, run_or_404
 from backend.api.schemas import RunOut
 from backend.db import repo
 from backend.db.models import RunRow
@@ -23,6 +23,8 @@ router = APIRouter(prefix="/runs", tags=["runs"])
 def list_runs(session: SessionDep, design_id: int | None = None) -> list[RunOut]:
     q = select(RunRow).order_by(RunRow.id.desc())
     if design_id is not None:
+        if not 0 < design_id <= MAX_ID:
+            return []
         q = q.where(RunRow.design_id == design_id)
     return [RunOut.of(r) for r in session.scalars(q)]
 

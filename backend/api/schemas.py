@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Any, Literal, overload
+from typing import Annotated, Any, Literal, overload
 
 from pydantic import BaseModel, Field
 
@@ -22,7 +22,7 @@ def utc(t: dt.datetime | None) -> dt.datetime | None:
 
 
 class DesignIn(BaseModel):
-    name: str | None = None
+    name: Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$")] | None = None
     spec: dict[str, Any]
 
 

@@ -19,10 +19,11 @@ def design_structure(design_id: int, session: SessionDep, n_speeds: int = 11,
     from worker.engine.rotor.spec import RotorSpecError
 
     row = design_or_404(session, design_id)
-    if not 2 <= n_speeds <= 41 or not 1 <= n_modes <= 20:
-        raise HTTPException(422, [{"field": "n_speeds", "value": n_speeds,
-                                   "rule": "2 ≤ n_speeds ≤ 41 and 1 ≤ n_modes ≤ 20",
-                                   "msg": "n_speeds/n_modes out of range"}])
+    for field, value, lo, hi in (("n_speeds", n_speeds, 2, 41), ("n_modes", n_modes, 1, 20)):
+        if not lo <= value <= hi:
+            raise HTTPException(422, [{"field": field, "value": value,
+                                       "rule": f"must be from {lo} to {hi}",
+                                       "msg": f"{field} = {value}: must be from {lo} to {hi}"}])
     try:
         return structure_report(row.spec, n_speeds, n_modes)
     except RotorSpecError as exc:

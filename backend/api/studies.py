@@ -5,14 +5,14 @@ studies as a service."""
 from __future__ import annotations
 
 import copy
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from fastapi import APIRouter, HTTPException, status
 from pydantic import BaseModel, Field
 
-from backend.api.deps import SessionDep
-from backend.api.schemas import RunOut
+from backend.api.deps import MAX_ID, SessionDep
+from backend.api.schemas import RunOut, utc
 from backend.api.validation import validate_design
 from backend.db import repo
 from backend.db.models import RunRow, StudyRow
@@ -22,7 +22,7 @@ router = APIRouter(prefix="/studies", tags=["studies"])
 
 
 class StudyIn(BaseModel):
-    name: str = "study"
+    name: Annotated[str, Field(min_length=1, max_length=120, pattern=r"^[^\x00]*$")] = "study"
     spec: dict[str, Any]
     field: str = Field(..., examples=["bearings.*.outer_clearance_um"],
                        description="dotted path in the spec; `*` sets every list item")
@@ -88,7 +88,7 @@ def create_study(body: StudyIn, session: SessionDep) -> dict[str, Any]:
 def _study_out(session: SessionDep, study: StudyRow) -> dict[str, Any]:
     runs = [session.get(RunRow, i) for i in study.run_ids]
     return {"id": study.id, "name": study.name, "field": study.field, "values": study.values,
-            "created_at": study.created_at,
+            "created_at": utc(study.created_at),
             "runs": [RunOut.of(r) for r in runs if r is not None]}
 
 
@@ -107,7 +107,7 @@ def get_study(study_id: int, session: SessionDep, speed_rpm: float | None = None
     """The study's runs and, per value, the amplitude spectrum at the speed point nearest
     ``speed_rpm`` (default: the highest) at ``location`` (housing when the runs have one, else
     compressor)."""
-    study = session.get(StudyRow, study_id)
+    study = session.get(StudyRow, study_id) if 0 < study_id <= MAX_ID else None
     if study is None:
         raise HTTPException(404, f"study {study_id} not found")
     out = _study_out(session, study)

@@ -93,6 +93,7 @@ class RunPointRow(Base):
     summary: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     arrays_npz: Mapped[bytes | None] = mapped_column(LargeBinary, nullable=True)
     started_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
+    heartbeat_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
 

@@ -68,14 +68,25 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
     if run is None:
         return None
     if res.rowcount != 1:  # type: ignore[attr-defined]
-        if run.status not in TERMINAL:
-            if run.cancel_requested:
-                finish(session, run, "cancelled", "cancelled before it started")
-            elif run.attempts >= max_attempts:
-                finish(session, run, "failed",
-                       f"gave up after {run.attempts} attempts (worker lost each time)")
+        # Nobody is working on it (queued, or running with a stale heartbeat) and it cannot be
+        # taken: end it, conditionally, so a live worker's run is never touched.
+        orphan = or_(RunRow.status == "queued",
+                     (RunRow.status == "running") & (RunRow.heartbeat_at < stale))
+        if run.cancel_requested:
+            _end_if(session, run_id, orphan, "cancelled", "cancelled before it ran")
+        elif run.attempts >= max_attempts:
+            _end_if(session, run_id, orphan, "failed",
+                    f"gave up after {run.attempts} attempts (worker lost each time)")
         return None
     return run
+
+
+def _end_if(session: Session, run_id: int, condition: Any, status: str, error: str) -> bool:
+    """End a run only while ``condition`` holds (an atomic UPDATE, safe against a live worker)."""
+    res = session.execute(update(RunRow).where(RunRow.id == run_id).where(condition)
+                          .values(status=status, error=error, finished_at=utcnow()))
+    session.commit()
+    return res.rowcount == 1  # type: ignore[attr-defined]
 
 
 def heartbeat(session: Session, run: RunRow, points_done: int, current_speed_rpm: float | None
@@ -151,12 +162,27 @@ def finish(session: Session, run: RunRow, status: str, error: str | None = None)
 
 
 def request_cancel(session: Session, run: RunRow) -> RunRow:
-    if run.status not in TERMINAL:
-        run.cancel_requested = 1
-        if run.status == "queued":
-            finish(session, run, "cancelled", "cancelled before it started")
-        session.commit()
+    """Flag the cancel; a run nobody has claimed yet ends at once (atomically: a worker that
+    claims it in between sees the flag between speed points instead)."""
+    session.execute(update(RunRow).where(RunRow.id == run.id)
+                    .where(RunRow.status.not_in(TERMINAL)).values(cancel_requested=1))
+    session.commit()
+    _end_if(session, run.id, RunRow.status == "queued", "cancelled", "cancelled before it ran")
+    session.refresh(run)
     return run
+
+
+def touch(session: Session, run_id: int, point_idx: int | None = None) -> None:
+    """Heartbeat while a long speed point computes (called from a side thread)."""
+    now = utcnow()
+    session.execute(update(RunRow).where(RunRow.id == run_id, RunRow.status == "running")
+                    .values(heartbeat_at=now))
+    if point_idx is not None:
+        session.execute(update(RunPointRow)
+                        .where(RunPointRow.run_id == run_id, RunPointRow.idx == point_idx,
+                               RunPointRow.status == "running")
+                        .values(heartbeat_at=now))
+    session.commit()
 
 
 def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: int
@@ -185,19 +211,30 @@ def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_hear
         update(RunPointRow)
         .where(RunPointRow.run_id == run_id, RunPointRow.idx == idx)
         .where(or_(RunPointRow.status == "queued",
-                   (RunPointRow.status == "running") & (RunPointRow.started_at < stale)))
+                   (RunPointRow.status == "running") & (RunPointRow.heartbeat_at < stale)))
         .where(RunPointRow.attempts < max_attempts)
         .values(status="running", attempts=RunPointRow.attempts + 1, worker=worker,
-                started_at=now, error=None)
+                started_at=now, heartbeat_at=now, error=None)
     )
     session.execute(
         update(RunRow).where(RunRow.id == run_id, RunRow.status == "queued")
         .values(status="running", started_at=now, heartbeat_at=now, attempts=1, worker=worker)
     )
     session.commit()
+    point = session.get(RunPointRow, (run_id, idx))
     if res.rowcount != 1:  # type: ignore[attr-defined]
+        # out of attempts and nobody on it: end the point so that the run can be assembled
+        if (point is not None and point.status not in TERMINAL
+                and point.attempts >= max_attempts):
+            res = session.execute(
+                update(RunPointRow)
+                .where(RunPointRow.run_id == run_id, RunPointRow.idx == idx)
+                .where(or_(RunPointRow.status == "queued", RunPointRow.heartbeat_at < stale))
+                .values(status="failed", finished_at=now,
+                        error=f"gave up after {point.attempts} attempts (worker lost)"))
+            session.commit()
         return None
-    return session.get(RunPointRow, (run_id, idx))
+    return point
 
 
 def end_point(session: Session, point: RunPointRow, status: str, error: str | None = None,

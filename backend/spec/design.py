@@ -286,7 +286,7 @@ class Analysis(_Strict):
 class Design(_Strict):
     """A turbocharger design and how to run it up."""
 
-    name: Annotated[str, Field(min_length=1, max_length=200)] = "design"
+    name: Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[^\x00]*$")] = "design"
     description: str = ""
     rotor: Rotor
     bearings: Annotated[list[FloatingRingBearing], Field(min_length=2, max_length=2)]

@@ -1,4 +1,4 @@
-"""studies: one design field swept over values
+"""studies: one design field swept over values; run_points.heartbeat_at
 
 Revision ID: 0004
 Revises: 0003
@@ -13,6 +13,8 @@ depends_on = None
 
 
 def upgrade() -> None:
+    with op.batch_alter_table("run_points") as batch_op:
+        batch_op.add_column(sa.Column("heartbeat_at", sa.DateTime(timezone=True), nullable=True))
     op.create_table(
         "studies",
         sa.Column("id", sa.Integer(), nullable=False),
@@ -27,3 +29,5 @@ def upgrade() -> None:
 
 def downgrade() -> None:
     op.drop_table("studies")
+    with op.batch_alter_table("run_points") as batch_op:
+        batch_op.drop_column("heartbeat_at")

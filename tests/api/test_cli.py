@@ -66,3 +66,13 @@ def test_rotor_modes_prints_the_contract() -> None:
     bad = _cli("rotor", "modes", str(ROOT / "examples" / "rotor_only.json"),
                "--speeds-rpm", "zero")
     assert bad.returncode == 2 and "--speeds-rpm" in bad.stderr
+
+
+def test_bad_files_exit_2_without_traceback(tmp_path: Path) -> None:
+    listed = tmp_path / "list.json"
+    listed.write_text("[1, 2]")
+    for args in (["run", str(tmp_path), "--out", str(tmp_path / "o")],
+                 ["run", str(listed), "--out", str(tmp_path / "o"), "--fidelity", "quick"]):
+        p = _cli(*args)
+        assert p.returncode == 2, (args, p.stderr)
+        assert "Traceback" not in p.stderr
