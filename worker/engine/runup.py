@@ -169,7 +169,6 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
     t_rec = n * dt
     n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
     freqs = np.arange(n_f) / t_rec
-    df = 1.0 / t_rec
     v0 = rec[:, K.O_END0 + 2:K.O_END0 + 4] * 1e3
     vn = rec[:, K.O_ENDN + 2:K.O_ENDN + 4] * 1e3
     spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
@@ -191,15 +190,8 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
         per["eox"].append(float(rec[:, o + K.OB_EPSO].max()))
 
     f1 = om / (2.0 * math.pi)
-    f_in = [0.5 * (1.0 + r) * f1 for r in per["rsr"]]
-    f_out = [0.5 * r * f1 for r in per["rsr"]]
-    peaks = []
-    for loc, amp in (("compressor", spec_c), ("turbine", spec_t)):
-        for i in spectra.find_peaks(amp):
-            f = float(freqs[i])
-            peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
-                          "label": spectra.label_frequency(f, f1, df, f_in, f_out),
-                          "location": loc})
+    peaks = spectra.labelled_peaks(freqs, [("compressor", spec_c), ("turbine", spec_t)], f1,
+                                   per["rsr"])
 
     k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
     sl = slice(None, None, k_dec)

@@ -18,6 +18,8 @@ whirl ratio of a loaded short bearing falls below ½.)
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 WHIRL_TOL = 0.15
@@ -75,6 +77,23 @@ def label_frequency(f: float, f1x: float, df: float, inner_whirl_Hz: list[float]
         if abs(f - fw) <= WHIRL_TOL * fw:
             return "outer_whirl"
     return "other"
+
+
+def labelled_peaks(freqs: np.ndarray, spectra_by_location: list[tuple[str, np.ndarray]],
+                   f1x: float, ring_speed_ratios: list[float]) -> list[dict[str, Any]]:
+    """Peaks of each location's spectrum, labelled against 1X and the whirl frequencies of every
+    bearing: inner ½(Ω_J + Ω_R), outer ½Ω_R (analytic.md, floating-ring kinematics)."""
+    df = float(freqs[1] - freqs[0]) if freqs.size > 1 else 1.0
+    f_in = [0.5 * (1.0 + r) * f1x for r in ring_speed_ratios]
+    f_out = [0.5 * r * f1x for r in ring_speed_ratios]
+    peaks = []
+    for loc, amp in spectra_by_location:
+        for i in find_peaks(amp):
+            f = float(freqs[i])
+            peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
+                          "label": label_frequency(f, f1x, df, f_in, f_out),
+                          "location": loc})
+    return peaks
 
 
 def amplitude_near(freqs: np.ndarray, amp: np.ndarray, f: float, n_bins: int = 1) -> float:

@@ -278,18 +278,10 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         per["eom"].append(float(rec[:, o + T.B_EPSO].mean()))
         per["eox"].append(float(rec[:, o + T.B_EPSO].max()))
     f1 = om / (2.0 * math.pi)
-    f_in = [0.5 * (1.0 + r) * f1 for r in per["rsr"]]
-    f_out = [0.5 * r * f1 for r in per["rsr"]]
-    peaks = []
     locs = [("compressor", spec_c), ("turbine", spec_t)]
     if spec_h is not None:
         locs.append(("housing", spec_h))
-    for loc, amp in locs:
-        for i in spectra.find_peaks(amp):
-            f = float(freqs[i])
-            peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
-                          "label": spectra.label_frequency(f, f1, df, f_in, f_out),
-                          "location": loc})
+    peaks = spectra.labelled_peaks(freqs, locs, f1, per["rsr"])
     h1x = hsub = None
     if spec_h is not None:
         h1x = spectra.amplitude_near(freqs, spec_h, f1)
