@@ -3,6 +3,8 @@ the analysis is in ``backend.figures.structure``)."""
 
 from __future__ import annotations
 
+import json
+from functools import lru_cache
 from typing import Any
 
 from fastapi import APIRouter, HTTPException
@@ -11,6 +13,13 @@ from backend.api.deps import SessionDep, design_or_404
 from backend.figures.structure import structure_report
 
 router = APIRouter(prefix="/designs", tags=["structure"])
+
+
+@lru_cache(maxsize=64)
+def _cached_report(spec_json: str, n_speeds: int, n_modes: int) -> dict[str, Any]:
+    """Stored designs never change, so each analysis (seconds with the films) runs once per
+    API process."""
+    return structure_report(json.loads(spec_json), n_speeds, n_modes)
 
 
 @router.get("/{design_id}/structure")
@@ -25,7 +34,7 @@ def design_structure(design_id: int, session: SessionDep, n_speeds: int = 11,
                                        "rule": f"must be from {lo} to {hi}",
                                        "msg": f"{field} = {value}: must be from {lo} to {hi}"}])
     try:
-        return structure_report(row.spec, n_speeds, n_modes)
+        return _cached_report(json.dumps(row.spec, sort_keys=True), n_speeds, n_modes)
     except RotorSpecError as exc:
         raise HTTPException(422, [{"field": exc.field, "value": exc.value, "rule": exc.rule,
                                    "msg": str(exc)}]) from exc
