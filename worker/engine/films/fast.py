@@ -47,8 +47,6 @@ from .loads import (
     STORE,
     TIN,
     TOUT,
-    _qx,
-    _qz,
     reference_pressure,
 )
 from .step import (
@@ -89,6 +87,7 @@ from .step import (
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
 CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
+STALL_SWEEPS = 500  # ω safeguard interval of ``relax_rb`` (a multiple of CHECK_EVERY)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
@@ -384,9 +383,11 @@ def _phase(
     jfo: bool,
     clamp: bool,
     track: bool,
+    sn: bool,
 ) -> None:
     """Update n independent cells (one colour block, one z-parity) as a vector loop;
-    track: keep the per-slot maxima of |Δp|, |Δθ| in acc (only on convergence-test sweeps)."""
+    track: keep the per-slot maxima of |Δp|, |Δθ| in acc (only on convergence-test sweeps);
+    sn: read the θ_P coefficient (zero in a transient, where s1 = A h/dt > 0)."""
     ubp = np.uint64(bp)
     ubt = np.uint64(bt)
     ubw = np.uint64(bw)
@@ -403,40 +404,39 @@ def _phase(
     c_wn = np.uint64(cb + C_WN * cs)
     c_r = np.uint64(cb + C_R * cs)
     un = np.uint64(n)
-    if jfo and not track:
+    if jfo and not track and not sn:
         for xi in range(n):
             x = np.uint64(xi)
-            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
-            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
-            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
-            e = cf[c_wn + x] * q[ubn + x]
-            ps = (a + b) + (d + e)
+            ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
             po = q[ubp + x]
             q[ubp + x] = max(po + omega * (ps - po), 0.0)
             q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
-    elif jfo:
+    elif jfo and not track:
         for xi in range(n):
             x = np.uint64(xi)
-            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
-            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
-            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
-            e = cf[c_wn + x] * q[ubn + x]
-            ps = (a + b) + (d + e)
+            ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
+            ps += cf[c_sn + x] * q[ubt + x]
+            po = q[ubp + x]
+            q[ubp + x] = max(po + omega * (ps - po), 0.0)
+            q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+    elif jfo:  # the θ_P term always (0 in a transient): θ_P is loaded for |Δθ| anyway
+        for xi in range(n):
+            x = np.uint64(xi)
+            to = q[ubt + x]
+            ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
+            ps += cf[c_sn + x] * to
             po = q[ubp + x]
             pn = max(po + omega * (ps - po), 0.0)
             acc[x] = max(acc[x], abs(pn - po))
             q[ubp + x] = pn
             tn = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
-            acc[x + un] = max(acc[x + un], abs(tn - q[ubt + x]))
+            acc[x + un] = max(acc[x + un], abs(tn - to))
             q[ubt + x] = tn
     else:
         for xi in range(n):
             x = np.uint64(xi)
-            a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
-            b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
-            d = cf[c_sn + x] * q[ubt + x] + cf[c_ws + x] * q[ubs + x]
-            e = cf[c_wn + x] * q[ubn + x]
-            ps = (a + b) + (d + e)
+            ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
+            ps += cf[c_sn + x] * q[ubt + x] if sn else 0.0
             po = q[ubp + x]
             pn = po + omega * (ps - po)
             if clamp:
@@ -444,6 +444,30 @@ def _phase(
             if track:
                 acc[x] = max(acc[x], abs(pn - po))
             q[ubp + x] = pn
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _pstar(
+    cf: np.ndarray,
+    q: np.ndarray,
+    x: np.uint64,
+    c_b: np.uint64,
+    c_ww: np.uint64,
+    c_we: np.uint64,
+    c_vu: np.uint64,
+    c_ws: np.uint64,
+    c_wn: np.uint64,
+    ubw: np.uint64,
+    ube: np.uint64,
+    ubu: np.uint64,
+    ubs: np.uint64,
+    ubn: np.uint64,
+) -> float:
+    """The full-film candidate p* of slot x without the θ_P term (summed as a tree)."""
+    a = cf[c_b + x] + cf[c_ww + x] * q[ubw + x]
+    b = cf[c_we + x] * q[ube + x] + cf[c_vu + x] * q[ubu + x]
+    e = cf[c_ws + x] * q[ubs + x] + cf[c_wn + x] * q[ubn + x]
+    return (a + b) + e
 
 
 @njit(cache=True, fastmath=True)
@@ -459,6 +483,7 @@ def relax_rb(
     p_scale: float,
     max_sweeps: int,
     reverse: bool,
+    sn: bool,
 ) -> int:
     """Elrod–Adams / projected SOR sweeps, red-black in θ × two-colour in z (nx even).
 
@@ -473,7 +498,11 @@ def relax_rb(
     (odd n_z) has zero coefficients and stays p = 0, θ = 1. Same convergence test as
     ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep), applied on every
     CHECK_EVERY-th sweep (and the last one): at most one sweep more than needed, but the
-    other sweeps skip the |Δ| bookkeeping.
+    other sweeps skip the |Δ| bookkeeping. Safeguard: if max |Δp| has not at least halved
+    over STALL_SWEEPS sweeps (a limit cycle of the cavitation boundary under over-relaxation,
+    seen only far from the warm-start regime), ω is moved half-way to 1 (Gauss–Seidel, which
+    converges for this M-matrix complementarity problem); the fixed point does not depend on ω.
+    sn: the θ_P coefficient is used (steady films; it is 0 in a transient).
     acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
@@ -485,6 +514,7 @@ def relax_rb(
     q = q3.reshape(-1)
     cf = c8.reshape(-1)
     cs = c8.shape[1]  # stride of a coefficient plane
+    dp_mark = np.inf  # max |Δp| at the last stall check
     for it in range(1, max_sweeps + 1):
         track = it % CHECK_EVERY == 0 or it == max_sweeps
         if track:
@@ -503,7 +533,7 @@ def relax_rb(
                 _phase(
                     q, cf, acc, n, bp, bt, bp + offw * w, bp + offe * w, bt + offu * w,
                     bo - 1 + par, bo + par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
-                    track,
+                    track, sn,
                 )  # fmt: skip
             # refresh the ghost column that mirrors this block's periodic neighbour
             src = nb if blk == 0 else nb + 1
@@ -532,6 +562,10 @@ def relax_rb(
         dtm = max(max(t0, t1), max(t2, t3))
         if dpm <= tol_p and dtm <= tol:
             return it
+        if it % STALL_SWEEPS == 0:
+            if dpm > 0.5 * dp_mark:
+                omega = 1.0 + 0.5 * (omega - 1.0)
+            dp_mark = dpm
     return -max_sweeps
 
 
@@ -551,8 +585,8 @@ def outputs(
     logf52: np.ndarray,
     out: np.ndarray,
 ) -> None:
-    """``loads.journal_outputs`` (periodic x) with branch-free per-column sums (vectorised);
-    feed-cell flows over flist[:nfix]; also out[POWER]."""
+    """``loads.journal_outputs`` (periodic x) with per-column sums over unit-stride copies of
+    the column's p and θ (vectorised); feed-cell flows over flist[:nfix]; also out[POWER]."""
     mu = P[P_MU]
     radius = P[P_R]
     dx = P[P_DX]
@@ -575,6 +609,9 @@ def outputs(
     whx = wk[HX]
     ws1 = wk[S1]
     ws0 = wk[S0]
+    wgz = wk[GZ]
+    pz0 = bc[6]
+    pz1 = bc[7]
     fx = 0.0
     fy = 0.0
     mx = 0.0
@@ -585,12 +622,19 @@ def outputs(
     store = 0.0
     qside = 0.0
     qend_in = 0.0
-    pm = np.zeros(nz)
-    hm = np.full(nz, 1e300)
+    buf = np.empty((5, nz))
+    pr = buf[0]  # raw p of column i
+    pc_ = buf[1]  # max(p, plo) of column i
+    pw_ = buf[2]  # max(p, plo) of column i − 1
+    pm = buf[3]
+    hm = buf[4]
+    for j in range(nz):
+        pw_[j] = max(st[nx - 1, j + 1, 0], plo)
+        pm[j] = 0.0
+        hm[j] = 1e300
     for i in range(nx):
         ci = trig[0, i]
         si = trig[1, i]
-        iw = i - 1 if i > 0 else nx - 1
         sp = 0.0
         spz = 0.0
         sphi = 0.0
@@ -600,17 +644,21 @@ def outputs(
         for j in range(nz):
             praw = st[i, j + 1, 0]
             th = st[i, j + 1, 1]
+            pr[j] = praw
             pij = max(praw, plo)
-            sp += pij
-            spz += pij * zc[j]
+            pc_[j] = pij
             phi = th if jfo_shear else 1.0
             sphi += phi * wrh[i, j]  # 1/max(h, h_floor) from ``gap_and_coefficients``
             scav += 1.0 if ((praw <= 0.0) & (th < th_cav)) else 0.0  # no short-circuit
             sst += ws1[i, j] * th - ws0[i, j]
-            stp += whx[i, j] * (pij - max(st[iw, j + 1, 0], plo))
-        for j in range(nz):  # elementwise (a scalar max-reduction is not vectorised)
-            pm[j] = max(pm[j], st[i, j + 1, 0])
+        for j in range(nz):
+            pij = pc_[j]
+            sp += pij
+            spz += pij * zc[j]
+            stp += whx[i, j] * (pij - pw_[j])
+            pm[j] = max(pm[j], pr[j])
             hm[j] = min(hm[j], wh[i, j])
+            pw_[j] = pij
         fx -= sp * ci * area
         fy -= sp * si * area
         mx -= spz * ci * area
@@ -619,10 +667,11 @@ def outputs(
         tp -= 0.5 * stp * dz
         ncav += scav if cav_on else 0.0
         store += sst
-        a = -_qz(wk, st, i, 0, nz, bc)
+        a = wgz[i, 0] * (pr[0] - pz0)  # −q_z at the z0 end (outflow positive)
         qside += a
         qend_in += max(-a, 0.0)
-        b = _qz(wk, st, i, nz, nz, bc)
+        b = wgz[i, nz] * (pz1 - pr[nz - 1])
+        b = -b
         qside += b
         qend_in += max(-b, 0.0)
     pmax = 0.0  # max(p, 0) for every model
@@ -649,17 +698,25 @@ def outputs(
                 mx -= pc * ci * zc[j] * area
                 my -= pc * si * zc[j] * area
     feed = 0.0
+    wcx = wk[CX]
+    wgx = wk[GX]
     for f in range(nfix):
-        i = flist[f] // nz
-        j = flist[f] - i * nz
-        s = ws1[i, j] * st[i, j + 1, 1] - ws0[i, j]
-        feed += (
-            _qx(wk, st, i + 1, j, nx, bc)
-            - _qx(wk, st, i, j, nx, bc)
-            + _qz(wk, st, i, j + 1, nz, bc)
-            - _qz(wk, st, i, j, nz, bc)
-            + s
-        )
+        k = flist[f]
+        i = k // nz
+        j = k - i * nz
+        iw = i - 1 if i > 0 else nx - 1
+        ie = i + 1 if i < nx - 1 else 0
+        p = st[i, j + 1, 0]
+        t = st[i, j + 1, 1]
+        cw = wcx[i, j]
+        ce = wcx[i + 1, j]
+        qw = cw * (st[iw, j + 1, 1] if cw >= 0.0 else t) - wgx[i, j] * (p - st[iw, j + 1, 0])
+        qe = ce * (t if ce >= 0.0 else st[ie, j + 1, 1]) - wgx[i + 1, j] * (st[ie, j + 1, 0] - p)
+        ps = st[i, j, 0] if j > 0 else pz0
+        pn = st[i, j + 2, 0] if j < nz - 1 else pz1
+        qs = -wgz[i, j] * (p - ps)
+        qn = -wgz[i, j + 1] * (pn - p)
+        feed += qe - qw + qn - qs + (ws1[i, j] * t - ws0[i, j])
     out[FX] = fx
     out[FY] = fy
     out[MX] = mx
@@ -747,7 +804,7 @@ def fast_step(
     pack(st, qp, nx, nz)
     its = relax_rb(
         c8, qp, acc_w, nx, nz, mode, P[P_OMEGA], P[P_TOL], p_scale, int(P[P_MAXIT]),
-        u_mean < 0.0,
+        u_mean < 0.0, not P[P_DT] > 0.0,
     )  # fmt: skip
     unpack(qp, st, nx, nz)
     outputs(P, wk, nx, nz, bc, st, flist, nfix, trig, zz, cp, logf52, out)
@@ -762,5 +819,7 @@ def _deps() -> list[ModuleType]:
     return [contact, fv, loads, relaxation, step, thickness]
 
 
-for _f in (fast_step, gap_and_coefficients, relax_rb, outputs, pack, unpack, _phase, feed_list):
+for _f in (
+    fast_step, gap_and_coefficients, relax_rb, outputs, pack, unpack, _phase, _pstar, feed_list
+):
     guard(_f, _deps())
