@@ -33,9 +33,14 @@ def _cell_balance(
     om_sum: float,
     theta_prev: np.ndarray | None,
     dt: float | None,
+    bdf2: tuple[np.ndarray, float] | None = None,
 ) -> tuple[np.ndarray, float, float, float]:
     """Independent NumPy bookkeeping of the discrete film: per-cell net outflow + storage,
-    and the end inflow/outflow. Gaps from the geometry, not from the solver."""
+    and the end inflow/outflow. Gaps from the geometry, not from the solver. bdf2 = (θ of
+    the level before theta_prev, the step dt_prev that led to theta_prev): the storage is the
+    variable-step BDF2 difference of θh, r = dt/dt_prev,
+    [(1+2r)/(1+r) θh − (1+r) θ_n h_n + r²/(1+r) θ_{n−1} h_{n−1}]/dt, with the earlier gaps
+    h_n = h − dt ḣ, h_{n−1} = h − (dt + dt_prev) ḣ."""
     nx, nz = s.grid.n_theta, s.grid.n_z
     dth, dz = 2 * math.pi / nx, LEN / nz
     dx = R * dth
@@ -61,10 +66,23 @@ def _cell_balance(
     k[:, [0, -1]] *= 2
     qz = -k * (pz[:, 1:] - pz[:, :-1])
     area = dx * dz
-    if dt is None:  # noqa: SIM108
+    if dt is None:
         store = area * th * hdot
-    else:
+    elif bdf2 is None:
         store = area * (th * h - theta_prev * (h - dt * hdot)) / dt
+    else:
+        assert theta_prev is not None
+        th2, dtp = bdf2
+        r = dt / dtp
+        store = (
+            area
+            * (
+                (1 + 2 * r) / (1 + r) * th * h
+                - (1 + r) * theta_prev * (h - dt * hdot)
+                + r * r / (1 + r) * th2 * (h - (dt + dtp) * hdot)
+            )
+            / dt
+        )
     net = np.roll(qx, -1, axis=0) - qx + qz[:, 1:] - qz[:, :-1] + store
     end_out = float(np.sum(-qz[:, 0]) + np.sum(qz[:, -1]))
     return net, end_out, float(store.sum()), float(np.abs(qx).max() * nz)
@@ -124,6 +142,47 @@ def test_jfo_transient_mass_conservation_orbit() -> None:
         theta_prev = s.fluid_fraction.copy()
         h_prev = h
     assert 0.0 < r.cavitated_fraction < 1.0
+
+
+@pytest.mark.parametrize("kernel", ["fast", "reference"])
+def test_jfo_transient_mass_conservation_bdf2_variable_step(kernel: str) -> None:
+    """Reference: conservation of mass in time with the BDF2 film content (variable step):
+    every free cell balances and inflow = outflow + storage to 1e-8 relative at every step,
+    the balance and the BDF2 storage recomputed here in NumPy (formula in ``_cell_balance``)
+    from the fields of the two previous accepted levels and the geometry."""
+    feeds = tuple(
+        Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3)
+        for k in range(4)
+    )
+    s = FilmSolver(
+        FilmGeometry(R, C, LEN), FilmGrid(40, 10), "jfo", Supply(feeds=feeds), tol=1e-13,
+        max_sweeps=200000, time_scheme="bdf2", kernel=kernel,
+    )  # fmt: skip
+    w = 0.5 * (OM_J + OM_R)
+    dts = [2 * math.pi / OM_J / 40 * f for f in (1.0, 1.3, 0.7, 1.0, 0.6, 1.4, 1.0, 1.1, 0.9)]
+    t = 0.0
+    th1 = s.fluid_fraction.copy()  # level n (reset state: θ = 1)
+    th0 = th1.copy()  # level n − 1
+    dt_prev = None
+    for k, dt in enumerate(dts):
+        t += dt
+        e = (0.6 * C * math.cos(w * t), 0.42 * C * math.sin(w * t))
+        de = (-0.6 * C * w * math.sin(w * t), 0.42 * C * w * math.cos(w * t))
+        r = s.solve(e[0], e[1], de[0], de[1], OM_J, OM_R, MU, dt=dt, feed_rotation=OM_R * t)
+        assert r.converged
+        bdf = None if dt_prev is None else (th0, dt_prev)  # first step: implicit Euler
+        net, end_out, store, scale = _cell_balance(s, e, de, OM_J + OM_R, th1, dt, bdf)
+        free = s.feed_mask == 0
+        assert np.abs(net[free]).max() < 1e-8 * scale
+        assert store == pytest.approx(r.storage, rel=1e-9, abs=1e-12 * scale)
+        feed_in = float(net[~free].sum())
+        assert feed_in == pytest.approx(r.feed_inflow, rel=1e-8)
+        assert abs(feed_in - end_out - r.storage) < 1e-8 * max(abs(feed_in), abs(end_out))
+        if k == 0:  # the second level differs from the first by a real transient
+            assert 0.0 < r.cavitated_fraction < 1.0
+        s.accept()
+        th0, th1, dt_prev = th1, s.fluid_fraction.copy(), dt
+    assert np.abs(th1 - th0).max() > 1e-3  # θ does change from step to step
 
 
 def _slider(nx: int, model: str, theta_in: float) -> float:

@@ -26,7 +26,7 @@ from numba import njit
 
 from ..contact import contact_pressure
 from .cache_guard import guard
-from .fv import CX, GX, GZ, HAVG, HDOT, HX, S0, S1, H
+from .fv import CX, GX, GZ, HAVG, HDOT, HX, S0, S1, H, storage_coefficients
 from .loads import (
     CAVF,
     FCX,
@@ -52,12 +52,15 @@ from .loads import (
 from .step import (
     P_AX,
     P_AY,
+    P_BDF,
     P_C,
     P_DAX,
     P_DAY,
     P_DEX,
     P_DEY,
     P_DT,
+    P_DTLAST,
+    P_DTPREV,
     P_DX,
     P_DZ,
     P_EX,
@@ -72,11 +75,13 @@ from .step import (
     P_MAXIT,
     P_MODE,
     P_MU,
+    P_NFIX,
     P_OMEGA,
     P_OMIN,
     P_OMOUT,
     P_R,
     P_ROT,
+    P_ROTLAST,
     P_TOL,
     P_UIN,
     P_UOUT,
@@ -118,6 +123,7 @@ def gap_and_coefficients(
     flist: np.ndarray,
     nfix: int,
     theta_prev: np.ndarray,
+    theta_prev2: np.ndarray,
     wk: np.ndarray,
     c8: np.ndarray,
     nx: int,
@@ -128,7 +134,8 @@ def gap_and_coefficients(
     sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
-    theta_prev: (nx, nz + 2) view of the accepted θ (z-padded)."""
+    theta_prev, theta_prev2: (nx, nz + 2) views of the last two accepted θ (z-padded); the
+    storage terms from ``fv.storage_coefficients`` (implicit Euler or BDF2, P[P_BDF])."""
     c = P[P_C]
     ex = P[P_EX]
     ey = P[P_EY]
@@ -153,10 +160,11 @@ def gap_and_coefficients(
     az_ = P[P_KZ] * dx / (12.0 * mu * dz)
     zend = 2.0 if bc[5] == 0.0 else 0.0  # end-face conductance factor (Dirichlet / no flux)
     transient = dt > 0.0
-    idt = 1.0 / dt if transient else 0.0
-    st_w = area * idt if transient else 0.0  # s1 = st_w·h̄ + st_s·∂h̄/∂t
+    a0, c1, c2, t1, t2 = storage_coefficients(dt, P[P_DTPREV], P[P_BDF] != 0.0)
+    st_w = area * a0  # s1 = st_w·h̄ + st_s·∂h̄/∂t
     st_s = 0.0 if transient else area
-    sb = 1.0 if transient else 0.0
+    ac1 = area * c1
+    ac2 = area * c2
     pz0 = bc[6]
     pz1 = bc[7]
     zc = zz[0]
@@ -223,7 +231,9 @@ def gap_and_coefficients(
             havg = c - sig * d + xv  # cell averages (not stored)
             hdot = -sig * ((dex + dtx * zc[j]) * ci + (dey + dty * zc[j]) * si)
             ws1[i, j] = st_w * havg + st_s * hdot
-            ws0[i, j] = sb * (area * theta_prev[i, j + 1] * (havg - dt * hdot) * idt)
+            ws0[i, j] = ac1 * theta_prev[i, j + 1] * (havg - t1 * hdot) - ac2 * theta_prev2[
+                i, j + 1
+            ] * (havg - t2 * hdot)
     # 1/(G·C) per cell, unit stride (plane HAVG as scratch): a division in the stride-2
     # coefficient loop below would keep LLVM from vectorising it
     # (and 1/max(h, h_floor) for the Couette shear in ``outputs``, plane HDOT as scratch)
@@ -763,8 +773,8 @@ def fast_step(
     out: np.ndarray,
 ) -> int:
     """One film evaluation (see the module doc); stall = (st, acc, acc2) stacked, (3, nx,
-    nz + 2, 2); flist (nx·nz,) int64 work array. Clears P[P_EXTRAP]. Returns the sweeps used
-    (negative: limit hit)."""
+    nz + 2, 2); flist (nx·nz,) int64 work array. Clears P[P_EXTRAP], sets P[P_DTLAST] and the
+    feed-cell cache P[P_ROTLAST], P[P_NFIX]. Returns the sweeps used (negative: limit hit)."""
     st = stall[0]
     acc = stall[1]
     acc2 = stall[2]
@@ -773,11 +783,15 @@ def fast_step(
     mode = int(P[P_MODE])
     nfix = 0
     if feeds.shape[0] > 0:
-        feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
-        nfix = feed_list(fixed, nx, nz, flist)
+        if P[P_ROT] != P[P_ROTLAST]:  # (re-solves of a step keep the feed cells)
+            feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
+            P[P_NFIX] = feed_list(fixed, nx, nz, flist)
+            P[P_ROTLAST] = P[P_ROT]
+        nfix = int(P[P_NFIX])
     gap_and_coefficients(
-        P, bc, trig, zz, extra, pfix, flist, nfix, acc[:, :, 1], wk, c8, nx, nz
+        P, bc, trig, zz, extra, pfix, flist, nfix, acc[:, :, 1], acc2[:, :, 1], wk, c8, nx, nz
     )  # fmt: skip
+    P[P_DTLAST] = P[P_DT]
     if P[P_EXTRAP] != 0.0:
         full = mode >= 2
         for i in range(nx):
@@ -820,6 +834,14 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (
-    fast_step, gap_and_coefficients, relax_rb, outputs, pack, unpack, _phase, _pstar, feed_list
+    fast_step,
+    gap_and_coefficients,
+    relax_rb,
+    outputs,
+    pack,
+    unpack,
+    _phase,
+    _pstar,
+    feed_list,
 ):
     guard(_f, _deps())

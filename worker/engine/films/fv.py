@@ -12,9 +12,17 @@ with U_m the mean surface speed (U_in + U_out)/2 and θ_up the fluid fraction of
     Σ Q_out + s1 θ − s0 = 0
 
 steady with squeeze (``dt <= 0``): s1 = A ∂h/∂t, s0 = 0 (film content θh, ∂θ/∂t neglected);
-transient implicit Euler: s1 = A h/dt, s0 = A θ_prev (h − dt ∂h/∂t)/dt. In these storage terms
-h and ∂h/∂t are cell averages (plane HAVG and HDOT), so that A ∂h/∂t equals the Couette
-term's face difference exactly for a rigid motion (no spurious force at the whirl speed).
+transient implicit Euler: s1 = A h/dt, s0 = A θ_n (h − dt ∂h/∂t)/dt; transient BDF2 (variable
+step, r = dt/dt_prev; r = 1: (θh)_{n+1} − (4(θh)_n − (θh)_{n−1})/3 = (2/3) dt · fluxes):
+
+    s1 = A h (1 + 2r)/((1 + r) dt),
+    s0 = A [θ_n (h − dt ∂h/∂t)(1 + r) − θ_{n−1} (h − (dt + dt_prev) ∂h/∂t) r²/(1 + r)]/dt
+
+(``storage_coefficients``). The earlier gaps are h − dt ∂h/∂t and h − (dt + dt_prev) ∂h/∂t
+(exact for a motion at constant ∂h/∂t; the BDF2 error of this reconstruction is O(dt²)·∂θ/∂t
+∂²h/∂t², second order). In these storage terms h and ∂h/∂t are cell averages (plane HAVG and
+HDOT), so that A ∂h/∂t equals the Couette term's face difference exactly for a rigid motion
+(no spurious force at the whirl speed); for a full film (θ ≡ 1) both schemes reduce to A ∂h/∂t.
 
 Work array ``wk`` (NW, nx+1, nz+1) holds, by plane index (constants below), the gaps, face
 coefficients and face fluxes; ``assemble`` also writes the normalised per-cell coefficients
@@ -44,6 +52,28 @@ def new_work(nx: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 @njit(cache=True, fastmath=True)
+def storage_coefficients(
+    dt: float, dt_prev: float, bdf2: bool
+) -> tuple[float, float, float, float, float]:
+    """(a0, c1, c2, t1, t2) of the transient storage A·[a0 θ h − c1 θ_n (h − t1 ḣ) + c2 θ_{n−1}
+    (h − t2 ḣ)]: implicit Euler (a0 = c1 = 1/dt, c2 = 0), or BDF2 when ``bdf2`` and
+    dt_prev > 0 (variable-step coefficients, r = dt/dt_prev); all 0 for a steady film."""
+    if not dt > 0.0:
+        return 0.0, 0.0, 0.0, 0.0, 0.0
+    idt = 1.0 / dt
+    if bdf2 and dt_prev > 0.0:
+        r = dt / dt_prev
+        return (
+            (1.0 + 2.0 * r) / (1.0 + r) * idt,
+            (1.0 + r) * idt,
+            r * r / (1.0 + r) * idt,
+            dt,
+            (dt + dt_prev),
+        )
+    return idt, idt, 0.0, dt, 0.0
+
+
+@njit(cache=True, fastmath=True)
 def assemble(
     wk: np.ndarray,
     co: np.ndarray,
@@ -60,12 +90,17 @@ def assemble(
     theta_prev: np.ndarray,
     fixed: np.ndarray,
     pfix: np.ndarray,
+    theta_prev2: np.ndarray,
+    dt_prev: float,
+    bdf2: bool,
 ) -> None:
     """Face coefficients (planes GX, CX, GZ), storage (S1, S0) and the normalised per-cell
     coefficients co[i, j, :] (see ``relaxation``) from the gaps in wk, in one pass.
 
     kx, kz (1 or 0) switch the x- and z-pressure-flow terms (short-/long-bearing limits).
     G = Σ face conductances, C = θ_P outflow coefficient; boundary values from ``bc``.
+    theta_prev, theta_prev2: θ of the last two accepted levels (the second is read by BDF2
+    only); dt_prev: the step that led to theta_prev.
     """
     area = dx * dz
     ax = kx * dz / (12.0 * mu * dx)
@@ -73,6 +108,7 @@ def assemble(
     periodic = bc[0] != 0.0
     zdir = bc[5] == 0.0
     transient = dt > 0.0
+    a0, c1, c2, t1, t2 = storage_coefficients(dt, dt_prev, bdf2)
     for i in range(nx):
         fbw = 2.0 if (not periodic and i == 0) else 1.0
         fbe = 2.0 if (not periodic and i == nx - 1) else 1.0
@@ -101,8 +137,11 @@ def assemble(
                 wk[GZ, i, nz] = gn
             if transient:
                 h = wk[HAVG, i, j]
-                s1 = area * h / dt
-                b = area * theta_prev[i, j] * (h - dt * wk[HDOT, i, j]) / dt
+                hd = wk[HDOT, i, j]
+                s1 = area * a0 * h
+                b = area * (c1 * theta_prev[i, j] * (h - t1 * hd))
+                if c2 != 0.0:
+                    b -= area * (c2 * theta_prev2[i, j] * (h - t2 * hd))
             else:
                 s1 = area * wk[HDOT, i, j]
                 b = 0.0

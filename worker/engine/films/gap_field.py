@@ -103,7 +103,7 @@ def solve_gap_field(
     fixed = np.zeros((nx, nz), dtype=np.int8)
     assemble(
         wk, co, nx, nz, viscosity, dx, dz, 0.5 * u, 1.0, 1.0, bc, 0.0, theta_prev, fixed,
-        np.zeros((nx, nz)),
+        np.zeros((nx, nz)), theta_prev, 0.0, False,
     )  # fmt: skip
     st = np.zeros((nx, nz + 2, 2))
     st[:, 1:-1, 1] = 1.0

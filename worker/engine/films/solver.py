@@ -41,12 +41,15 @@ from .step import (
     P_ACM,
     P_AX,
     P_AY,
+    P_BDF,
     P_C,
     P_DAX,
     P_DAY,
     P_DEX,
     P_DEY,
     P_DT,
+    P_DTLAST,
+    P_DTPREV,
     P_DX,
     P_DZ,
     P_EX,
@@ -66,6 +69,7 @@ from .step import (
     P_OMOUT,
     P_R,
     P_ROT,
+    P_ROTLAST,
     P_TOL,
     P_UIN,
     P_UOUT,
@@ -216,6 +220,10 @@ class FilmSolver:
     kernel: 'fast' (default; ``fast.fast_step``: one fused compiled call, same iteration) or
     'reference' (``step.journal_step``, the original per-stage kernels); they agree to
     rounding. coarse_every > 0 always uses the reference path.
+    time_scheme: film content θh of a transient (``dt`` given) by 'euler' (implicit Euler from
+    the last accepted level, default) or 'bdf2' (second order, variable step, from the last
+    two accepted levels; the first step after ``reset`` and any step after a steady accepted
+    solve use implicit Euler).
     """
 
     def __init__(
@@ -235,11 +243,15 @@ class FilmSolver:
         h_floor: float | None = None,
         coarse_every: int = 0,
         kernel: str = "fast",
+        time_scheme: str = "euler",
     ) -> None:
         if cavitation not in MODES:
             raise ValueError(f"cavitation = {cavitation!r}: must be one of {sorted(MODES)}")
         if kernel not in ("fast", "reference"):
             raise ValueError(f"kernel = {kernel!r}: must be 'fast' or 'reference'")
+        if time_scheme not in ("euler", "bdf2"):
+            raise ValueError(f"time_scheme = {time_scheme!r}: must be 'euler' or 'bdf2'")
+        self.time_scheme = time_scheme
         self._fast = kernel == "fast" and coarse_every == 0 and grid.n_theta % 2 == 0
         self.geometry = geometry
         self.grid = grid
@@ -334,6 +346,7 @@ class FilmSolver:
             full_film_shear = cavitation != "jfo"
         P[P_FULLSHEAR] = 1.0 if full_film_shear else 0.0
         P[P_HFLOOR] = h_floor if h_floor is not None else 1e-4 * c
+        P[P_ROTLAST] = 1e300  # no feed cells yet (not NaN: the kernels use fastmath)
         self._P = P
 
     # -- state -------------------------------------------------------------------------
@@ -373,30 +386,45 @@ class FilmSolver:
             a[:, 1:-1, 1] = 1.0
         self._n_accepted = 0
         self._P[P_EXTRAP] = 0.0
+        self._P[P_BDF] = 0.0
+        self._P[P_DTPREV] = 0.0
 
     def accept(self) -> None:
         """Accept the last solve as the new time level (θ_prev ← θ) of a transient. The next
-        solve then starts from the linear extrapolation of the last two accepted levels."""
+        solve then starts from the linear extrapolation of the last two accepted levels; with
+        ``time_scheme='bdf2'`` its film content is BDF2 over these two levels (step sizes: the
+        last solve's dt and the one accepted before; implicit Euler if that one was steady)."""
+        P = self._P
         self._acc2[:] = self._acc
         self._acc[:] = self._st
         self._n_accepted += 1
-        self._P[P_EXTRAP] = 1.0 if self._n_accepted >= 2 else 0.0
+        P[P_EXTRAP] = 1.0 if self._n_accepted >= 2 else 0.0
+        P[P_DTPREV] = P[P_DTLAST]
+        P[P_BDF] = 1.0 if (self.time_scheme == "bdf2" and P[P_DTLAST] > 0.0) else 0.0
 
-    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float]:
-        """A copy of the solver state (current and accepted fields) for checkpoints and
-        rejected steps."""
+    def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float, np.ndarray]:
+        """A copy of the solver state (current and accepted fields, time-step history) for
+        checkpoints and rejected steps."""
+        P = self._P
         return (
             self._st.copy(),
             self._acc.copy(),
             self._acc2.copy(),
             self._n_accepted,
-            float(self._P[P_EXTRAP]),
+            float(P[P_EXTRAP]),
+            np.array([P[P_BDF], P[P_DTPREV], P[P_DTLAST]]),
         )
 
-    def set_state(self, state: tuple[np.ndarray, np.ndarray, np.ndarray, int, float]) -> None:
+    def set_state(
+        self,
+        state: tuple[np.ndarray, np.ndarray, np.ndarray, int, float]
+        | tuple[np.ndarray, np.ndarray, np.ndarray, int, float, np.ndarray],
+    ) -> None:
         self._st[:], self._acc[:], self._acc2[:] = state[0], state[1], state[2]
         self._n_accepted = state[3]
         self._P[P_EXTRAP] = state[4]
+        if len(state) > 5:  # (a 5-tuple from an older checkpoint: no BDF2 history)
+            self._P[P_BDF], self._P[P_DTPREV], self._P[P_DTLAST] = state[5]
 
     @property
     def fluid_fraction_prev(self) -> np.ndarray:
@@ -423,8 +451,9 @@ class FilmSolver:
     ) -> FilmResult:
         """Solve the film for one state (SI units: m, m/s, rad, rad/s, Pa·s).
 
-        dt: None → steady film with squeeze (∂θ/∂t neglected); dt > 0 → implicit-Euler
-        transient of the film content θh from the accepted level (see ``accept``).
+        dt: None → steady film with squeeze (∂θ/∂t neglected); dt > 0 → transient of the film
+        content θh from the accepted level(s) (implicit Euler or BDF2, ``time_scheme``; see
+        ``accept``).
         """
         P = self._P
         if self._fast:

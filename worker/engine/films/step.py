@@ -29,9 +29,14 @@ from .thickness import journal_thickness
 (
     P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
     P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
-    P_ROT, P_EXTRAP, P_ACM, P_HASX, P_OMIN, P_OMOUT,
-) = range(31)  # fmt: skip
-NP = 31  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
+    P_ROT, P_EXTRAP, P_ACM, P_HASX, P_OMIN, P_OMOUT, P_BDF, P_DTPREV, P_DTLAST, P_ROTLAST,
+    P_NFIX,
+) = range(36)  # fmt: skip
+NP = 36  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
+# P_BDF: BDF2 film content for the next transient solve (set by ``FilmSolver.accept``);
+# P_DTPREV: the step of the last accepted level; P_DTLAST: dt of the last solve (written by
+# the kernels); P_ROTLAST, P_NFIX: feed rotation and fixed-cell count of the last solve
+# (``fast`` skips the feed-cell search when the rotation is unchanged; NaN: unknown)
 
 
 @njit(cache=True, fastmath=True)
@@ -123,8 +128,9 @@ def journal_step(
     theta_prev = acc[:, 1 : nz + 1, 1]
     assemble(
         wk, co, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev, fixed,
-        pfix,
+        pfix, acc2[:, 1 : nz + 1, 1], P[P_DTPREV], P[P_BDF] != 0.0,
     )  # fmt: skip
+    P[P_DTLAST] = P[P_DT]
     if P[P_EXTRAP] != 0.0:
         for i in range(nx):
             for j in range(1, nz + 1):
