@@ -15,6 +15,10 @@ first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in sub
     .venv/bin/python bench/films.py            # table
     .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
     .venv/bin/python bench/films.py --kernel reference   # the original per-stage kernels
+
+Two more rows mimic the coupled run-up (``run_coupled``): tol 1e-7 and, per step, the four
+forward-difference Jacobian solves, at ε = 0.45 ± 0.15 and at high eccentricity ε = 0.9 ± 0.05;
+they report sweep-limit hits.
 """
 
 from __future__ import annotations
@@ -56,26 +60,29 @@ def cpu_model() -> str:
 KERNEL = "fast"
 
 
-def make_solver(nx: int, nz: int, model: str) -> FilmSolver:
+def make_solver(nx: int, nz: int, model: str, tol: float = 1e-6) -> FilmSolver:
     feeds = tuple(
         Feed(angle=k * math.pi / 2, pressure=3e5, width=1e-3 / R, axial_length=1e-3)
         for k in range(4)
     )
     return FilmSolver(
-        FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds), kernel=KERNEL
-    )
+        FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds), kernel=KERNEL,
+        tol=tol,
+    )  # fmt: skip
 
 
-def orbit(n: int) -> list[tuple[float, float, float, float, float]]:
-    """(e_x, e_y, ė_x, ė_y, ring angle) for n steps."""
+def orbit(
+    n: int, eps0: float = 0.45, eps_amp: float = 0.15
+) -> list[tuple[float, float, float, float, float]]:
+    """(e_x, e_y, ė_x, ė_y, ring angle) for n steps, ε = eps0 + eps_amp sin(ω_a t)."""
     dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
     w = 0.5 * (OMEGA_J + OMEGA_R)
     wa = w / 1.3
     seq = []
     for k in range(n):
         t = k * dt
-        eps = 0.45 + 0.15 * math.sin(wa * t)
-        deps = 0.15 * wa * math.cos(wa * t)
+        eps = eps0 + eps_amp * math.sin(wa * t)
+        deps = eps_amp * wa * math.cos(wa * t)
         ex, ey = eps * C * math.cos(w * t), eps * C * math.sin(w * t)
         dex = deps * C * math.cos(w * t) - w * ey
         dey = deps * C * math.sin(w * t) + w * ex
@@ -139,6 +146,65 @@ def run_grid(
     }
 
 
+def run_coupled(
+    nx: int, nz: int, n_steps: int, eps0: float, eps_amp: float, tol: float = 1e-7
+) -> dict[str, object]:
+    """The film as the coupled run-up uses it (``full/films.py``): tol 1e-7, per step one
+    transient solve plus the four forward-difference Jacobian solves (e_x, e_y by 1e-3 c;
+    ė_x, ė_y by 1e-3 c·(Ω_J + Ω_R)/2) between ``get_state``/``set_state``, then ``accept``.
+    Rotating feeds, JFO, ε = eps0 ± eps_amp."""
+    dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
+    seq = orbit(n_steps, eps0, eps_amp)
+    s = make_solver(nx, nz, "jfo", tol)
+    de = 1e-3 * C
+    dv = de * 0.5 * (OMEGA_J + OMEGA_R)
+    times, its, ptimes, pits = [], [], [], []
+    caps = 0
+    eps_max = 0.0
+    for k, (ex, ey, dex, dey, rot) in enumerate(seq):
+        t0 = time.perf_counter()
+        r = s.solve(ex, ey, dex, dey, OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
+        t1 = time.perf_counter()
+        caps += r.iterations < 0
+        state = s.get_state()
+        x0 = (ex, ey, dex, dey)
+        for j, step in enumerate((de, de, dv, dv)):
+            x = list(x0)
+            x[j] += step
+            t2 = time.perf_counter()
+            r2 = s.solve(x[0], x[1], x[2], x[3], OMEGA_J, OMEGA_R, MU, dt=dt, feed_rotation=rot)
+            t3 = time.perf_counter()
+            caps += r2.iterations < 0
+            if k >= STEPS_PER_REV:
+                ptimes.append(t3 - t2)
+                pits.append(abs(r2.iterations))
+        s.set_state(state)
+        s.accept()
+        if k >= STEPS_PER_REV:
+            times.append(t1 - t0)
+            its.append(abs(r.iterations))
+            eps_max = max(eps_max, math.hypot(ex, ey) / C)
+    return {
+        "grid": f"{nx}x{nz}",
+        "kernel": KERNEL,
+        "cavitation": "jfo",
+        "feeds": "rotating",
+        "case": f"coupled tol {tol:g}, eps {eps0:g}±{eps_amp:g}",
+        "tol": tol,
+        "eps_max": round(eps_max, 3),
+        "warm_median_us": round(statistics.median(times) * 1e6, 2),
+        "warm_p90_us": round(float(np.percentile(times, 90)) * 1e6, 2),
+        "iterations_median": statistics.median(its),
+        "iterations_max": max(its),
+        "perturbed_median_us": round(statistics.median(ptimes) * 1e6, 2),
+        "perturbed_iterations_median": statistics.median(pits),
+        "perturbed_iterations_max": max(pits),
+        "mean_solve_us": round((sum(times) + sum(ptimes)) / (len(times) + len(ptimes)) * 1e6, 2),
+        "sweep_cap_hits": caps,
+        "cold_us": None,
+    }
+
+
 _COMPILE_SNIPPET = (
     "import time;t=time.perf_counter();"
     "import bench.films as b;s=b.make_solver(32,8,'jfo');"
@@ -182,15 +248,19 @@ def main() -> None:
         for nx, nz in GRIDS
         for m in MODELS
     ]
+    coupled = [
+        run_coupled(64, 16, a.steps, 0.45, 0.15),
+        run_coupled(64, 16, a.steps, 0.9, 0.05),  # high eccentricity, ε up to 0.95
+    ]
     comp = None if a.no_compile else compile_times()
     load1 = os.getloadavg()
     if a.json:
-        for r in rows:
+        for r in rows + coupled:
             r["loadavg_1min_start_end"] = [round(load0[0], 2), round(load1[0], 2)]
             if comp:
                 r["compile_first_call_s"] = round(comp[0], 2)
                 r["cached_first_call_s"] = round(comp[1], 2)
-        print(json.dumps(rows))
+        print(json.dumps(rows + coupled))
         return
     print(f"machine: {cpu_model()} ({os.cpu_count()} cpus); kernel {KERNEL}")
     print(f"load average (1 min) at start / end: {load0[0]:.2f} / {load1[0]:.2f}")
@@ -206,6 +276,19 @@ def main() -> None:
             f" {r['iterations_median']:>7} {r['ns_per_node_sweep']:>10} {r['cold_us']:>10}"
             f" {r['cold_iterations']:>8} {r['newton_resolve_median_us']:>9}"
             f" {r['newton_resolve_iterations_median']:>4}"
+        )
+    print("coupled-run use (per step: 1 solve + 4 Jacobian solves; µs per solve call, medians):")
+    print(
+        f"{'case':>34} {'eps max':>7} {'base µs':>8} {'sweeps':>7} {'max':>5}"
+        f" {'pert µs':>8} {'sweeps':>7} {'max':>5} {'mean µs':>8} {'cap hits':>8}"
+    )
+    for r in coupled:
+        print(
+            f"{r['case']:>34} {r['eps_max']:>7} {r['warm_median_us']:>8}"
+            f" {r['iterations_median']:>7} {r['iterations_max']:>5}"
+            f" {r['perturbed_median_us']:>8} {r['perturbed_iterations_median']:>7}"
+            f" {r['perturbed_iterations_max']:>5} {r['mean_solve_us']:>8}"
+            f" {r['sweep_cap_hits']:>8}"
         )
     if comp:
         print(f"first-call compile (empty cache): {comp[0]:.2f} s; with cache: {comp[1]:.2f} s")
