@@ -92,7 +92,8 @@ from .step import (
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
 CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
-STALL_SWEEPS = 500  # ω safeguard interval of ``relax_rb`` (a multiple of CHECK_EVERY)
+STALL_SWEEPS = 500  # ω safeguard interval of ``relax_rb``
+MAX_SKIP = 16  # at most this many sweeps between two convergence tests
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
@@ -506,9 +507,11 @@ def relax_rb(
     (odd cells). Reads past a column's end land in the next column with a zero coefficient
     (film ends); ghost columns 0 and nx + 1 mirror the θ-periodic neighbours; an unused slot
     (odd n_z) has zero coefficients and stays p = 0, θ = 1. Same convergence test as
-    ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep), applied on every
-    CHECK_EVERY-th sweep (and the last one): at most one sweep more than needed, but the
-    other sweeps skip the |Δ| bookkeeping. Safeguard: if max |Δp| has not at least halved
+    ``relax`` (max |Δp| ≤ tol·p_scale and max |Δθ| ≤ tol over a sweep), applied on the
+    CHECK_EVERY-th sweep and then where the geometric decrease seen between the last two
+    tests predicts convergence (``_sweeps_to_next_test``: 0.8 of the predicted sweeps, at
+    least CHECK_EVERY, at most MAX_SKIP later; and on the last sweep): the other sweeps skip
+    the |Δ| bookkeeping (about 1/4 of a sweep). Safeguard: if max |Δp| has not at least halved
     over STALL_SWEEPS sweeps (a limit cycle of the cavitation boundary under over-relaxation,
     seen only far from the warm-start regime), ω is moved half-way to 1 (Gauss–Seidel, which
     converges for this M-matrix complementarity problem); the fixed point does not depend on ω.
@@ -525,8 +528,13 @@ def relax_rb(
     cf = c8.reshape(-1)
     cs = c8.shape[1]  # stride of a coefficient plane
     dp_mark = np.inf  # max |Δp| at the last stall check
+    it_mark = 0
+    next_check = CHECK_EVERY
+    it_last = 0  # the last test sweep and its max |Δp|, |Δθ|
+    dp_last = 0.0
+    dt_last = 0.0
     for it in range(1, max_sweeps + 1):
-        track = it % CHECK_EVERY == 0 or it == max_sweeps
+        track = it >= next_check or it == max_sweeps
         if track:
             for x in range(2 * n):
                 acc[x] = 0.0
@@ -572,11 +580,38 @@ def relax_rb(
         dtm = max(max(t0, t1), max(t2, t3))
         if dpm <= tol_p and dtm <= tol:
             return it
-        if it % STALL_SWEEPS == 0:
+        if it - it_mark >= STALL_SWEEPS:
             if dpm > 0.5 * dp_mark:
                 omega = 1.0 + 0.5 * (omega - 1.0)
             dp_mark = dpm
+            it_mark = it
+        next_check = it + _sweeps_to_next_test(
+            it - it_last, dpm, dp_last, tol_p, dtm, dt_last, tol
+        )  # fmt: skip
+        it_last = it
+        dp_last = dpm
+        dt_last = dtm
     return -max_sweeps
+
+
+@njit(cache=True, fastmath=True)
+def _sweeps_to_next_test(
+    k: int, dp: float, dp0: float, tol_p: float, dth: float, dth0: float, tol: float
+) -> int:
+    """Sweeps until the next convergence test: 0.8 of the sweeps the per-sweep changes need to
+    reach the tolerances at the geometric rate seen since the last test (k sweeps earlier,
+    changes dp0, dth0), between CHECK_EVERY and MAX_SKIP; CHECK_EVERY without a rate (first
+    test, or no decrease). The test itself is unchanged, so this only decides where to look."""
+    n = 0.0
+    if dp > tol_p:
+        if not (dp0 > dp > 0.0):
+            return CHECK_EVERY
+        n = math.log(tol_p / dp) / math.log(dp / dp0) * k
+    if dth > tol:
+        if not (dth0 > dth > 0.0):
+            return CHECK_EVERY
+        n = max(n, math.log(tol / dth) / math.log(dth / dth0) * k)
+    return min(max(int(0.8 * n), CHECK_EVERY), MAX_SKIP)
 
 
 @njit(cache=True, fastmath=True)
@@ -836,6 +871,7 @@ def _deps() -> list[ModuleType]:
 for _f in (
     fast_step,
     gap_and_coefficients,
+    _sweeps_to_next_test,
     relax_rb,
     outputs,
     pack,
