@@ -135,7 +135,7 @@ def gap_and_coefficients(
     sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
-    theta_prev, theta_prev2: (nx, nz + 2) views of the last two accepted θ (z-padded); the
+    theta_prev, theta_prev2: the last two accepted states (nx, nz + 2, 2), θ at [..., 1]; the
     storage terms from ``fv.storage_coefficients`` (implicit Euler or BDF2, P[P_BDF])."""
     c = P[P_C]
     ex = P[P_EX]
@@ -232,8 +232,8 @@ def gap_and_coefficients(
             havg = c - sig * d + xv  # cell averages (not stored)
             hdot = -sig * ((dex + dtx * zc[j]) * ci + (dey + dty * zc[j]) * si)
             ws1[i, j] = st_w * havg + st_s * hdot
-            ws0[i, j] = ac1 * theta_prev[i, j + 1] * (havg - t1 * hdot) - ac2 * theta_prev2[
-                i, j + 1
+            ws0[i, j] = ac1 * theta_prev[i, j + 1, 1] * (havg - t1 * hdot) - ac2 * theta_prev2[
+                i, j + 1, 1
             ] * (havg - t2 * hdot)
     # 1/(G·C) per cell, unit stride (plane HAVG as scratch): a division in the stride-2
     # coefficient loop below would keep LLVM from vectorising it
@@ -824,7 +824,7 @@ def fast_step(
             P[P_ROTLAST] = P[P_ROT]
         nfix = int(P[P_NFIX])
     gap_and_coefficients(
-        P, bc, trig, zz, extra, pfix, flist, nfix, acc[:, :, 1], acc2[:, :, 1], wk, c8, nx, nz
+        P, bc, trig, zz, extra, pfix, flist, nfix, acc, acc2, wk, c8, nx, nz
     )  # fmt: skip
     P[P_DTLAST] = P[P_DT]
     if P[P_EXTRAP] != 0.0:
