@@ -98,7 +98,7 @@ POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
 U_B, U_WW, U_WE, U_VU, U_SN, U_WS, U_WN, U_R = _U
-U1 = np.uint64(1)
+U1, U2, U3, U4, U5, U6, U7 = (np.uint64(k) for k in range(1, 8))
 
 
 @njit(cache=True, fastmath=True)
@@ -249,8 +249,10 @@ def gap_and_coefficients(
             wri[i, j] = 1.0 / gc if gc > 0.0 else 0.0
             hh = max(wh[i, j], hf)
             wrh[i, j] = 1.0 / hh if hh > 0.0 else 0.0
-    # normalised sweep coefficients, per column and z-parity (unit stride in c8; flat
-    # unsigned indices, the wk planes read with stride 2)
+    # normalised sweep coefficients, per column: cells j = 2m (parity 0) and 2m + 1 (parity 1)
+    # in the same iteration, so that the wk planes are read as unit-stride pairs (an
+    # interleaved load group the vectoriser handles) and c8 is written as two unit-stride
+    # streams; flat unsigned indices
     nb = nx // 2
     wf = wk.reshape(-1)
     cf8 = c8.reshape(-1)
@@ -258,59 +260,41 @@ def gap_and_coefficients(
     cs = c8.shape[1]  # stride of a coefficient plane (padded, see ``packed_shapes``)
     sp = wk.shape[1] * wk.shape[2]  # stride of a wk plane
     sr = wk.shape[2]  # stride of a wk row
+    npair = nz // 2
+    ucs = np.uint64(cs)
     for i in range(nx):
         g_i = column_position(i, nb) - 1
-        for par in range(2):
-            n = (nz - par + 1) // 2
-            o = i * sr + par  # wk offset of cell (i, par)
-            ugw = np.uint64(GX * sp + o)
-            uge = np.uint64(GX * sp + o + sr)
-            ucw = np.uint64(CX * sp + o)
-            uce = np.uint64(CX * sp + o + sr)
-            ugs = np.uint64(GZ * sp + o)
-            us1 = np.uint64(S1 * sp + o)
-            us0 = np.uint64(S0 * sp + o)
-            uri = np.uint64(HAVG * sp + o)
-            cb = (par * nx + g_i) * w8
-            ub = np.uint64(cb + C_B * cs)
-            uww = np.uint64(cb + C_WW * cs)
-            uwe = np.uint64(cb + C_WE * cs)
-            uvu = np.uint64(cb + C_VU * cs)
-            usn = np.uint64(cb + C_SN * cs)
-            uws = np.uint64(cb + C_WS * cs)
-            uwn = np.uint64(cb + C_WN * cs)
-            ur = np.uint64(cb + C_R * cs)
-            for mi in range(n):
-                m = np.uint64(mi)
-                m2 = np.uint64(2 * mi)
-                j = 2 * mi + par
-                gw = wf[ugw + m2]
-                ge = wf[uge + m2]
-                gs = wf[ugs + m2]
-                gn = wf[ugs + m2 + U1]
-                cw = wf[ucw + m2]
-                ce = wf[uce + m2]
-                s1 = wf[us1 + m2]
-                s1p = max(s1, 0.0)
-                cc = (ce + s1p) if forward else (s1p - cw)
-                vu = cw if forward else -ce
-                g = (gw + ge) + (gs + gn)
-                b = wf[us0 + m2]
-                b = b + (gs * pz0 if j == 0 else 0.0) + (gn * pz1 if j == nz - 1 else 0.0)
-                # 1/G and G/C from r_ = 1/(G·C) (one division per cell, in the loop above)
-                gg = max(g, 1e-150)
-                cq = max(cc, 1e-150)
-                r_ = wf[uri + m2]
-                ig = cq * r_ if g > 0.0 else 0.0
-                rr = gg * gg * r_
-                cf8[ub + m] = (b - cc) * ig
-                cf8[uww + m] = gw * ig
-                cf8[uwe + m] = ge * ig
-                cf8[uvu + m] = vu * ig
-                cf8[usn + m] = max(-s1, 0.0) * ig
-                cf8[uws + m] = (0.0 if j == 0 else gs) * ig
-                cf8[uwn + m] = (0.0 if j == nz - 1 else gn) * ig
-                cf8[ur + m] = rr if cc * 1e30 > g else 1e30
+        uo = np.uint64(i * sr)  # wk offset of cell (i, 0)
+        ua = np.uint64(g_i * w8)  # c8 offsets of slot 0, parity 0 and 1
+        ub = np.uint64((nx + g_i) * w8)
+        for mi in range(npair):
+            m = np.uint64(mi)
+            j = 2 * mi
+            a = _cell_coefficients(wf, uo + m + m, sp, sr, j, nz, forward, pz0, pz1)
+            b = _cell_coefficients(wf, uo + m + m + U1, sp, sr, j + 1, nz, forward, pz0, pz1)
+            cf8[ua + m] = a[0]
+            cf8[ua + m + ucs] = a[1]
+            cf8[ua + m + U2 * ucs] = a[2]
+            cf8[ua + m + U3 * ucs] = a[3]
+            cf8[ua + m + U4 * ucs] = a[4]
+            cf8[ua + m + U5 * ucs] = a[5]
+            cf8[ua + m + U6 * ucs] = a[6]
+            cf8[ua + m + U7 * ucs] = a[7]
+            cf8[ub + m] = b[0]
+            cf8[ub + m + ucs] = b[1]
+            cf8[ub + m + U2 * ucs] = b[2]
+            cf8[ub + m + U3 * ucs] = b[3]
+            cf8[ub + m + U4 * ucs] = b[4]
+            cf8[ub + m + U5 * ucs] = b[5]
+            cf8[ub + m + U6 * ucs] = b[6]
+            cf8[ub + m + U7 * ucs] = b[7]
+        if nz % 2 == 1:  # the last cell (parity 0, slot npair) alone
+            un = np.uint64(npair)
+            a = _cell_coefficients(
+                wf, uo + np.uint64(nz - 1), sp, sr, nz - 1, nz, forward, pz0, pz1
+            )
+            for k in range(NC):
+                cf8[ua + un + np.uint64(k) * ucs] = a[k]
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
@@ -320,6 +304,50 @@ def gap_and_coefficients(
         for k in range(NC):
             cf8[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
         cf8[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _cell_coefficients(
+    wf: np.ndarray,
+    o: np.uint64,
+    sp: int,
+    sr: int,
+    j: int,
+    nz: int,
+    forward: bool,
+    pz0: float,
+    pz1: float,
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """The normalised sweep coefficients (planes C_B … C_R) of the cell at flat wk offset o,
+    z-cell j, from the face and storage planes of ``gap_and_coefficients`` (HAVG: 1/(G·C))."""
+    gw = wf[np.uint64(GX * sp) + o]
+    ge = wf[np.uint64(GX * sp + sr) + o]
+    gs = wf[np.uint64(GZ * sp) + o]
+    gn = wf[np.uint64(GZ * sp + 1) + o]
+    cw = wf[np.uint64(CX * sp) + o]
+    ce = wf[np.uint64(CX * sp + sr) + o]
+    s1 = wf[np.uint64(S1 * sp) + o]
+    s1p = max(s1, 0.0)
+    cc = (ce + s1p) if forward else (s1p - cw)
+    vu = cw if forward else -ce
+    g = (gw + ge) + (gs + gn)
+    b = wf[np.uint64(S0 * sp) + o]
+    b = b + (gs * pz0 if j == 0 else 0.0) + (gn * pz1 if j == nz - 1 else 0.0)
+    # 1/G and G/C from r_ = 1/(G·C) (one division per cell, in the unit-stride loop before)
+    gg = max(g, 1e-150)
+    cq = max(cc, 1e-150)
+    r_ = wf[np.uint64(HAVG * sp) + o]
+    ig = cq * r_ if g > 0.0 else 0.0
+    return (
+        (b - cc) * ig,
+        gw * ig,
+        ge * ig,
+        vu * ig,
+        max(-s1, 0.0) * ig,
+        (0.0 if j == 0 else gs) * ig,
+        (0.0 if j == nz - 1 else gn) * ig,
+        gg * gg * r_ if cc * 1e30 > g else 1e30,
+    )
 
 
 def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int]]:
@@ -871,6 +899,7 @@ def _deps() -> list[ModuleType]:
 for _f in (
     fast_step,
     gap_and_coefficients,
+    _cell_coefficients,
     _sweeps_to_next_test,
     relax_rb,
     outputs,
