@@ -272,29 +272,13 @@ def gap_and_coefficients(
             j = 2 * mi
             a = _cell_coefficients(wf, uo + m + m, sp, sr, j, nz, forward, pz0, pz1)
             b = _cell_coefficients(wf, uo + m + m + U1, sp, sr, j + 1, nz, forward, pz0, pz1)
-            cf8[ua + m] = a[0]
-            cf8[ua + m + ucs] = a[1]
-            cf8[ua + m + U2 * ucs] = a[2]
-            cf8[ua + m + U3 * ucs] = a[3]
-            cf8[ua + m + U4 * ucs] = a[4]
-            cf8[ua + m + U5 * ucs] = a[5]
-            cf8[ua + m + U6 * ucs] = a[6]
-            cf8[ua + m + U7 * ucs] = a[7]
-            cf8[ub + m] = b[0]
-            cf8[ub + m + ucs] = b[1]
-            cf8[ub + m + U2 * ucs] = b[2]
-            cf8[ub + m + U3 * ucs] = b[3]
-            cf8[ub + m + U4 * ucs] = b[4]
-            cf8[ub + m + U5 * ucs] = b[5]
-            cf8[ub + m + U6 * ucs] = b[6]
-            cf8[ub + m + U7 * ucs] = b[7]
+            _store8(cf8, ua + m, ucs, a)
+            _store8(cf8, ub + m, ucs, b)
         if nz % 2 == 1:  # the last cell (parity 0, slot npair) alone
-            un = np.uint64(npair)
             a = _cell_coefficients(
                 wf, uo + np.uint64(nz - 1), sp, sr, nz - 1, nz, forward, pz0, pz1
             )
-            for k in range(NC):
-                cf8[ua + un + np.uint64(k) * ucs] = a[k]
+            _store8(cf8, ua + np.uint64(npair), ucs, a)
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
@@ -348,6 +332,25 @@ def _cell_coefficients(
         (0.0 if j == nz - 1 else gn) * ig,
         gg * gg * r_ if cc * 1e30 > g else 1e30,
     )
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _store8(
+    cf8: np.ndarray,
+    u: np.uint64,
+    ucs: np.uint64,
+    a: tuple[float, float, float, float, float, float, float, float],
+) -> None:
+    """cf8[u + k·cs] = a[k] for the NC coefficient planes (explicit: no inner loop, so the
+    calling loop stays innermost for the vectoriser)."""
+    cf8[u] = a[0]
+    cf8[u + ucs] = a[1]
+    cf8[u + U2 * ucs] = a[2]
+    cf8[u + U3 * ucs] = a[3]
+    cf8[u + U4 * ucs] = a[4]
+    cf8[u + U5 * ucs] = a[5]
+    cf8[u + U6 * ucs] = a[6]
+    cf8[u + U7 * ucs] = a[7]
 
 
 def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int]]:
@@ -900,6 +903,7 @@ for _f in (
     fast_step,
     gap_and_coefficients,
     _cell_coefficients,
+    _store8,
     _sweeps_to_next_test,
     relax_rb,
     outputs,
