@@ -89,6 +89,9 @@ def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None
             dict(extra_gap=extra, tilt=(1e-4, -2e-4), tilt_rate=(0.1, 0.3)),
         ),
         ((4e-6, -6e-6, 0.02, 0.0, -800.0, 2000.0, MU), dict(dt=1e-4, extra_gap=extra)),
+        # transient with the surfaces touching (ε = 1.01: negative cell gaps, so s1 < 0 in a
+        # transient too and the θ_P coefficient is needed)
+        ((1.01 * C, 0.0, 0.0, 0.3 * C * OJ, OJ, OR, MU), dict(dt=2 * math.pi / OJ / 50)),
     ]
     for args, kw in cases:
         sa, sb = _pair(model)

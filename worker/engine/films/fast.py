@@ -129,14 +129,16 @@ def gap_and_coefficients(
     c8: np.ndarray,
     nx: int,
     nz: int,
-) -> None:
+) -> bool:
     """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HX, GX,
     CX, GZ, S1, S0; not HZ, which only feeds GZ; HAVG and HDOT are used as scratch) and the
     sweep coefficients c8 (packed layout, see
     ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
     theta_prev, theta_prev2: the last two accepted states (nx, nz + 2, 2), θ at [..., 1]; the
-    storage terms from ``fv.storage_coefficients`` (implicit Euler or BDF2, P[P_BDF])."""
+    storage terms from ``fv.storage_coefficients`` (implicit Euler or BDF2, P[P_BDF]).
+    Returns whether any s1 < 0 (then the sweep needs the θ_P coefficient: steady squeeze, or
+    a transient with a negative cell gap)."""
     c = P[P_C]
     ex = P[P_EX]
     ey = P[P_EY]
@@ -240,9 +242,11 @@ def gap_and_coefficients(
     # (and 1/max(h, h_floor) for the Couette shear in ``outputs``, plane HDOT as scratch)
     wri = wk[HAVG]
     wrh = wk[HDOT]
+    s1min = 0.0
     for i in range(nx):
         for j in range(nz):
             g = (wgx[i, j] + wgx[i + 1, j]) + (wgz[i, j] + wgz[i, j + 1])
+            s1min = min(s1min, ws1[i, j])
             s1p = max(ws1[i, j], 0.0)
             cc = (wcx[i + 1, j] + s1p) if forward else (s1p - wcx[i, j])
             gc = max(g, 1e-150) * max(cc, 1e-150)
@@ -288,6 +292,7 @@ def gap_and_coefficients(
         for k in range(NC):
             cf8[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
         cf8[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
+    return s1min < 0.0
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -429,7 +434,7 @@ def _phase(
 ) -> None:
     """Update n independent cells (one colour block, one z-parity) as a vector loop;
     track: keep the per-slot maxima of |Δp|, |Δθ| in acc (only on convergence-test sweeps);
-    sn: read the θ_P coefficient (zero in a transient, where s1 = A h/dt > 0)."""
+    sn: read the θ_P coefficient (zero where s1 ≥ 0: a transient with positive gaps)."""
     ubp = np.uint64(bp)
     ubt = np.uint64(bt)
     ubw = np.uint64(bw)
@@ -546,7 +551,8 @@ def relax_rb(
     over STALL_SWEEPS sweeps (a limit cycle of the cavitation boundary under over-relaxation,
     seen only far from the warm-start regime), ω is moved half-way to 1 (Gauss–Seidel, which
     converges for this M-matrix complementarity problem); the fixed point does not depend on ω.
-    sn: the θ_P coefficient is used (steady films; it is 0 in a transient).
+    sn: the θ_P coefficient is used (it is 0 unless some s1 < 0: steady squeeze, or a
+    transient with a negative cell gap).
     acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
@@ -854,7 +860,7 @@ def fast_step(
             P[P_NFIX] = feed_list(fixed, nx, nz, flist)
             P[P_ROTLAST] = P[P_ROT]
         nfix = int(P[P_NFIX])
-    gap_and_coefficients(
+    sn = gap_and_coefficients(
         P, bc, trig, zz, extra, pfix, flist, nfix, acc, acc2, wk, c8, nx, nz
     )  # fmt: skip
     P[P_DTLAST] = P[P_DT]
@@ -884,7 +890,7 @@ def fast_step(
     pack(st, qp, nx, nz)
     its = relax_rb(
         c8, qp, acc_w, nx, nz, mode, P[P_OMEGA], P[P_TOL], p_scale, int(P[P_MAXIT]),
-        u_mean < 0.0, not P[P_DT] > 0.0,
+        u_mean < 0.0, sn,
     )  # fmt: skip
     unpack(qp, st, nx, nz)
     outputs(P, wk, nx, nz, bc, st, flist, nfix, trig, zz, cp, logf52, out)
