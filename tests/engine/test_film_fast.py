@@ -98,6 +98,22 @@ def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None
         _close(sa.solve(*args, **kw), sb.solve(*args, **kw))
 
 
+@pytest.mark.parametrize("model", ["jfo", "reynolds", "full_film"])
+def test_overlapping_surfaces_converge(model: str) -> None:
+    """Overlap by 5 % of c in a transient (a Newton iterate past contact; face gaps at
+    h_floor, pressures ~1e15 Pa): at the default ω the sweeps do not meet the test (the
+    reference kernel at ω = 1.6 hits the sweep limit); the fast solver's ω safeguard gets it
+    to converge, to the reference kernel's solution at ω = 1.3 (which converges directly)."""
+    mk = lambda k, om: FilmSolver(  # noqa: E731
+        FilmGeometry(R, C, LEN), FilmGrid(64, 16), model, Supply(feeds=FEEDS), kernel=k,
+        tol=1e-10, omega=om,
+    )  # fmt: skip
+    args = (1.05 * C, 0.0, 0.0, 0.3 * C * OJ, OJ, OR, MU)
+    ra = mk("reference", 1.3).solve(*args, dt=2 * math.pi / OJ / 50)
+    rb = mk("fast", None).solve(*args, dt=2 * math.pi / OJ / 50)
+    _close(ra, rb)
+
+
 def test_fast_odd_nz_and_power_identity() -> None:
     sa, sb = _pair("jfo", nx=24, nz=7)
     kw: dict[str, Any] = dict(tilt_rate=(0.2, -0.1), tilt=(1e-4, 0.0))
