@@ -16,9 +16,10 @@ first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in sub
     .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
     .venv/bin/python bench/films.py --kernel reference   # the original per-stage kernels
 
-Two more rows mimic the coupled run-up (``run_coupled``): tol 1e-7 and, per step, the four
-forward-difference Jacobian solves, at ε = 0.45 ± 0.15 and at high eccentricity ε = 0.9 ± 0.05;
-they report sweep-limit hits.
+Three more rows mimic the coupled run-up (``run_coupled``): tol 1e-7 and, per step, the four
+forward-difference Jacobian solves, at ε = 0.45 ± 0.15, at high eccentricity ε = 0.9 ± 0.05
+and at ε = 0.98 ± 0.04 (up to 1.02: the surfaces overlap for part of the orbit, as a Newton
+iterate past contact does); they report sweep-limit hits.
 """
 
 from __future__ import annotations
@@ -251,6 +252,7 @@ def main() -> None:
     coupled = [
         run_coupled(64, 16, a.steps, 0.45, 0.15),
         run_coupled(64, 16, a.steps, 0.9, 0.05),  # high eccentricity, ε up to 0.95
+        run_coupled(64, 16, a.steps, 0.98, 0.04),  # ε up to 1.02: the surfaces overlap
     ]
     comp = None if a.no_compile else compile_times()
     load1 = os.getloadavg()

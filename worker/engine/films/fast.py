@@ -92,7 +92,7 @@ from .step import (
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
 CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
-STALL_SWEEPS = 500  # ω safeguard interval of ``relax_rb``
+STALL_SWEEPS = 200  # ω safeguard interval of ``relax_rb``
 MAX_SKIP = 16  # at most this many sweeps between two convergence tests
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
