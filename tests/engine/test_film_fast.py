@@ -101,9 +101,10 @@ def test_fast_equals_reference_tilt_extra_gap_reverse_steady(model: str) -> None
 @pytest.mark.parametrize("model", ["jfo", "reynolds", "full_film"])
 def test_overlapping_surfaces_converge(model: str) -> None:
     """Overlap by 5 % of c in a transient (a Newton iterate past contact; face gaps at
-    h_floor, pressures ~1e15 Pa): at the default ω the sweeps do not meet the test (the
-    reference kernel at ω = 1.6 hits the sweep limit); the fast solver's ω safeguard gets it
-    to converge, to the reference kernel's solution at ω = 1.3 (which converges directly)."""
+    h_floor, pressures ~1e15 Pa, so tol·p_scale lies below the rounding noise of p): the
+    reference kernel at its ω = 1.6 hits the sweep limit; the fast solver (|Δp| test floored
+    at the rounding level, ω safeguard) converges at its default ω, to the reference
+    kernel's solution at ω = 1.3 (which converges directly)."""
     mk = lambda k, om: FilmSolver(  # noqa: E731
         FilmGeometry(R, C, LEN), FilmGrid(64, 16), model, Supply(feeds=FEEDS), kernel=k,
         tol=1e-10, omega=om,

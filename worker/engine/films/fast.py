@@ -94,6 +94,10 @@ NC = 8
 CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
 STALL_SWEEPS = 200  # ω safeguard interval of ``relax_rb``
 MAX_SKIP = 16  # at most this many sweeps between two convergence tests
+# |Δp| test floor relative to max |p|: ~450 ulp, the rounding noise of a sweep. It matters only
+# where max |p| ≫ p_scale (overlapping surfaces, face gaps at h_floor, p ~ 1e15 Pa), where
+# tol·p_scale can lie below what double precision resolves and the test could never be met.
+ROUNDING = 1e-13
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
@@ -547,10 +551,13 @@ def relax_rb(
     CHECK_EVERY-th sweep and then where the geometric decrease seen between the last two
     tests predicts convergence (``_sweeps_to_next_test``: 0.8 of the predicted sweeps, at
     least CHECK_EVERY, at most MAX_SKIP later; and on the last sweep): the other sweeps skip
-    the |Δ| bookkeeping (about 1/4 of a sweep). Safeguard: if max |Δp| has not at least halved
-    over STALL_SWEEPS sweeps (a limit cycle of the cavitation boundary under over-relaxation,
-    seen only far from the warm-start regime), ω is moved half-way to 1 (Gauss–Seidel, which
-    converges for this M-matrix complementarity problem); the fixed point does not depend on ω.
+    the |Δ| bookkeeping (about 1/4 of a sweep). The |Δp| test is also met at ROUNDING·max |p|
+    (the rounding noise of a sweep: below it the test cannot be met; for the films in use
+    max |p| < p_scale, so this is ~1e-13 relative, far below any tol). Safeguard: if max |Δp|
+    has not at least halved over STALL_SWEEPS sweeps (a limit cycle of the cavitation
+    boundary under over-relaxation, seen only far from the warm-start regime), ω is moved
+    half-way to 1 (Gauss–Seidel, which converges for this M-matrix complementarity problem);
+    the fixed point does not depend on ω.
     sn: the θ_P coefficient is used (it is 0 unless some s1 < 0: steady squeeze, or a
     transient with a negative cell gap).
     acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
@@ -615,7 +622,7 @@ def relax_rb(
             t0 = max(t0, acc[n + x])
         dpm = max(max(m0, m1), max(m2, m3))
         dtm = max(max(t0, t1), max(t2, t3))
-        if dpm <= tol_p and dtm <= tol:
+        if dtm <= tol and (dpm <= tol_p or dpm <= ROUNDING * _pmax(q3, nx)):
             return it
         if it - it_mark >= STALL_SWEEPS:
             if dpm > 0.5 * dp_mark:
@@ -629,6 +636,17 @@ def relax_rb(
         dp_last = dpm
         dt_last = dtm
     return -max_sweeps
+
+
+@njit(cache=True, fastmath=True)
+def _pmax(q3: np.ndarray, nx: int) -> float:
+    """max |p| over the cells of the packed state (both z-parity rows, columns 1 … nx)."""
+    pm = 0.0
+    for r in (0, 2):
+        for c in range(1, nx + 1):
+            for m in range(q3.shape[2]):
+                pm = max(pm, abs(q3[r, c, m]))
+    return pm
 
 
 @njit(cache=True, fastmath=True)
@@ -911,6 +929,7 @@ for _f in (
     _cell_coefficients,
     _store8,
     _sweeps_to_next_test,
+    _pmax,
     relax_rb,
     outputs,
     pack,
