@@ -229,7 +229,9 @@ class FullOptions(_Strict):
     """Options of fidelity "full" (2D JFO films, flexible rotor and housing).
 
     ``steps_per_revolution`` None uses ``analysis.steps_per_revolution``; ``newton_tol`` is the
-    Newton tolerance relative to the film clearances (and × Ω for velocities).
+    Newton tolerance relative to the film clearances (and × Ω for velocities);
+    ``journal_tilt``: the journal's slopes tilt the inner films (misalignment) and their
+    moments load the rotor.
     """
 
     inner_grid: Grid = Grid(n_theta=64, n_z=16)
@@ -241,6 +243,7 @@ class FullOptions(_Strict):
     newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-3
     asperity_contact: bool = True
     roughness_um: Annotated[float, Field(gt=0, le=5)] = 0.3
+    journal_tilt: bool = True
 
 
 class Housing(_Strict):
@@ -270,6 +273,55 @@ class Housing(_Strict):
         return self
 
 
+class EngineSpeedPoint(_Strict):
+    """One point of the engine (crankshaft) speed vs turbocharger speed map."""
+
+    turbo_rpm: Annotated[float, Field(gt=0, le=MAX_SPEED_RPM, allow_inf_nan=False)]
+    engine_rpm: Annotated[float, Field(gt=0, le=20_000, allow_inf_nan=False)]
+
+
+class EngineOrder(_Strict):
+    """One engine order of the mount's acceleration: a(t) = A d cos(k Ω_e t + φ), with the
+    amplitude A in m/s², d the unit vector at ``direction_deg`` from x in the x–y plane."""
+
+    order: Annotated[float, Field(gt=0, le=48, allow_inf_nan=False)]
+    acceleration_m_s2: Annotated[float, Field(ge=0, le=2000, allow_inf_nan=False)]
+    direction_deg: Annotated[float, Field(allow_inf_nan=False)] = 90.0
+    phase_deg: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+
+
+class Foundation(_Strict):
+    """Foundation (engine) excitation at the housing mount, fidelity "full" only.
+
+    ``engine_speed_map``: engine speed at turbocharger speeds (piecewise linear, constant
+    beyond the ends; the seed's engine runs 1000–6000 rpm while the turbocharger runs up).
+    """
+
+    engine_speed_map: Annotated[list[EngineSpeedPoint], Field(min_length=1, max_length=50)]
+    orders: Annotated[list[EngineOrder], Field(min_length=1, max_length=12)]
+
+    @model_validator(mode="after")
+    def _increasing(self) -> Foundation:
+        pts = self.engine_speed_map
+        for i in range(1, len(pts)):
+            if pts[i].turbo_rpm <= pts[i - 1].turbo_rpm:
+                raise SpecRuleError(f"engine_speed_map.{i}.turbo_rpm", pts[i].turbo_rpm,
+                                    "turbo speeds of the map must increase")
+        return self
+
+    def engine_rpm(self, turbo_rpm: float) -> float:
+        """Engine speed [rpm] at a turbocharger speed (linear interpolation of the map)."""
+        t = [p.turbo_rpm for p in self.engine_speed_map]
+        e = [p.engine_rpm for p in self.engine_speed_map]
+        if turbo_rpm <= t[0]:
+            return e[0]
+        for i in range(1, len(t)):
+            if turbo_rpm <= t[i]:
+                w = (turbo_rpm - t[i - 1]) / (t[i] - t[i - 1])
+                return e[i - 1] + w * (e[i] - e[i - 1])
+        return e[-1]
+
+
 class Analysis(_Strict):
     """How to simulate: fidelity, time windows, resolution, integrator step, grids."""
 
@@ -294,9 +346,13 @@ class Design(_Strict):
     operating: Annotated[SteppedRunup | RampRunup, Field(discriminator="mode")]
     analysis: Analysis = Analysis()
     housing: Housing = Housing()
+    foundation: Foundation | None = None
 
     @model_validator(mode="after")
     def _consistent(self) -> Design:
+        if self.foundation is not None and self.analysis.fidelity != "full":
+            raise SpecRuleError("foundation", "(set)", 'foundation excitation is modelled at '
+                                'analysis.fidelity "full" only')
         n_nodes = self.rotor.n_nodes
         for i, b in enumerate(self.bearings):
             if b.node >= n_nodes:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -40,8 +41,9 @@ def design(unb_gmm: float = 0.01, *, spr: int = 32, settle: float = 0.03, record
     return Design.model_validate(d)
 
 
-def linear_response(model: FullModel, films: FilmSet, y_eq: np.ndarray, rpm: float) -> float:
-    """Max over x, y of the compressor-end 1X velocity amplitude (mm/s) of the linear model."""
+def linearized_matrices(model: FullModel, films: FilmSet, y_eq: np.ndarray,
+                        rpm: float) -> tuple[np.ndarray, np.ndarray]:
+    """(K + Σ EᵀK_f E, D + ΩG + Σ EᵀC_f E) with the films linearized at the equilibrium."""
     om = rpm * math.pi / 30.0
     n_d = model.n_d
     u = y_eq[:n_d]
@@ -52,12 +54,19 @@ def linear_response(model: FullModel, films: FilmSet, y_eq: np.ndarray, rpm: flo
         for f, E, (oi, oo) in ((2 * k, model.E_inner[k], (om, omr)),
                                (2 * k + 1, model.E_outer[k], (omr, 0.0))):
             e = E @ u
-            kw = {}
+            kw: dict[str, Any] = {}
             if f % 2 == 1 and model.housing is not None:
                 kw["extra_gap"] = films.extra_gap(k, u)
             kc = films.solvers[f].stiffness_damping(e[0], e[1], oi, oo, films.mu[f], **kw)
             Kt += E.T @ kc.K @ E
             Ct += E.T @ kc.C @ E
+    return Kt, Ct
+
+
+def linear_response(model: FullModel, films: FilmSet, y_eq: np.ndarray, rpm: float) -> float:
+    """Max over x, y of the compressor-end 1X velocity amplitude (mm/s) of the linear model."""
+    om = rpm * math.pi / 30.0
+    Kt, Ct = linearized_matrices(model, films, y_eq, rpm)
     A = -om**2 * np.diag(model.mass) + 1j * om * Ct + Kt
     F = om**2 * (model.unb_cos - 1j * model.unb_sin)
     U = np.linalg.solve(A, F)
@@ -67,7 +76,7 @@ def linear_response(model: FullModel, films: FilmSet, y_eq: np.ndarray, rpm: flo
 
 @pytest.mark.parametrize("housing", ["rigid"])
 def test_low_speed_1x_matches_linear_unbalance_response(housing: str) -> None:
-    des = design(0.01, housing=housing)
+    des = design(0.01, housing=housing, journal_tilt=False)  # the reference has no tilt terms
     model = FullModel.build(des)
     films = FilmSet(model)
     rpm = 30000.0

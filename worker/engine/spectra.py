@@ -62,14 +62,19 @@ def find_peaks(amp: np.ndarray, *, rel: float = 0.03, floor: float = 1e-3,
 
 
 def label_frequency(f: float, f1x: float, df: float, inner_whirl_Hz: list[float],
-                    outer_whirl_Hz: list[float]) -> str:
-    """Label of a spectral peak at ``f`` (rules in the module docstring)."""
+                    outer_whirl_Hz: list[float],
+                    engine_orders_Hz: dict[str, float] | None = None) -> str:
+    """Label of a spectral peak at ``f`` (rules in the module docstring); foundation
+    excitation adds ``engine_order_<k>`` at k × the engine speed (within 2 bins)."""
     tol = 2.0 * df
     if abs(f - f1x) <= tol:
         return "1X"
     for k in range(2, 9):
         if abs(f - k * f1x) <= tol:
             return f"{k}X"
+    for name, fe in (engine_orders_Hz or {}).items():
+        if abs(f - fe) <= tol:
+            return name
     for fw in inner_whirl_Hz:
         if abs(f - fw) <= WHIRL_TOL * fw:
             return "inner_whirl"
@@ -80,7 +85,8 @@ def label_frequency(f: float, f1x: float, df: float, inner_whirl_Hz: list[float]
 
 
 def labelled_peaks(freqs: np.ndarray, spectra_by_location: list[tuple[str, np.ndarray]],
-                   f1x: float, ring_speed_ratios: list[float]) -> list[dict[str, Any]]:
+                   f1x: float, ring_speed_ratios: list[float],
+                   engine_orders_Hz: dict[str, float] | None = None) -> list[dict[str, Any]]:
     """Peaks of each location's spectrum, labelled against 1X and the whirl frequencies of every
     bearing: inner ½(Ω_J + Ω_R), outer ½Ω_R (analytic.md, floating-ring kinematics)."""
     df = float(freqs[1] - freqs[0]) if freqs.size > 1 else 1.0
@@ -91,7 +97,8 @@ def labelled_peaks(freqs: np.ndarray, spectra_by_location: list[tuple[str, np.nd
         for i in find_peaks(amp):
             f = float(freqs[i])
             peaks.append({"frequency_Hz": f, "amplitude_mm_s": float(amp[i]),
-                          "label": label_frequency(f, f1x, df, f_in, f_out),
+                          "label": label_frequency(f, f1x, df, f_in, f_out,
+                                                   engine_orders_Hz),
                           "location": loc})
     return peaks
 

@@ -24,8 +24,8 @@ from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver,
 from worker.engine.full.model import FullModel
 
 # outputs per film (row of FilmSet.out)
-FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC = range(9)
-N_OUT = 9
+FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
+N_OUT = 11
 
 
 class FilmSet:
@@ -61,6 +61,27 @@ class FilmSet:
         self.pressure_outer = [np.zeros(0), np.zeros(0)]
         self.n_solves = 0
         self.t_solve = 0.0
+        self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
+                          * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
+
+    def evaluate_loads(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+                       ring_angle: np.ndarray, dt: float | None
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Solve the four films; (out 4 × N_OUT, generalized film load Q (n_d), ring torques
+        (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA)."""
+        m = self.model
+        out = self.evaluate(u, v, omega, om_r, ring_angle, dt)
+        Q = np.zeros(m.n_d)
+        torque = np.zeros(2)
+        for k in range(2):
+            fi, fo = out[2 * k], out[2 * k + 1]
+            Q += m.E_inner[k].T @ fi[[FX, FY]] + m.E_outer[k].T @ fo[[FX, FY]]
+            Q += m.A_inner[k].T @ fi[[MX, MY]]
+            if m.housing is not None:
+                pa = self.pressure_outer[k] * self.cell_area[k]
+                Q[m.n_r:m.n_r + m.n_h] += m.housing.deformation[k].T @ pa
+            torque[k] = fi[T_OUT] + fo[T_IN]
+        return out, Q, torque
 
     # ----------------------------------------------------------------------- kinematics
     def kinematics(self, u: np.ndarray, v: np.ndarray, omega: float,
@@ -74,6 +95,17 @@ class FilmSet:
             ks.append((ei[0], ei[1], dei[0], dei[1], omega, om_r[k]))
             ks.append((eo[0], eo[1], deo[0], deo[1], om_r[k], 0.0))
         return ks
+
+    def tilts(self, u: np.ndarray, v: np.ndarray
+              ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
+        """(tilt a, tilt rate ȧ) per film: the journal's slopes in the inner films, 0 outer."""
+        m = self.model
+        out: list[tuple[tuple[float, float], tuple[float, float]]] = []
+        for k in range(2):
+            a, da = m.A_inner[k] @ u, m.A_inner[k] @ v
+            out.append(((float(a[0]), float(a[1])), (float(da[0]), float(da[1]))))
+            out.append(((0.0, 0.0), (0.0, 0.0)))
+        return out
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None."""
@@ -89,11 +121,12 @@ class FilmSet:
         """Solve the four films; fills and returns ``out`` (4 × N_OUT)."""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
+        tilt = self.tilts(u, v)
         for f, s in enumerate(self.solvers):
             k = f // 2
             ex, ey, dex, dey, oi, oo = kin[f]
             outer = f % 2 == 1
-            r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f],
+            r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
                         extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
                         feed_rotation=0.0 if outer else float(ring_angle[k]))
             o = self.out[f]
@@ -101,6 +134,7 @@ class FilmSet:
             o[T_IN], o[T_OUT] = r.torque_inner, r.torque_outer
             o[PMAX], o[HMIN], o[POW], o[ITER] = r.p_max, r.h_min, r.power_loss, r.iterations
             o[FC] = math.hypot(r.contact_force_x, r.contact_force_y)
+            o[MX], o[MY] = r.moment_x, r.moment_y
             if outer:
                 self.pressure_outer[k] = r.pressure.ravel().copy()
         self.n_solves += 4
@@ -117,12 +151,15 @@ class FilmSet:
 
     def jacobian(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> list[np.ndarray]:
-        """Per film J (3 × 4): ∂(F_x, F_y, T_ring)/∂(e_x, e_y, ė_x, ė_y) by forward differences
+        """Per film J: ∂(F_x, F_y, T_ring, …)/∂(e_x, e_y, ė_x, ė_y) by forward differences
         (δe = 1e-3 c, δė = δe · max(|Ω_in + Ω_out|/2, 1/s)); T_ring is the torque on the ring
-        surface (outer surface of the inner film, inner surface of the outer film). Outer films
-        with a housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load."""
+        surface (outer surface of the inner film, inner surface of the outer film). Inner films
+        add rows 3, 4: ∂(M_x, M_y)/∂(e, ė) (tilt moments on the journal); outer films with a
+        housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The tilt
+        itself is held at the current value (its derivatives are left out of the Jacobian)."""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
+        tilt = self.tilts(u, v)
         jac = []
         for f, s in enumerate(self.solvers):
             k = f // 2
@@ -144,10 +181,10 @@ class FilmSet:
                      oo: float = oo, extra: np.ndarray | None = extra,
                      rot: float = rot, outer: bool = outer,
                      hmap: np.ndarray | None = hmap, area: float = area) -> np.ndarray:
-                r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], extra_gap=extra,
-                            dt=dt, feed_rotation=rot)
-                head = np.array([r.force_x, r.force_y,
-                                 r.torque_inner if outer else r.torque_outer])
+                r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
+                            extra_gap=extra, dt=dt, feed_rotation=rot)
+                head = np.array([r.force_x, r.force_y, r.torque_inner] if outer else
+                                [r.force_x, r.force_y, r.torque_outer, r.moment_x, r.moment_y])
                 if outer and hmap is not None:
                     return np.concatenate([head, hmap.T @ (r.pressure.ravel() * area)])
                 return head
@@ -174,3 +211,4 @@ class FilmSet:
             out[k] = -2.0 * math.pi * (b.mu_i * b.R_i ** 3 * b.L_i / b.c_i
                                        + b.mu_o * b.R_o ** 3 * b.L_o / b.c_o)
         return out
+

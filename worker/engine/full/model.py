@@ -7,13 +7,16 @@ x_R1, y_R1]; state y = [u, u̇, Ω_R0, Ω_R1] (n = 2 n_d + 2). Structural equati
 
 M = diag(I_r, I_h, m_R), K = diag(ω_r², ω_h², 0), D = diag(D_r, D_h, 0), G only on η.
 Film kinematics are linear maps of u (and u̇): inner film of bearing k, e = x_J,k − r_k
-(journal rows of the reduced rotor minus the ring); outer film, e = r_k − b_k (ring minus the
-bore centre, ``BoreInterface.centre``), plus the bore's elastic deformation as an additive gap
-field δ(θ, z) = D_k q (``BoreInterface.deformation``). Generalized film loads by virtual work:
-Q = E_fᵀ F_f for the rigid parts (the bore gets −centreᵀ F_outer, contact included) plus the
-elastic part of the outer-film pressure load, Q_h += deformationᵀ (p A) (pressure pushes the
-bore outward; ``BoreInterface.load`` minus its rigid part). Ring spin:
-J_R Ω̇_R = T_ring,inner film + T_ring,outer film.
+(journal rows of the reduced rotor minus the ring) with the journal's slopes as the film's
+tilt (misalignment, ``analysis.full.journal_tilt``; rings do not tilt); outer film,
+e = r_k − b_k (ring minus the bore centre, ``BoreInterface.centre``), plus the bore's elastic
+deformation as an additive gap field δ(θ, z) = D_k q (``BoreInterface.deformation``).
+Generalized film loads by virtual work: Q = E_fᵀ F_f + A_fᵀ M_f (tilt moments) for the rigid
+parts (the bore gets −centreᵀ F_outer, contact included) plus the elastic part of the
+outer-film pressure load, Q_h += deformationᵀ (p A) (pressure pushes the bore outward;
+``BoreInterface.load`` minus its rigid part). Ring spin: J_R Ω̇_R = T_ring,inner film +
+T_ring,outer film. Coordinates are relative to the mount; a moving mount (foundation
+excitation, ``foundation.py``) loads every body by −M r a_b (``weight_xy``).
 """
 
 from __future__ import annotations
@@ -62,6 +65,7 @@ class FullModel:
     n_d: int
     E_inner: list[FloatArray]  # (2, n_d) per bearing: e_inner = E u
     E_outer: list[FloatArray]
+    A_inner: list[FloatArray]  # (2, n_d) per bearing: tilt (de/dz) of the inner film = A u
     end_rows: list[FloatArray]  # (2, n_r): x, y at node 0 and at the last node
     mass: FloatArray  # (n_d,) diagonal mass
     K: FloatArray  # (n_d, n_d)
@@ -70,6 +74,7 @@ class FullModel:
     f_grav: FloatArray
     unb_cos: FloatArray
     unb_sin: FloatArray
+    weight_xy: FloatArray  # (2, n_d): load of a unit acceleration field along x, y (M r)
 
     @property
     def n_state(self) -> int:
@@ -113,10 +118,19 @@ class FullModel:
         g = inputs.analysis.gravity_m_s2
         f_grav = np.zeros(n_d)
         f_grav[:n_r] = rotor.gravity_force(g)
-        E_in, E_out = [], []
+        weight_xy = np.zeros((2, n_d))
+        weight_xy[:, :n_r] = rotor.weight_xy
+        E_in, E_out, A_in = [], [], []
         for k, b in enumerate(inputs.bearings):
+            Ai = np.zeros((2, n_d))
+            if fo.journal_tilt:  # a_x = dux/dz = ry, a_y = duy/dz = −rx (rotor.elements)
+                nj = design.bearings[k].node
+                Ai[0, :n_r] = rotor.Phi[4 * nj + 3]
+                Ai[1, :n_r] = -rotor.Phi[4 * nj + 2]
+            A_in.append(Ai)
             rs = slice(n_r + n_h + 2 * k, n_r + n_h + 2 * k + 2)
             mass[rs] = b.ring_mass_kg
+            weight_xy[0, rs.start] = weight_xy[1, rs.start + 1] = b.ring_mass_kg
             f_grav[rs.start + 1] = -b.ring_mass_kg * g
             Ei = np.zeros((2, n_d))
             Ei[:, :n_r] = rotor.journal_rows[2 * k:2 * k + 2]
@@ -133,15 +147,19 @@ class FullModel:
         us = np.zeros(n_d)
         uc[:n_r] = rotor.unbalance_cos
         us[:n_r] = rotor.unbalance_sin
-        return cls(inputs, design, rotor, housing_part, n_r, n_h, n_d, E_in, E_out, ends, mass,
-                   K, D, G, f_grav, uc, us)
+        return cls(inputs, design, rotor, housing_part, n_r, n_h, n_d, E_in, E_out, A_in, ends,
+                   mass, K, D, G, f_grav, uc, us, weight_xy)
 
     # ------------------------------------------------------------------ linear structure
     def structural_accel(self, u: FloatArray, v: FloatArray, omega: float, phi: float,
-                         q_film: FloatArray) -> FloatArray:
-        """ü = M⁻¹ (f_unb + f_grav + Q_film − (D + ΩG) u̇ − K u)."""
+                         q_film: FloatArray, base_accel: FloatArray | None = None
+                         ) -> FloatArray:
+        """ü = M⁻¹ (f_unb + f_grav − M r a_b + Q_film − (D + ΩG) u̇ − K u); u relative to the
+        mount, whose acceleration is ``base_accel`` (x, y) [m/s²] (foundation excitation)."""
         c, s = math.cos(phi), math.sin(phi)
         f = omega * omega * (c * self.unb_cos + s * self.unb_sin) + self.f_grav + q_film
+        if base_accel is not None:
+            f = f - base_accel @ self.weight_xy
         f -= self.D @ v + omega * (self.G @ v) + self.K @ u
         return f / self.mass
 

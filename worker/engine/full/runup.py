@@ -20,6 +20,7 @@ import scipy.linalg as sla
 from worker.engine import spectra
 from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
+from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
 from worker.engine.full.transient import FullState, Integrator, TransientFailure, record_row
 from worker.engine.results import SpeedPointResult
@@ -113,6 +114,8 @@ def _eq_jacobian(itg: Integrator, y: np.ndarray, ring_angle: np.ndarray) -> np.n
         for k in range(2):
             for f, E in ((2 * k, m.E_inner[k]), (2 * k + 1, m.E_outer[k])):
                 Kt -= E.T @ jf[f][:2, :2] @ E
+                if f % 2 == 0:  # tilt moments of the inner film on the journal's slopes
+                    Kt -= m.A_inner[k].T @ jf[f][3:5, :2] @ E
                 J[2 * n_d + k, :n_d] += jf[f][2, :2] @ E / itg.J_R[k]
             J[2 * n_d + k, 2 * n_d + k] = slope[k] / itg.J_R[k]
         J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
@@ -166,11 +169,11 @@ def _start(model: FullModel, films: FilmSet, speed_rpm: float,
 
 
 def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
-              n_skip: int, n_rec: int, *, accel: float = 0.0,
-              speed_txt: str = "") -> tuple[np.ndarray, FullState, Integrator]:
+              n_skip: int, n_rec: int, *, accel: float = 0.0, speed_txt: str = "",
+              base: BaseExcitation | None = None) -> tuple[np.ndarray, FullState, Integrator]:
     """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS)."""
     tol = model.design.analysis.full.newton_tol
-    itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel)
+    itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel, base=base)
     n_d = model.n_d
     rec = np.zeros((n_rec, T.N_COLS))
     hist = [st.y.copy()]
@@ -220,10 +223,13 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     t_eq = time.perf_counter() - t_wall
     dt, n_settle, n_record = time_grid(model, speed_rpm)
     t_int = time.perf_counter()
-    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record)
+    fnd = model.design.foundation
+    base = (None if fnd is None else
+            BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=0.5 * dt * n_settle))
+    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base)
     t_red = time.perf_counter()
     om = speed_rpm * math.pi / 30.0
-    res = reduce_record(model, speed_rpm, om, dt, rec)
+    res = reduce_record(model, speed_rpm, om, dt, rec, base)
     s = itg.stats
     n_rev = om / (2 * math.pi) * dt * (n_settle + n_record)
     t_films = films.t_solve - t0s
@@ -243,7 +249,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
 
 
 def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
-                  rec: np.ndarray) -> SpeedPointResult:
+                  rec: np.ndarray, base: BaseExcitation | None = None) -> SpeedPointResult:
     """Recorded rows → SpeedPointResult (spectra, peaks, per-bearing extremes, orbits)."""
     a = model.inputs.analysis
     n = rec.shape[0]
@@ -281,7 +287,11 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     locs = [("compressor", spec_c), ("turbine", spec_t)]
     if spec_h is not None:
         locs.append(("housing", spec_h))
-    peaks = spectra.labelled_peaks(freqs, locs, f1, per["rsr"])
+    eo = None
+    if base is not None:
+        eo = {f"engine_order_{k:g}": float(f) for k, f in zip(base.orders, base.frequencies_Hz(),
+                                                                strict=True)}
+    peaks = spectra.labelled_peaks(freqs, locs, f1, per["rsr"], eo)
     h1x = hsub = None
     if spec_h is not None:
         h1x = spectra.amplitude_near(freqs, spec_h, f1)
@@ -351,9 +361,14 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
     n = max(int(math.ceil(duration_s / dt - 1e-9)), 8)
     dt = duration_s / n
     txt = f"on the ramp {rpm_start:.0f} → {rpm_end:.0f} rpm"
-    rec, end, itg = integrate(model, films, st, rpm_start, dt, 0, n, accel=alpha, speed_txt=txt)
+    fnd = model.design.foundation
+    base = (None if fnd is None
+            else BaseExcitation.from_spec(fnd, rpm_start, rpm_end, duration_s))
+    rec, end, itg = integrate(model, films, st, rpm_start, dt, 0, n, accel=alpha, speed_txt=txt,
+                              base=base)
     rpm_mean = 0.5 * (rpm_start + rpm_end)
-    res = reduce_record(model, rpm_mean, 0.5 * (om0 + om1), dt, rec)
+    res = reduce_record(model, rpm_mean, 0.5 * (om0 + om1), dt, rec,
+                        None if fnd is None else BaseExcitation.from_spec(fnd, rpm_mean))
     ang = np.unwrap(rec[:, T.C_ANG])
     n_ord = MAX_ORDER * n_rev_orders + 1
     sig = {"compressor": (T.C_VX0, T.C_VY0), "turbine": (T.C_VXN, T.C_VYN)}

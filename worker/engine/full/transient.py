@@ -27,7 +27,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, T_OUT, FilmSet
+from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, FilmSet
+from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
 from worker.engine.integrate import lu_factor, lu_solve
 
@@ -36,6 +37,7 @@ SLOW_ITERS = 4
 SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
+STOP_EARLY = True  # stop Newton on the estimated remaining error (Hairer), not ‖Δ‖
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
 EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
@@ -84,8 +86,10 @@ class Integrator:
     """Step loop of one speed (Ω constant, or Ω(t) = Ω₀ + Ω̇ t on a ramp)."""
 
     def __init__(self, model: FullModel, films: FilmSet, speed_rpm: float, dt: float,
-                 tol: float, accel_rad_s2: float = 0.0) -> None:
+                 tol: float, accel_rad_s2: float = 0.0,
+                 base: BaseExcitation | None = None) -> None:
         self.m, self.films = model, films
+        self.base = base
         self.om0 = speed_rpm * math.pi / 30.0
         self.alpha = accel_rad_s2
         self.dt = dt
@@ -99,13 +103,10 @@ class Integrator:
         self.lu: tuple[np.ndarray, np.ndarray] | None = None
         self.gamma_lu = 0.0
         self.age = 0
+        self.eta = 1.0  # η = θ/(1 − θ) of the last Newton contraction (stopping criterion)
         n_d = model.n_d
         self.n_d = n_d
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
-        self.cells_area = []
-        for k, b in enumerate(model.inputs.bearings):
-            s = films.solvers[2 * k + 1]
-            self.cells_area.append(b.R_o * (2 * math.pi / s.grid.n_theta) * b.L_o / s.grid.n_z)
         self.last_out = np.zeros((4, 9))
 
     # ------------------------------------------------------------------ f(t, y)
@@ -118,18 +119,11 @@ class Integrator:
         m, n_d = self.m, self.n_d
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
-        out = self.films.evaluate(u, v, om, omr, ring_angle, dt_film)
+        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film)
         self.stats.n_f += 1
-        Q = np.zeros(n_d)
-        dom = np.zeros(2)
-        for k in range(2):
-            fi, fo = out[2 * k], out[2 * k + 1]
-            Q += m.E_inner[k].T @ fi[[FX, FY]] + m.E_outer[k].T @ fo[[FX, FY]]
-            if m.housing is not None:
-                pa = self.films.pressure_outer[k] * self.cells_area[k]
-                Q[m.n_r:m.n_r + m.n_h] += m.housing.deformation[k].T @ pa
-            dom[k] = (fi[T_OUT] + fo[T_IN]) / self.J_R[k]
-        a = m.structural_accel(u, v, om, phi, Q)
+        dom = torque / self.J_R
+        a = m.structural_accel(u, v, om, phi, Q,
+                               None if self.base is None else self.base.acceleration(t))
         if self.alpha != 0.0:  # angular-acceleration part of the unbalance force
             c, s = math.cos(phi), math.sin(phi)
             a[:m.rotor.n] += self.alpha * (s * m.unb_cos - c * m.unb_sin)[:m.rotor.n]
@@ -156,7 +150,11 @@ class Integrator:
                 Ct -= E.T @ Jf[:2, 2:] @ E
                 J[2 * n_d + k, :n_d] += Jf[2, :2] @ E / self.J_R[k]
                 J[2 * n_d + k, n_d:2 * n_d] += Jf[2, 2:] @ E / self.J_R[k]
-                if Jf.shape[0] > 3:  # elastic housing load of the outer film
+                if f % 2 == 0:  # tilt moments of the inner film on the journal's slopes
+                    A = m.A_inner[k]
+                    Kt -= A.T @ Jf[3:5, :2] @ E
+                    Ct -= A.T @ Jf[3:5, 2:] @ E
+                elif Jf.shape[0] > 3:  # elastic housing load of the outer film
                     h = slice(n_d + m.n_r, n_d + m.n_r + m.n_h)
                     J[h, :n_d] += Jf[3:, :2] @ E
                     J[h, n_d:2 * n_d] += Jf[3:, 2:] @ E
@@ -189,6 +187,7 @@ class Integrator:
         it = 0
         prev = math.inf
         rate = 0.0
+        eta = max(self.eta, 1e-3) ** 0.8
         while True:
             dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
             r = y - psi - gh * dy
@@ -206,9 +205,13 @@ class Integrator:
                 DEBUG.append((it, int(np.argmax(wz)), nrm))
             if not math.isfinite(nrm):
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
-            rate = nrm / prev if math.isfinite(prev) else 0.0
+            if math.isfinite(prev):
+                rate = nrm / prev
+                eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
             prev = nrm
-            if nrm <= 1.0:
+            # Hairer & Wanner (IV.8.10): the error left after this update is ≈ η‖Δ‖ with
+            # η = θ/(1 − θ), θ the contraction rate (the last step's on the first iteration)
+            if nrm <= 1.0 or (STOP_EARLY and eta * nrm <= 1.0):
                 break
             if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
                 if refreshed:
@@ -218,6 +221,7 @@ class Integrator:
                 it = 0
                 prev = math.inf
         self.age += 1
+        self.eta = eta if math.isfinite(eta) else 1.0
         if it > SLOW_ITERS or rate > SLOW_RATE:
             self.lu = None  # refresh at the next step
         return y, out, Q
@@ -291,18 +295,24 @@ def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.nd
     eta, deta = u[:m.n_r], v[:m.n_r]
     row[C_T] = t
     row[C_ANG] = phi
+    # displacements relative to the mount; velocities absolute (+ the mount's, if it moves)
+    vb = np.zeros(2) if itg.base is None else itg.base.velocity(t)
     for e, c in ((m.end_rows[0], C_X0), (m.end_rows[1], C_XN)):
         row[c:c + 2] = e @ eta
-        row[c + 2:c + 4] = e @ deta
+        row[c + 2:c + 4] = e @ deta + vb
     if m.housing is not None:
         q, dq = u[m.n_r:m.n_r + m.n_h], v[m.n_r:m.n_r + m.n_h]
+        d = np.asarray(m.design.housing.output_direction, dtype=float)
         row[C_HU] = m.housing.output_row @ q
-        row[C_HV] = m.housing.output_row @ dq
+        row[C_HV] = m.housing.output_row @ dq + float(vb @ d[:2]) / float(np.linalg.norm(d))
     om = float(itg.omega(t))
-    # power bookkeeping (energy theorem, for the power-balance check)
+    # power bookkeeping (energy theorem, for the power-balance check), in the mount's frame
     cph, sph = math.cos(phi), math.sin(phi)
     f_unb = om * om * (cph * m.unb_cos + sph * m.unb_sin)
-    row[C_PEXT] = float((f_unb + m.f_grav) @ v)
+    f_ext = f_unb + m.f_grav
+    if itg.base is not None:
+        f_ext = f_ext - itg.base.acceleration(t) @ m.weight_xy
+    row[C_PEXT] = float(f_ext @ v)
     row[C_PDAMP] = float(v @ (m.D @ v))
     row[C_ENERGY] = 0.5 * float(v @ (m.mass * v)) + 0.5 * float(u @ (m.K @ u)) + 0.5 * float(
         itg.J_R @ (omr * omr))

@@ -1,0 +1,94 @@
+"""Foundation (engine-order) excitation of the full model.
+
+Reference: the linear base-excitation response of the same system with the films linearized at
+the static equilibrium (``test_full_linear.linearized_matrices``). In coordinates relative to
+the mount, [−ω²M + iω C_t + K_t] U = −M r a (every body loaded by −m a), and the absolute
+velocity at a rotor end is iω X_rel + a/(iω) — the classic transmissibility of a base-excited
+system (e.g. Rao, Mechanical Vibrations, §3.6). At 200 Hz the turbine end is isolated (0.54 of
+the mount's velocity) while the compressor end follows it, so both ends test the relative part.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+from backend.spec.design import Design
+from backend.spec.errors import describe_errors
+from tests.engine.test_full_linear import design, linearized_matrices
+from worker.engine.full.films import FilmSet
+from worker.engine.full.foundation import BaseExcitation
+from worker.engine.full.model import FullModel
+from worker.engine.full.runup import simulate_speed_point_full, static_equilibrium
+
+RPM = 30000.0
+F_EX = 200.0  # order 2 of a 6000 rpm engine
+ACC = 1.0  # m/s², small: linear range
+
+
+def _foundation(**kw: object) -> dict:
+    return {"engine_speed_map": [{"turbo_rpm": 20000, "engine_rpm": 60 * F_EX / 2}],
+            "orders": [{"order": 2, "acceleration_m_s2": ACC, "direction_deg": 90.0, **kw}]}
+
+
+def test_engine_orders_follow_the_speed_map_and_integrate_consistently() -> None:
+    d = design(0.0).model_dump()
+    d["foundation"] = {"engine_speed_map": [{"turbo_rpm": 20000, "engine_rpm": 1000},
+                                            {"turbo_rpm": 200000, "engine_rpm": 5500}],
+                       "orders": [{"order": 2, "acceleration_m_s2": 3.0}]}
+    fnd = Design.model_validate(d).foundation
+    assert fnd is not None
+    assert fnd.engine_rpm(110000) == pytest.approx(3250.0)  # linear map
+    assert fnd.engine_rpm(10000) == 1000.0 and fnd.engine_rpm(300000) == 5500.0  # held ends
+    b = BaseExcitation.from_spec(fnd, 110000)
+    assert b.frequencies_Hz()[0] == pytest.approx(2 * 3250 / 60)
+    # v_b is the time integral of a_b (trapezoidal quadrature over 0.1 s, 20 000 steps)
+    t = np.linspace(0.0, 0.1, 20001)
+    a = np.array([b.acceleration(x)[1] for x in t])
+    v = np.array([b.velocity(x)[1] for x in t])
+    v_int = v[0] + np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * (t[1] - t[0]))])
+    assert np.max(np.abs(v_int - v)) < 1e-3 * np.max(np.abs(v))
+
+
+def test_foundation_response_matches_linear_base_excitation() -> None:
+    d = design(0.0, settle=0.03, record=0.02, journal_tilt=False).model_dump()
+    d["foundation"] = _foundation()
+    des = Design.model_validate(d)
+    model = FullModel.build(des)
+    films = FilmSet(model)
+    st = static_equilibrium(model, films, RPM)
+    Kt, Ct = linearized_matrices(model, films, st.y, RPM)
+    w = 2.0 * math.pi * F_EX
+    acc = np.array([0.0, ACC])
+    U = np.linalg.solve(-w**2 * np.diag(model.mass) + 1j * w * Ct + Kt, -(acc @ model.weight_xy))
+    vb = acc / (1j * w)
+    ref = {loc: float(np.max(np.abs(1j * w * (rows @ U[:model.n_r]) + vb))) * 1e3
+           for loc, rows in (("compressor", model.end_rows[0]), ("turbine", model.end_rows[1]))}
+    assert ref["turbine"] < 0.7 * abs(vb[1]) * 1e3  # the relative motion matters here
+    res, _ = simulate_speed_point_full(model, RPM, st, films)
+    k = int(round(F_EX / res.frequencies_Hz[1]))
+    got = {"compressor": res.spectrum_compressor_mm_s[k], "turbine": res.spectrum_turbine_mm_s[k]}
+    print("foundation transient", got, "linear", ref)
+    for loc in ("compressor", "turbine"):
+        assert got[loc] == pytest.approx(ref[loc], rel=0.05)
+    labels = {p["label"] for p in res.peaks if abs(p["frequency_Hz"] - F_EX) < 1.0}
+    assert labels == {"engine_order_2"}
+
+
+def test_foundation_needs_full_fidelity_and_an_increasing_map() -> None:
+    d = design(0.0).model_dump()
+    d["analysis"]["fidelity"] = "quick"
+    d["foundation"] = _foundation()
+    with pytest.raises(ValidationError) as e:
+        Design.model_validate(d)
+    assert describe_errors(e.value)[0]["field"] == "foundation"
+    d["analysis"]["fidelity"] = "full"
+    d["foundation"]["engine_speed_map"] = [{"turbo_rpm": 50000, "engine_rpm": 2000},
+                                           {"turbo_rpm": 40000, "engine_rpm": 3000}]
+    with pytest.raises(ValidationError) as e:
+        Design.model_validate(d)
+    err = describe_errors(e.value)[0]
+    assert err["field"] == "foundation.engine_speed_map.1.turbo_rpm" and err["value"] == 40000
