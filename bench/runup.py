@@ -2,17 +2,24 @@
 
     .venv/bin/python bench/runup.py [design.json] [--points N] [--record S] [--settle S]
                                     [--grid NTxNZ] [--spr N] [--housing standard|coarse|rigid]
+                                    [--workers N]
 
 Default: examples/demo_turbocharger_full.json (10 points, four 64×16 JFO films, reduced
 built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per point and in
 total, split into films (solves incl. Jacobian perturbations), Newton linear algebra and the
 rest (Python step loop, structure, recording), and film solves per revolution.
+
+``--workers N`` (N ≥ 1) runs the speed points as the service's fan-out does (``fan_out``: each
+point an independent job from the static equilibrium, ``run_speed_point``) on N worker
+processes and prints the wall time from submission to the last point; the default (0) is the
+serial chain of one worker (each point from the previous one's end state).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -30,6 +37,7 @@ def main() -> None:
     ap.add_argument("--grid", default=None)
     ap.add_argument("--spr", type=int, default=None)
     ap.add_argument("--housing", default=None)
+    ap.add_argument("--workers", type=int, default=0)
     args = ap.parse_args()
 
     from backend.spec.design import Design
@@ -66,20 +74,54 @@ def main() -> None:
               f"  linalg {s['linalg_s']:5.2f} s  rest {s['rest_s']:5.2f} s"
               f"  solves/rev {s['film_solves_per_revolution']:5.0f}"
               f"  1X comp {r.rotor_velocity_1x_mm_s['compressor']:6.2f} mm/s"
-              f"  housing 1X {r.housing_velocity_1x_mm_s or 0:6.3f} mm/s", flush=True)
+              f"  housing 1X {r.housing_velocity_1x_mm_s or 0:6.3f} mm/s"
+              f"  p_in {max(r.peak_pressure_inner_MPa):5.2f} p_out "
+              f"{max(r.peak_pressure_outer_MPa):5.2f} MPa"
+              f"  RSR {r.ring_speed_ratio[0]:.3f}/{r.ring_speed_ratio[1]:.3f}", flush=True)
 
-    res = run_runup(design, on_point=on_point)
+    print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; "
+          f"{'serial chain' if args.workers == 0 else f'fan-out on {args.workers} processes'}")
+    if args.workers > 0:
+        points = fan_out(design, args.workers, on_point)
+    else:
+        points = run_runup(design, on_point=on_point).points
     wall = time.perf_counter() - t0
-    st = [p.stats for p in res.points]
+    st = [p.stats for p in points]
     tot = {k: sum(s[k] for s in st) for k in ("films_s", "linalg_s", "rest_s", "integrate_s",
                                               "equilibrium_s", "n_film_solves", "n_steps")}
     other = wall - tot["integrate_s"]
-    print(f"total wall {wall:.1f} s for {len(res.points)} points "
+    print(f"total wall {wall:.1f} s for {len(points)} points "
           f"({tot['n_steps']:.0f} steps, {tot['n_film_solves']:.0f} film solves)")
     print(f"  films {tot['films_s']:.1f} s | Newton linear algebra {tot['linalg_s']:.1f} s | "
           f"step loop/structure {tot['rest_s']:.1f} s | equilibrium + build + reduce "
           f"{other:.1f} s (equilibrium {tot['equilibrium_s']:.1f} s)")
     print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs")
+    print(f"  load average at the end {os.getloadavg()[0]:.2f}")
+
+
+def _point(design_json: str, index: int):  # type: ignore[no-untyped-def]
+    from backend.spec.design import Design
+    from worker.engine.runup import run_speed_point
+
+    return run_speed_point(Design.model_validate_json(design_json), index)
+
+
+def fan_out(design, workers: int, on_point):  # type: ignore[no-untyped-def]
+    """Every speed point as its own job (from the static equilibrium) on ``workers`` processes."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    n = len(design.speed_points_rpm())
+    js = design.model_dump_json()
+    out = [None] * n
+    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
+        # the fastest first would idle a worker at the end: submit the highest speeds first
+        futs = {ex.submit(_point, js, i): i for i in reversed(range(n))}
+        for f in as_completed(futs):
+            i = futs[f]
+            out[i] = f.result()
+            on_point(i, n, out[i])
+    return out
 
 
 if __name__ == "__main__":

@@ -88,3 +88,22 @@ def test_cli_exit_2_on_broken_json(tmp_path) -> None:  # type: ignore[no-untyped
                         str(tmp_path / "out")], capture_output=True, text=True)
     assert p.returncode == 2
     assert "not valid JSON" in p.stderr
+
+
+def test_every_example_design_is_valid() -> None:
+    """The shipped examples (demo, full demo, foundation demo, the seed's studies) validate."""
+    from pathlib import Path
+
+    from backend.spec.design import Design
+
+    root = Path(__file__).resolve().parents[2] / "examples"
+    files = [f for f in sorted(root.glob("*.json")) + sorted((root / "studies").glob("*.json"))
+             if f.name != "rotor_only.json"]  # a rotor for `ringwhirl rotor modes`, no design
+    assert {"demo_turbocharger.json", "demo_turbocharger_full.json",
+            "demo_turbocharger_full_foundation.json"} <= {f.name for f in files}
+    for f in files:
+        d = Design.model_validate_json(f.read_text())
+        assert d.name, f
+    fnd = Design.model_validate_json(
+        (root / "demo_turbocharger_full_foundation.json").read_text()).foundation
+    assert fnd is not None and fnd.engine_rpm(84000) == 1500.0  # the seed's operating point

@@ -41,7 +41,9 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
     rpm = 60000.0
     out = []
     for spr in (64, 128):
-        des = _with(design(0.1, settle=0.02, record=0.02, spr=spr, newton_tol=1e-4),
+        # settle 50 ms: the whirl must be stationary, else its leakage into the 1X bin changes
+        # with the trajectory's phase rather than with the step
+        des = _with(design(0.1, settle=0.05, record=0.04, spr=spr, newton_tol=1e-4),
                     outer_clearance_um=30.0)
         m = FullModel.build(des)
         res, _ = simulate_speed_point_full(m, rpm, None, FilmSet(m))
@@ -70,4 +72,6 @@ def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> No
     exc = ei.value
     assert len(exc.completed) == 1 and exc.completed[0].speed_rpm == 20000
     assert "150000 rpm" in exc.reason
-    assert "touches" in exc.reason and "eccentricity ratio" in exc.reason
+    assert "touches" in exc.reason
+    # the centre eccentricity, or (journal tilted) the edge's film thickness, is named
+    assert "eccentricity ratio" in exc.reason or "minimum film thickness" in exc.reason

@@ -402,6 +402,12 @@ class FilmSolver:
         P[P_DTPREV] = P[P_DTLAST]
         P[P_BDF] = 1.0 if (self.time_scheme == "bdf2" and P[P_DTLAST] > 0.0) else 0.0
 
+    def restart_time_history(self) -> None:
+        """Take the next transient step by implicit Euler from the last accepted level (for
+        example after much smaller sub-steps: variable-step BDF2 is not zero-stable for a step
+        more than 1 + √2 times the previous one)."""
+        self._P[P_BDF] = 0.0
+
     def get_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, float, np.ndarray]:
         """A copy of the solver state (current and accepted fields, time-step history) for
         checkpoints and rejected steps."""

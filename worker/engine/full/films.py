@@ -26,6 +26,7 @@ from worker.engine.full.model import FullModel
 # outputs per film (row of FilmSet.out)
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
 N_OUT = 11
+JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to the clearance
 
 
 class FilmSet:
@@ -52,7 +53,8 @@ class FilmSet:
                          axial_length=min(fh.diameter_mm * 1e-3, L))
                     for fh in bs.feed_holes)
                 s = FilmSolver(FilmGeometry(R, c, L), FilmGrid(gr.n_theta, gr.n_z),
-                               fo.cavitation, Supply(feeds=feeds), contact, tol=tol)
+                               fo.cavitation, Supply(feeds=feeds), contact, tol=tol,
+                               time_scheme=fo.film_time_scheme)
                 self.solvers.append(s)
                 self.mu.append(mu)
                 self.kind.append(kind)
@@ -61,6 +63,9 @@ class FilmSet:
         self.pressure_outer = [np.zeros(0), np.zeros(0)]
         self.n_solves = 0
         self.t_solve = 0.0
+        # housing coordinates held for the bore deformation during a time step's Newton
+        # iterations (the transient sets it to the predictor; None: from u)
+        self.frozen_q: np.ndarray | None = None
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
 
@@ -108,11 +113,12 @@ class FilmSet:
         return out
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
-        """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None."""
+        """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
+        ``frozen_q`` (the step's predicted housing coordinates) when set."""
         m = self.model
         if m.housing is None:
             return None
-        q = u[m.n_r:m.n_r + m.n_h]
+        q = u[m.n_r:m.n_r + m.n_h] if self.frozen_q is None else self.frozen_q
         s = self.solvers[2 * k + 1]
         return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
 
@@ -149,6 +155,12 @@ class FilmSet:
         for s in self.solvers:
             s.reset()
 
+    def restart_content_history(self) -> None:
+        """Next transient film step by implicit Euler (after sub-steps: a BDF2 step whose
+        previous step was 1/16 of it would amplify the old level ×15 and is not zero-stable)."""
+        for s in self.solvers:
+            s.restart_time_history()
+
     def jacobian(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> list[np.ndarray]:
         """Per film J: ∂(F_x, F_y, T_ring, …)/∂(e_x, e_y, ė_x, ė_y) by forward differences
@@ -170,7 +182,7 @@ class FilmSet:
             x0 = np.array(kin[f][:4], dtype=float)
             oi, oo = kin[f][4], kin[f][5]
             c = s.geometry.clearance
-            de = 1e-3 * c
+            de = JAC_REL_STEP * c
             dv = de * max(abs(oi + oo) / 2.0, 1.0)
             hmap = (self.model.housing.deformation[k]
                     if outer and self.model.housing is not None else None)

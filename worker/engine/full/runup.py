@@ -194,11 +194,23 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
             raise FullFailure(_failure_reason(model, exc, speed_txt or f"at {speed_rpm:.0f} rpm",
                                               hist[0])) from None
         emax = max(max(e) for e in _eps(model, y))
-        hmin_rel = min(out[f, HMIN] / films.solvers[f].geometry.clearance for f in range(4))
-        if emax >= eps_fail or hmin_rel <= 1.0 - eps_fail:
+        h_rel = [out[f, HMIN] / films.solvers[f].geometry.clearance for f in range(4)]
+        if emax >= eps_fail:
             raise FullFailure(_failure_reason(
                 model, TransientFailure("film rupture", t1, y),
                 speed_txt or f"at {speed_rpm:.0f} rpm", y))
+        if min(h_rel) <= 1.0 - eps_fail:  # the film closes at an edge: tilt (misalignment)
+            f = int(np.argmin(h_rel))
+            what = ("journal touches the ring bore (inner film)" if f % 2 == 0
+                    else "ring touches the housing bore (outer film)")
+            raise FullFailure(
+                f"film rupture / contact {speed_txt or f'at {speed_rpm:.0f} rpm'}, "
+                f"t = {t1 * 1e3:.3f} ms into the speed point: {model.bearing_names[f // 2]} — "
+                f"{what} at the film's edge, minimum film thickness "
+                f"{out[f, HMIN] * 1e6:.3f} µm = {h_rel[f]:.3f} of the clearance with the "
+                f"journal tilted (misalignment); last state: {_eps_text(model, y)}. The "
+                "clearance is too small or the unbalance/load too large for a hydrodynamic "
+                "film.")
         ring_angle = ring_angle + 0.5 * dt * (hist[0][2 * n_d:] + y[2 * n_d:])
         hist = [y] + hist[:2]
         t = t1
@@ -239,6 +251,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "n_film_solves": float(films.n_solves - n0),
         "film_solves_per_revolution": float((films.n_solves - n0) / max(n_rev, 1e-12)),
         "lte_max_rel": s.lte_max_rel, "n_substepped_steps": float(s.n_substepped),
+        "n_damped_iterations": float(s.n_damped),
         "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
         "films_s": t_films, "linalg_s": s.t_linalg,
         "rest_s": (t_red - t_int) - t_films - s.t_linalg,

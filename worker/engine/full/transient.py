@@ -37,6 +37,8 @@ SLOW_ITERS = 4
 SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
+FREEZE_DEFORMATION = True
+MAX_DE = 0.05
 STOP_EARLY = True  # stop Newton on the estimated remaining error (Hairer), not ‖Δ‖
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
@@ -80,6 +82,7 @@ class Stats:
     t_linalg: float = 0.0
     lte_max_rel: float = 0.0
     n_substepped: int = 0
+    n_damped: int = 0
 
 
 class Integrator:
@@ -107,6 +110,8 @@ class Integrator:
         n_d = model.n_d
         self.n_d = n_d
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
+        self.E_all = np.vstack([E for k in range(2) for E in (model.E_inner[k], model.E_outer[k])])
+        self.c_all = np.repeat([c for b in model.inputs.bearings for c in (b.c_i, b.c_o)], 2)
         self.last_out = np.zeros((4, 9))
 
     # ------------------------------------------------------------------ f(t, y)
@@ -196,22 +201,35 @@ class Integrator:
             delta = np.ascontiguousarray(r)
             lu_solve(self.lu[0], self.lu[1], delta)
             self.stats.t_linalg += time.perf_counter() - t0
+            # damping: no film eccentricity may move by more than MAX_DE of its clearance in
+            # one iteration (a stale Jacobian's overshoot into a near-contact film diverges)
+            # (convergence is judged on the undamped update; a damped iteration neither stops
+            # nor counts as slow contraction)
+            wz = np.abs(delta) / scale
+            nrm = float(np.max(wz))
+            de = float(np.max(np.abs(self.E_all @ delta[:self.n_d]) / self.c_all))
+            damped = de > MAX_DE
+            if damped:
+                delta *= MAX_DE / de
+                self.stats.n_damped += 1
             y = y - delta
             it += 1
             self.stats.n_newton += 1
-            wz = np.abs(delta) / scale
-            nrm = float(np.max(wz))
             if DEBUG is not None:
-                DEBUG.append((it, int(np.argmax(wz)), nrm))
+                DEBUG.append((it, int(np.argmax(wz)), nrm, self.age, refreshed, t1))
             if not math.isfinite(nrm):
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
+            if damped:
+                prev = math.inf
+                if it < MAX_ITERS:
+                    continue
             if math.isfinite(prev):
                 rate = nrm / prev
                 eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
             prev = nrm
             # Hairer & Wanner (IV.8.10): the error left after this update is ≈ η‖Δ‖ with
             # η = θ/(1 − θ), θ the contraction rate (the last step's on the first iteration)
-            if nrm <= 1.0 or (STOP_EARLY and eta * nrm <= 1.0):
+            if not damped and (nrm <= 1.0 or (STOP_EARLY and eta * nrm <= 1.0)):
                 break
             if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
                 if refreshed:
@@ -230,8 +248,8 @@ class Integrator:
              ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance from t to t + dt; ``hist`` = [y_n, y_{n−1}, y_{n−2}] (most recent first,
         as many as available). Returns (y_{n+1}, film outputs, Q). A BDF2 step whose Newton
-        fails is retried as N_SUB, then N_SUB² backward-Euler sub-steps (films accepted after
-        each) before :class:`TransientFailure` is raised."""
+        fails is retried as N_SUB, N_SUB², then N_SUB³ backward-Euler sub-steps (films accepted
+        after each) before :class:`TransientFailure` is raised."""
         h = self.dt
         t1 = t + h
         if len(hist) >= 2:
@@ -247,13 +265,19 @@ class Integrator:
         else:
             y0 = hist[0].copy()
         states = [s.get_state() for s in self.films.solvers]
+        m = self.m
+        if m.housing is not None and FREEZE_DEFORMATION:
+            # bore deformation from the predicted housing state (O(h³) off the converged one):
+            # keeps the deformation–pressure feedback, absent from the film Jacobian, out of
+            # the Newton iteration (it diverged at ε_outer ≈ 0.95 otherwise)
+            self.films.frozen_q = y0[m.n_r:m.n_r + m.n_h].copy()
         try:
             y, out, Q = self._newton(t1, psi, y0, gamma * h, phi1, ring_angle, h)
             self.films.accept()
         except TransientFailure as exc:
             failure = exc
             y = None
-            for n_sub in (N_SUB, N_SUB * N_SUB):
+            for n_sub in (N_SUB, N_SUB ** 2, N_SUB ** 3):
                 for s, st in zip(self.films.solvers, states, strict=True):
                     s.set_state(st)
                 self.lu = None
@@ -263,9 +287,12 @@ class Integrator:
                 except TransientFailure as exc2:
                     failure = exc2
             if y is None:
+                self.films.frozen_q = None
                 raise failure from None
             self.stats.n_substepped += 1
             self.lu = None
+            self.films.restart_content_history()
+        self.films.frozen_q = None
         self.stats.n_steps += 1
         if len(hist) >= 3:
             lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
