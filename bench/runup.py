@@ -93,8 +93,11 @@ def main() -> None:
     print(f"total wall {wall:.1f} s for {len(points)} points "
           f"({tot['n_steps']:.0f} steps, {tot['n_film_solves']:.0f} film solves)")
     print(f"  films {tot['films_s']:.1f} s | Newton linear algebra {tot['linalg_s']:.1f} s | "
-          f"step loop/structure {tot['rest_s']:.1f} s | equilibrium + build + reduce "
-          f"{other:.1f} s (equilibrium {tot['equilibrium_s']:.1f} s)")
+          f"step loop/structure {tot['rest_s']:.1f} s | "
+          + (f"equilibrium + build + reduce {other:.1f} s" if args.workers == 0 else
+             f"sum over the points {sum(s['wall_time_s'] for s in st):.1f} s on "
+             f"{args.workers} processes")
+          + f" (equilibrium {tot['equilibrium_s']:.1f} s)")
     print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs")
     print(f"  load average at the end {os.getloadavg()[0]:.2f}")
 
