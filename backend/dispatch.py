@@ -48,8 +48,9 @@ def reconcile(session: Session) -> list[int]:
     for run in repo.runs_to_reconcile(session, settings.stale_queued_s,
                                       settings.stale_heartbeat_s):
         if run.status == "assembling":  # its assembler died: any point task re-assembles
-            run.status = "running"
-        session.commit()
+            # conditional (the assembler may have ended it since the read); the assembler, if
+            # only frozen, holds an older assembly number and can no longer write
+            repo.reopen_assembly(session, run.id, settings.stale_heartbeat_s)
         if run.fan_out:
             pending = [p.idx for p in repo.stale_points(session, run)]
             published = enqueue_points(run.id, pending or [run.n_points - 1])

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from backend.spec import Design
 from worker.engine.results import RunupResult, SpeedPointResult
 
@@ -23,3 +25,16 @@ def partial_result(design: Design, exc: BaseException, wall_time_s: float) -> Ru
     """The completed speed points carried by an EngineFailure/RunCancelled, or None."""
     completed = list(getattr(exc, "completed", []) or [])
     return result_of_points(design, completed, wall_time_s) if completed else None
+
+
+def housing_modes(design: Design) -> dict[str, Any] | None:
+    """The reduced housing's mode table of a full-fidelity design (what a serial full run puts
+    in its summary as ``housing``); None for fidelity "quick" or a rigid housing. The housing
+    comes from the on-disk Craig-Bampton cache that computing a point has just filled."""
+    if design.analysis.fidelity != "full" or design.housing.model == "rigid":
+        return None
+    from worker.engine.full.model import build_housing
+    from worker.engine.params import from_design
+    from worker.engine.runup import _housing_modes
+
+    return _housing_modes(build_housing(design, from_design(design)))

@@ -12,6 +12,7 @@ from typing import Any
 from celery import Task
 from celery.exceptions import SoftTimeLimitExceeded
 from pydantic import ValidationError
+from sqlalchemy import select
 from sqlalchemy.orm import Session
 
 from backend.db import repo
@@ -21,36 +22,52 @@ from backend.settings import get_settings
 from backend.spec import Design, format_errors
 from worker.celery_app import celery_app
 from worker.engine.results import RunupResult
-from worker.partial import result_of_points
+from worker.partial import housing_modes, result_of_points
 
 log = logging.getLogger(__name__)
 
 
 @celery_app.task(name="ringwhirl.run_design", bind=True)
 def run_design(self: Task, run_id: int) -> str:
-    """Run one stored run: claim it, run the engine point by point, store what was computed."""
+    """Run one stored run: claim it, run the engine point by point, store what was computed.
+
+    Every write is fenced by the claim's attempt number: once a later attempt has taken the run
+    over (this worker was presumed dead), nothing more is written and the task ends quietly."""
     settings = get_settings()
     with session_factory()() as session:
         run = repo.claim(session, run_id, f"{socket.gethostname()}:{self.request.hostname}",
                          settings.stale_heartbeat_s, settings.max_attempts)
         if run is None:
             return "skipped"
+        lease = repo.Lease.of(run)
         try:
-            design = Design.model_validate(run.design.spec)
-        except ValidationError as exc:
-            repo.finish(session, run, "failed", "invalid design: " + format_errors(exc))
-            return "failed"
-        design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
-        with _Heartbeat(run.id, None, settings.stale_heartbeat_s / 3.0):
-            return _execute(session, run, design)
+            try:
+                design = Design.model_validate(run.design.spec)
+            except ValidationError as exc:
+                repo.finish(session, lease, "failed", "invalid design: " + format_errors(exc))
+                return "failed"
+            design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
+            with _Heartbeat(lease, settings.stale_heartbeat_s / 3.0) as beat:
+                return _execute(session, run, lease, beat, design)
+        except repo.Superseded as exc:
+            return _superseded(exc)
+
+
+def _superseded(exc: repo.Superseded) -> str:
+    """A later attempt owns the run (or point): stop without writing, without a failure."""
+    log.warning("superseded, stopping without writing: %s", exc)
+    return "superseded"
 
 
 class _Heartbeat:
     """Touch the run (and point) row from a side thread while a long speed point computes, so
-    that a live run never looks orphaned to the reconciler or to another worker."""
+    that a live run never looks orphaned to the reconciler or to another worker. A beat that
+    finds the lease superseded stops beating and sets ``lost`` (the task stops at the next
+    speed point)."""
 
-    def __init__(self, run_id: int, point_idx: int | None, period_s: float) -> None:
-        self.run_id, self.point_idx, self.period_s = run_id, point_idx, max(period_s, 0.5)
+    def __init__(self, lease: repo.Lease | repo.PointLease, period_s: float) -> None:
+        self.lease, self.period_s = lease, max(period_s, 0.5)
+        self.lost = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._beat, daemon=True)
 
@@ -58,9 +75,12 @@ class _Heartbeat:
         while not self._stop.wait(self.period_s):
             try:
                 with session_factory()() as s:
-                    repo.touch(s, self.run_id, self.point_idx)
+                    if not repo.touch(s, self.lease):
+                        log.warning("heartbeat: %s superseded", self.lease)
+                        self.lost.set()
+                        return
             except Exception:  # noqa: BLE001 - a missed beat is retried next period
-                log.warning("heartbeat of run %s failed", self.run_id, exc_info=True)
+                log.warning("heartbeat of %s failed", self.lease, exc_info=True)
 
     def __enter__(self) -> _Heartbeat:
         self._thread.start()
@@ -71,56 +91,72 @@ class _Heartbeat:
         self._thread.join(timeout=5)
 
 
-def _execute(session: Session, run: RunRow, design: Design) -> str:
+def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
+             design: Design) -> str:
+    """The engine under ``lease``; raises :class:`repo.Superseded` once it has been lost."""
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
     completed: list[Any] = []  # owned here, so nothing computed is lost on any failure
+    n_points = run.n_points
+    lost = False
 
-    def on_point(index: int, n_points: int, point: Any) -> None:
+    def on_point(index: int, n: int, point: Any) -> None:
+        nonlocal n_points
         completed.append(point)
-        if n_points != run.n_points:  # a ramp reports its segments as points
-            run.n_points = n_points
-        repo.heartbeat(session, run, index + 1, None)
+        n_points = n  # a ramp reports its segments as points
+        repo.heartbeat(session, lease, index + 1, n_points, None)  # Superseded stops the run
 
     def should_cancel() -> bool:
+        nonlocal lost
+        if beat.lost.is_set() or not repo.still_holds(session, lease):
+            lost = True
+            return True
         session.refresh(run)
         return bool(run.cancel_requested)
 
-    repo.heartbeat(session, run, 0, design.speed_points_rpm()[0])
+    repo.heartbeat(session, lease, 0, n_points, design.speed_points_rpm()[0])
     t0 = time.perf_counter()
     try:
         result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
-        repo.store_result(session, run, result.summary(), result.arrays(), complete=True)
+        repo.store_result(session, run, result.summary(), result.arrays(), complete=True,
+                          lease=lease)
+    except repo.Superseded:
+        raise
     except EngineFailure as exc:
-        return _end(session, run, design, completed, t0, "failed", exc.reason)
+        return _end(session, run, lease, design, completed, t0, "failed", exc.reason)
     except RunCancelled:
-        return _end(session, run, design, completed, t0, "cancelled", "cancelled by user")
+        if lost:
+            raise repo.Superseded(f"run {run.id}: {lease} lost while computing") from None
+        return _end(session, run, lease, design, completed, t0, "cancelled", "cancelled by user")
     except NotImplementedError as exc:
-        return _end(session, run, design, completed, t0, "failed", f"not available: {exc}")
+        return _end(session, run, lease, design, completed, t0, "failed", f"not available: {exc}")
     except SoftTimeLimitExceeded:
-        return _end(session, run, design, completed, t0, "failed",
+        return _end(session, run, lease, design, completed, t0, "failed",
                     f"time limit of {get_settings().run_time_limit_s} s reached")
     except Exception as exc:  # noqa: BLE001 - any engine bug ends the run, never the worker
         log.exception("run %s crashed", run.id)
         session.rollback()
-        return _end(session, run, design, completed, t0, "failed",
+        return _end(session, run, lease, design, completed, t0, "failed",
                     f"internal error: {exc!r}\n{traceback.format_exc(limit=5)}")
-    repo.finish(session, run, "succeeded")
+    repo.finish(session, lease, "succeeded")
     return "succeeded"
 
 
-def _end(session: Session, run: RunRow, design: Design, completed: list[Any], t0: float,
-         status: str, reason: str) -> str:
+def _end(session: Session, run: RunRow, lease: repo.Lease, design: Design, completed: list[Any],
+         t0: float, status: str, reason: str) -> str:
     """End a run that did not succeed, keeping the speed points completed before it."""
     try:
         if completed:
             partial = result_of_points(design, completed, time.perf_counter() - t0)
+            partial.housing = housing_modes(design)
             repo.store_result(session, run, partial.summary(), partial.arrays(),
-                              complete=False)
+                              complete=False, lease=lease)
+    except repo.Superseded:
+        raise
     except Exception:  # noqa: BLE001 - still end the run with its reason
         log.exception("storing the partial result of run %s failed", run.id)
         session.rollback()
-    repo.finish(session, run, status, reason)
+    repo.finish(session, lease, status, reason)
     return status
 
 
@@ -128,7 +164,8 @@ def _end(session: Session, run: RunRow, design: Design, completed: list[Any], t0
 @celery_app.task(name="ringwhirl.run_point", bind=True)
 def run_point(self: Task, run_id: int, idx: int) -> str:
     """One speed point of a fanned-out stepped run-up, started afresh (not from the previous
-    point's state); the last point to end assembles the run's result."""
+    point's state); the last point to end assembles the run's result. The point's writes are
+    fenced by its attempt number, the assembly's by the run's assembly number."""
     settings = get_settings()
     with session_factory()() as session:
         worker = f"{socket.gethostname()}:{self.request.hostname}"
@@ -137,57 +174,72 @@ def run_point(self: Task, run_id: int, idx: int) -> str:
         run = session.get(RunRow, run_id)
         if run is None:
             return "skipped"
-        if point is not None:
-            with _Heartbeat(run_id, idx, settings.stale_heartbeat_s / 3.0):
-                _compute_point(session, run, point)
-        if repo.take_assembly(session, run):
-            try:
-                _assemble(session, run)
-            except Exception as exc:  # noqa: BLE001 - the point rows stay; the run ends
-                log.exception("assembling run %s failed", run_id)
-                session.rollback()
-                repo.finish(session, run, "failed", f"assembling the points failed: {exc!r}")
-            return "assembled"
+        try:
+            if point is not None:
+                lease = repo.PointLease.of(point)
+                with _Heartbeat(lease, settings.stale_heartbeat_s / 3.0):
+                    _compute_point(session, run, point, lease)
+            assembly = repo.take_assembly(session, run)
+            if assembly is not None:
+                with _Heartbeat(assembly, settings.stale_heartbeat_s / 3.0):
+                    try:
+                        _assemble(session, run, assembly)
+                    except repo.Superseded:
+                        raise
+                    except Exception as exc:  # noqa: BLE001 - the point rows stay; the run ends
+                        log.exception("assembling run %s failed", run_id)
+                        session.rollback()
+                        repo.finish(session, assembly, "failed",
+                                    f"assembling the points failed: {exc!r}")
+                return "assembled"
+        except repo.Superseded as exc:
+            return _superseded(exc)
         return "point done" if point is not None else "skipped"
 
 
-def _compute_point(session: Session, run: RunRow, point: RunPointRow) -> None:
+def _compute_point(session: Session, run: RunRow, point: RunPointRow,
+                   lease: repo.PointLease) -> None:
     from worker.engine.runup import EngineFailure
 
     try:
         design = Design.model_validate(run.design.spec)
     except ValidationError as exc:
-        repo.end_point(session, point, "failed", "invalid design: " + format_errors(exc))
+        repo.end_point(session, lease, "failed", "invalid design: " + format_errors(exc))
         return
     session.refresh(run)
     if run.cancel_requested or run.status in repo.TERMINAL:
-        repo.end_point(session, point, "cancelled", "cancelled by user")
+        repo.end_point(session, lease, "cancelled", "cancelled by user")
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
     try:
         result = _single_point(design, point.idx)
     except EngineFailure as exc:
-        repo.end_point(session, point, "failed", f"{point.speed_rpm:.0f} rpm: {exc.reason}")
+        repo.end_point(session, lease, "failed", f"{point.speed_rpm:.0f} rpm: {exc.reason}")
     except Exception as exc:  # noqa: BLE001 - a bug fails the point, not the worker
         log.exception("run %s point %s crashed", run.id, point.idx)
-        repo.end_point(session, point, "failed", f"internal error: {exc!r}")
+        repo.end_point(session, lease, "failed", f"internal error: {exc!r}")
     else:
-        repo.end_point(session, point, "succeeded", None, result.summary(), result.arrays())
+        repo.end_point(session, lease, "succeeded", None, result.summary(), result.arrays())
 
 
 def _single_point(design: Design, idx: int) -> RunupResult:
     """The engine on one speed point of the design, from the static equilibrium (full) or the
-    centred state with the rings at the Petroff ratio (quick)."""
+    centred state with the rings at the Petroff ratio (quick); a full-fidelity point carries
+    the housing's mode table like a serial run's result."""
     from worker.engine.runup import run_speed_point
 
     t0 = time.perf_counter()
     point = run_speed_point(design, idx, start="equilibrium")
-    return result_of_points(design, [point], time.perf_counter() - t0)
+    result = result_of_points(design, [point], time.perf_counter() - t0)
+    result.housing = housing_modes(design)
+    return result
 
 
-def _assemble(session: Session, run: RunRow) -> None:
+def _assemble(session: Session, run: RunRow, lease: repo.Lease) -> None:
     """Merge the stored points (in speed order) into the run's result and end the run."""
-    points = sorted(run.points, key=lambda p: p.idx)
+    points = list(session.scalars(select(RunPointRow).where(RunPointRow.run_id == run.id)
+                                  .order_by(RunPointRow.idx)
+                                  .execution_options(populate_existing=True)))
     done = [p for p in points if p.status == "succeeded" and p.summary is not None]
     pieces = [RunupResult.from_arrays(p.summary, repo.unpack_arrays(p.arrays_npz))
               for p in done if p.summary is not None and p.arrays_npz is not None]
@@ -197,13 +249,14 @@ def _assemble(session: Session, run: RunRow) -> None:
             points=[pt for piece in pieces for pt in piece.points],
             wall_time_s=sum(p.wall_time_s or 0.0 for p in done),
             engine_version=pieces[0].engine_version, design_name=pieces[0].design_name,
-            mode="stepped")
+            mode="stepped", housing=next((p.housing for p in pieces if p.housing), None))
         repo.store_result(session, run, merged.summary(), merged.arrays(),
-                          complete=len(done) == len(points))
+                          complete=len(done) == len(points), lease=lease)
     failed = [p for p in points if p.status == "failed"]
+    session.refresh(run)
     if run.cancel_requested or any(p.status == "cancelled" for p in points):
-        repo.finish(session, run, "cancelled", "cancelled by user")
+        repo.finish(session, lease, "cancelled", "cancelled by user")
     elif failed:
-        repo.finish(session, run, "failed", "; ".join(p.error or "failed" for p in failed))
+        repo.finish(session, lease, "failed", "; ".join(p.error or "failed" for p in failed))
     else:
-        repo.finish(session, run, "succeeded")
+        repo.finish(session, lease, "succeeded")

@@ -55,6 +55,9 @@ class RunRow(Base):
     key_results: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     # Stepped run-ups may fan out: one task per speed point, assembled when all have ended.
     fan_out: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
+    # Fan-out: how many times the run has been taken for assembly; the assembler's writes are
+    # conditional on the number it took (``attempts`` plays that role for a serial run's claim).
+    assembly_attempts: Mapped[int] = mapped_column(Integer, default=0, server_default="0")
 
     design: Mapped[DesignRow] = relationship(back_populates="runs")
     result: Mapped[RunResultRow | None] = relationship(

@@ -1,6 +1,12 @@
 """Run state transitions, shared by the API and the worker. The database is the source of
 truth: a run is claimed atomically (so a duplicate or redelivered message is harmless), progress
-and heartbeats live on its row, and results are stored even when a run fails part-way."""
+and heartbeats live on its row, and results are stored even when a run fails part-way.
+
+Every write a worker makes for a run or a point is fenced by the claim it holds (a
+:class:`Lease` / :class:`PointLease`: the attempt number its claim produced, or the assembly
+number of a fanned-out run): the UPDATE carries that number in its WHERE clause, so a worker
+that was presumed dead and superseded by a later attempt writes nothing; it gets
+:class:`Superseded` and stops."""
 
 from __future__ import annotations
 
@@ -9,16 +15,72 @@ import hashlib
 import io
 import json
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import or_, select, update
+from sqlalchemy import ColumnElement, func, or_, select, update
 from sqlalchemy.orm import Session
 
 from backend.db.models import DesignRow, RunPointRow, RunResultRow, RunRow, utcnow
 
 TERMINAL = ("succeeded", "failed", "cancelled")
 ACTIVE = ("queued", "running", "assembling")
+_FETCH = {"synchronize_session": "fetch"}  # in-session rows follow only the rows really updated
+
+
+class Superseded(Exception):  # noqa: N818 - a state, not an error: the worker stops quietly
+    """The lease a worker wrote under is no longer the run's (or point's) current one: a later
+    attempt claimed it after its heartbeat went stale, or the run was ended without it."""
+
+
+@dataclass(frozen=True)
+class Lease:
+    """A worker's hold on a run: attempt ``number`` of a serial run (``runs.attempts`` after
+    its claim), or assembly ``number`` of a fanned-out run (``runs.assembly_attempts``)."""
+
+    run_id: int
+    number: int
+    assembling: bool = False
+
+    @classmethod
+    def of(cls, run: RunRow) -> Lease:
+        """The lease a successful :func:`claim` just produced."""
+        return cls(run.id, run.attempts)
+
+    def holds(self) -> ColumnElement[bool]:
+        """SQL: the run row is still this lease's."""
+        if self.assembling:
+            return ((RunRow.id == self.run_id) & (RunRow.status == "assembling")
+                    & (RunRow.assembly_attempts == self.number))
+        return ((RunRow.id == self.run_id) & (RunRow.status == "running")
+                & (RunRow.attempts == self.number))
+
+
+@dataclass(frozen=True)
+class PointLease:
+    """A worker's hold on one speed point of a fanned-out run (``run_points.attempts``)."""
+
+    run_id: int
+    idx: int
+    number: int
+
+    @classmethod
+    def of(cls, point: RunPointRow) -> PointLease:
+        return cls(point.run_id, point.idx, point.attempts)
+
+    def holds(self) -> ColumnElement[bool]:
+        return ((RunPointRow.run_id == self.run_id) & (RunPointRow.idx == self.idx)
+                & (RunPointRow.status == "running") & (RunPointRow.attempts == self.number))
+
+
+def _fenced(session: Session, lease: Lease, **values: Any) -> None:
+    """One UPDATE of the run row under ``lease`` (not committed); Superseded if it lost it."""
+    res = session.execute(update(RunRow).where(lease.holds()).values(**values)
+                          .execution_options(**_FETCH))
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        session.rollback()
+        raise Superseded(f"run {lease.run_id}: lease {lease} is no longer current")
 
 
 def spec_sha256(spec: dict[str, Any]) -> str:
@@ -62,9 +124,10 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
         .where(RunRow.attempts < max_attempts)
         .values(status="running", attempts=RunRow.attempts + 1, worker=worker,
                 started_at=now, heartbeat_at=now, error=None)
+        .execution_options(**_FETCH)
     )
     session.commit()
-    run = session.get(RunRow, run_id)
+    run = session.get(RunRow, run_id, populate_existing=True)
     if run is None:
         return None
     if res.rowcount != 1:  # type: ignore[attr-defined]
@@ -84,21 +147,29 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
 def _end_if(session: Session, run_id: int, condition: Any, status: str, error: str) -> bool:
     """End a run only while ``condition`` holds (an atomic UPDATE, safe against a live worker)."""
     res = session.execute(update(RunRow).where(RunRow.id == run_id).where(condition)
-                          .values(status=status, error=error, finished_at=utcnow()))
+                          .values(status=status, error=error, finished_at=utcnow())
+                          .execution_options(**_FETCH))
     session.commit()
     return res.rowcount == 1  # type: ignore[attr-defined]
 
 
-def heartbeat(session: Session, run: RunRow, points_done: int, current_speed_rpm: float | None
-              ) -> bool:
-    """Write progress; return True when a cancel has been requested."""
-    session.refresh(run)
-    run.points_done = points_done
-    run.progress_fraction = points_done / max(run.n_points, 1)
-    run.current_speed_rpm = current_speed_rpm
-    run.heartbeat_at = utcnow()
+def heartbeat(session: Session, lease: Lease, points_done: int, n_points: int,
+              current_speed_rpm: float | None) -> bool:
+    """Write progress under ``lease``; return True when a cancel has been requested.
+
+    Raises :class:`Superseded` (nothing written) when the lease is no longer the run's."""
+    _fenced(session, lease, points_done=points_done, n_points=n_points,
+            progress_fraction=points_done / max(n_points, 1),
+            current_speed_rpm=current_speed_rpm, heartbeat_at=utcnow())
     session.commit()
-    return bool(run.cancel_requested)
+    cancel = session.scalar(select(RunRow.cancel_requested).where(RunRow.id == lease.run_id))
+    return bool(cancel)
+
+
+def still_holds(session: Session, lease: Lease) -> bool:
+    """True while ``lease`` is the run's current one (a read; writes are fenced anyway)."""
+    session.commit()  # a fresh snapshot, not the one of the last read
+    return session.scalar(select(func.count()).select_from(RunRow).where(lease.holds())) == 1
 
 
 def pack_arrays(arrays: dict[str, np.ndarray]) -> bytes:
@@ -137,9 +208,17 @@ def key_results(summary: dict[str, Any]) -> dict[str, Any]:
 
 
 def store_result(session: Session, run: RunRow, summary: dict[str, Any],
-                 arrays: dict[str, np.ndarray], complete: bool) -> None:
-    run.key_results = key_results(summary)
+                 arrays: dict[str, np.ndarray], complete: bool, lease: Lease | None = None
+                 ) -> None:
+    """Store (or replace) the run's result. Under ``lease`` (every worker write) the run row is
+    updated first, conditionally, in the same transaction: a superseded lease stores nothing
+    (:class:`Superseded`), and a takeover waits for this transaction (row lock / SQLite's write
+    lock), so a stored result always belongs to the lease current when it was written."""
     blob = pack_arrays(arrays)
+    if lease is not None:
+        _fenced(session, lease, key_results=key_results(summary), heartbeat_at=utcnow())
+    else:
+        run.key_results = key_results(summary)
     existing = session.get(RunResultRow, run.id)
     if existing is None:
         session.add(RunResultRow(run_id=run.id, summary=summary, arrays_npz=blob,
@@ -149,15 +228,17 @@ def store_result(session: Session, run: RunRow, summary: dict[str, Any],
     session.commit()
 
 
-def finish(session: Session, run: RunRow, status: str, error: str | None = None) -> None:
-    run.status = status
-    run.error = error
-    run.finished_at = utcnow()
-    if run.started_at is not None:
-        start = run.started_at if run.started_at.tzinfo else run.started_at.replace(tzinfo=dt.UTC)
-        run.wall_time_s = (run.finished_at - start).total_seconds()
+def finish(session: Session, lease: Lease, status: str, error: str | None = None) -> None:
+    """End the run under ``lease``; :class:`Superseded` (nothing written) if it lost it."""
+    now = utcnow()
+    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
+    started = session.scalar(select(RunRow.started_at).where(RunRow.id == lease.run_id))
+    if started is not None:
+        start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
+        values["wall_time_s"] = (now - start).total_seconds()
     if status == "succeeded":
-        run.progress_fraction = 1.0
+        values["progress_fraction"] = 1.0
+    _fenced(session, lease, **values)
     session.commit()
 
 
@@ -172,17 +253,24 @@ def request_cancel(session: Session, run: RunRow) -> RunRow:
     return run
 
 
-def touch(session: Session, run_id: int, point_idx: int | None = None) -> None:
-    """Heartbeat while a long speed point computes (called from a side thread)."""
+def touch(session: Session, lease: Lease | PointLease) -> bool:
+    """Heartbeat while a long speed point computes (called from a side thread); False (nothing
+    written) once the lease has been superseded. A point's beat also keeps its run fresh."""
     now = utcnow()
-    session.execute(update(RunRow).where(RunRow.id == run_id, RunRow.status == "running")
-                    .values(heartbeat_at=now))
-    if point_idx is not None:
-        session.execute(update(RunPointRow)
-                        .where(RunPointRow.run_id == run_id, RunPointRow.idx == point_idx,
-                               RunPointRow.status == "running")
-                        .values(heartbeat_at=now))
+    if isinstance(lease, PointLease):
+        res = session.execute(update(RunPointRow).where(lease.holds())
+                              .values(heartbeat_at=now).execution_options(**_FETCH))
+        held = res.rowcount == 1  # type: ignore[attr-defined]
+        if held:
+            session.execute(update(RunRow)
+                            .where(RunRow.id == lease.run_id, RunRow.status == "running")
+                            .values(heartbeat_at=now).execution_options(**_FETCH))
+    else:
+        res = session.execute(update(RunRow).where(lease.holds()).values(heartbeat_at=now)
+                              .execution_options(**_FETCH))
+        held = res.rowcount == 1  # type: ignore[attr-defined]
     session.commit()
+    return held
 
 
 def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: int
@@ -215,13 +303,15 @@ def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_hear
         .where(RunPointRow.attempts < max_attempts)
         .values(status="running", attempts=RunPointRow.attempts + 1, worker=worker,
                 started_at=now, heartbeat_at=now, error=None)
+        .execution_options(**_FETCH)
     )
     session.execute(
         update(RunRow).where(RunRow.id == run_id, RunRow.status == "queued")
         .values(status="running", started_at=now, heartbeat_at=now, attempts=1, worker=worker)
+        .execution_options(**_FETCH)
     )
     session.commit()
-    point = session.get(RunPointRow, (run_id, idx))
+    point = session.get(RunPointRow, (run_id, idx), populate_existing=True)
     if res.rowcount != 1:  # type: ignore[attr-defined]
         # out of attempts and nobody on it: end the point so that the run can be assembled
         if (point is not None and point.status not in TERMINAL
@@ -231,44 +321,72 @@ def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_hear
                 .where(RunPointRow.run_id == run_id, RunPointRow.idx == idx)
                 .where(or_(RunPointRow.status == "queued", RunPointRow.heartbeat_at < stale))
                 .values(status="failed", finished_at=now,
-                        error=f"gave up after {point.attempts} attempts (worker lost)"))
+                        error=f"gave up after {point.attempts} attempts (worker lost)")
+                .execution_options(**_FETCH))
             session.commit()
         return None
     return point
 
 
-def end_point(session: Session, point: RunPointRow, status: str, error: str | None = None,
+def end_point(session: Session, lease: PointLease, status: str, error: str | None = None,
               summary: dict[str, Any] | None = None,
               arrays: dict[str, np.ndarray] | None = None) -> None:
-    point.status, point.error = status, error
-    point.finished_at = utcnow()
-    if point.started_at is not None:
-        start = point.started_at if point.started_at.tzinfo else point.started_at.replace(
-            tzinfo=dt.UTC)
-        point.wall_time_s = (point.finished_at - start).total_seconds()
+    """End a point under ``lease`` (with its result), then update the run's progress.
+
+    Raises :class:`Superseded` (nothing written) when a later attempt holds the point."""
+    now = utcnow()
+    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
+    started = session.scalar(select(RunPointRow.started_at)
+                             .where(RunPointRow.run_id == lease.run_id,
+                                    RunPointRow.idx == lease.idx))
+    if started is not None:
+        start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
+        values["wall_time_s"] = (now - start).total_seconds()
     if summary is not None and arrays is not None:
-        point.summary, point.arrays_npz = summary, pack_arrays(arrays)
+        values["summary"], values["arrays_npz"] = summary, pack_arrays(arrays)
+    res = session.execute(update(RunPointRow).where(lease.holds()).values(**values)
+                          .execution_options(**_FETCH))
+    if res.rowcount != 1:  # type: ignore[attr-defined]
+        session.rollback()
+        raise Superseded(f"run {lease.run_id} point {lease.idx}: lease {lease} is not current")
     session.commit()
-    run = point.run
-    session.refresh(run)
-    ended = [p for p in run.points if p.status in TERMINAL]
-    run.points_done = len(ended)
-    run.progress_fraction = len(ended) / max(run.n_points, 1)
-    running = [p.speed_rpm for p in run.points if p.status == "running"]
-    run.current_speed_rpm = running[0] if running else None
-    run.heartbeat_at = utcnow()
+    points = session.execute(select(RunPointRow.status, RunPointRow.speed_rpm)
+                             .where(RunPointRow.run_id == lease.run_id)
+                             .order_by(RunPointRow.idx)).all()
+    n_ended = sum(1 for p in points if p.status in TERMINAL)
+    running = [p.speed_rpm for p in points if p.status == "running"]
+    session.execute(update(RunRow).where(RunRow.id == lease.run_id, RunRow.status == "running")
+                    .values(points_done=n_ended, progress_fraction=n_ended / max(len(points), 1),
+                            current_speed_rpm=running[0] if running else None,
+                            heartbeat_at=utcnow())
+                    .execution_options(**_FETCH))
     session.commit()
 
 
-def take_assembly(session: Session, run: RunRow) -> bool:
-    """True for exactly one caller once every point of a fanned-out run has ended."""
-    session.refresh(run)
-    if any(p.status not in TERMINAL for p in run.points):
-        return False
-    res = session.execute(
+def take_assembly(session: Session, run: RunRow) -> Lease | None:
+    """The assembly lease, for exactly one caller, once every point of a fanned-out run has
+    ended (None for everybody else)."""
+    statuses = session.scalars(select(RunPointRow.status).where(RunPointRow.run_id == run.id))
+    if any(st not in TERMINAL for st in statuses):
+        return None
+    number = session.scalar(
         update(RunRow).where(RunRow.id == run.id, RunRow.status == "running")
-        .values(status="assembling")
+        .values(status="assembling", assembly_attempts=RunRow.assembly_attempts + 1,
+                heartbeat_at=utcnow())
+        .returning(RunRow.assembly_attempts).execution_options(**_FETCH)
     )
+    session.commit()
+    return None if number is None else Lease(run.id, number, assembling=True)
+
+
+def reopen_assembly(session: Session, run_id: int, stale_heartbeat_s: int) -> bool:
+    """A fanned-out run whose assembler died (stale heartbeat while assembling) goes back to
+    running so that a point task takes the assembly anew (with the next assembly number)."""
+    stale = utcnow() - dt.timedelta(seconds=stale_heartbeat_s)
+    res = session.execute(update(RunRow)
+                          .where(RunRow.id == run_id, RunRow.status == "assembling",
+                                 RunRow.heartbeat_at < stale)
+                          .values(status="running").execution_options(**_FETCH))
     session.commit()
     return res.rowcount == 1  # type: ignore[attr-defined]
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import uuid
 from collections.abc import Iterator
 
 import pytest
@@ -12,24 +10,6 @@ from sqlalchemy import create_engine, text
 from tests.conftest import reduced_demo
 
 pytestmark = pytest.mark.postgres
-ADMIN_URL = os.environ.get("RINGWHIRL_TEST_POSTGRES_URL",
-                           "postgresql+psycopg://postgres@127.0.0.1:5432/test")
-
-
-@pytest.fixture(scope="module")
-def pg_url() -> Iterator[str]:
-    name = f"ringwhirl_test_{uuid.uuid4().hex[:8]}"
-    admin = create_engine(ADMIN_URL, isolation_level="AUTOCOMMIT")
-    try:
-        with admin.connect() as c:
-            c.execute(text(f'CREATE DATABASE "{name}"'))
-    except Exception as exc:  # noqa: BLE001
-        pytest.fail(f"PostgreSQL at {ADMIN_URL} is not usable ({exc}); make test starts it")
-    url = ADMIN_URL.rsplit("/", 1)[0] + f"/{name}"
-    yield url
-    with admin.connect() as c:
-        c.execute(text(f'DROP DATABASE IF EXISTS "{name}" WITH (FORCE)'))
-    admin.dispose()
 
 
 @pytest.fixture
@@ -55,7 +35,7 @@ def test_migrations_create_the_tables(pg_client, pg_url: str) -> None:  # type: 
         version = c.execute(text("select version_num from alembic_version")).scalar_one()
     eng.dispose()
     assert {"designs", "runs", "run_results", "run_points", "alembic_version"} <= tables
-    assert version == "0004"
+    assert version == "0005"
 
 
 def test_design_and_run_rows_on_postgres(pg_client) -> None:  # type: ignore[no-untyped-def]

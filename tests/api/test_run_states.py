@@ -1,13 +1,17 @@
-"""Run state transitions on a real SQLite file (backend.db.repo): duplicates and lost workers
-never end a live run, and a fanned-out run always reaches a terminal state."""
+"""Run state transitions on a real SQLite file and a real PostgreSQL (backend.db.repo):
+duplicates and lost workers never end a live run, a fanned-out run always reaches a terminal
+state, and a worker superseded by a later attempt writes nothing."""
 
 from __future__ import annotations
 
 import datetime as dt
 
+import pytest
+from sqlalchemy import update
+
 from backend.db import repo
 from backend.db.migrate import upgrade
-from backend.db.models import RunPointRow, RunRow
+from backend.db.models import RunPointRow, RunResultRow, RunRow
 from backend.db.session import session_factory
 from tests.conftest import reduced_demo
 
@@ -49,7 +53,7 @@ def test_exhausted_point_is_failed_so_the_run_can_end(sqlite_url: str) -> None:
         run = repo.add_run(s, design, "quick", [2e4, 4e4], fan_out=True)
         p0 = repo.claim_point(s, run.id, 0, "w1", 300, 3)
         assert p0 is not None
-        repo.end_point(s, p0, "succeeded", None, {"speed_points": []}, {})
+        repo.end_point(s, repo.PointLease.of(p0), "succeeded", None, {"speed_points": []}, {})
         p1 = repo.claim_point(s, run.id, 1, "w1", 300, 3)
         assert p1 is not None
         p1.attempts = 3
@@ -69,3 +73,167 @@ def test_cancel_of_a_queued_run_is_atomic(sqlite_url: str) -> None:
         repo.claim(s, run.id, "w1", 300, 3)  # claimed between the user's read and the cancel
         repo.request_cancel(s, run)
         assert run.status == "running" and run.cancel_requested == 1  # the worker stops it
+
+
+# --------------------------------------------------------------------- fencing by attempt number
+@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
+def db_url(request: pytest.FixtureRequest, sqlite_url: str) -> str:
+    return sqlite_url if request.param == "sqlite" else str(request.getfixturevalue("pg_url"))
+
+
+def _go_stale(s, table, *where) -> None:  # type: ignore[no-untyped-def]
+    """The holder's heartbeat is old: it looks dead (it is only frozen)."""
+    s.execute(update(table).where(*where)
+              .values(heartbeat_at=repo.utcnow() - dt.timedelta(seconds=900)))
+    s.commit()
+
+
+def _result(url: str, run_id: int) -> tuple[RunRow, RunResultRow | None]:
+    with session_factory(url)() as s:
+        run = s.get(RunRow, run_id)
+        assert run is not None
+        return run, s.get(RunResultRow, run_id)
+
+
+def test_stale_attempt_writes_are_refused_after_takeover(db_url: str) -> None:
+    """Attempt 1 is presumed dead and attempt 2 claims the run: every write of attempt 1
+    (heartbeat beat, progress, result, end state) is refused and changes nothing, before and
+    after attempt 2 ends the run; attempt 2's writes land."""
+    upgrade(db_url)
+    with session_factory(db_url)() as s1, session_factory(db_url)() as s2:
+        run_id = repo.add_run(s1, repo.add_design(s1, "d", reduced_demo()), "quick",
+                              [2e4, 4e4]).id
+        run1 = repo.claim(s1, run_id, "w1", 300, 3)
+        assert run1 is not None
+        old = repo.Lease.of(run1)
+        assert old.number == 1 and repo.touch(s1, old)
+        repo.heartbeat(s1, old, 1, 2, 4e4)
+        _go_stale(s1, RunRow, RunRow.id == run_id)
+        run2 = repo.claim(s2, run_id, "w2", 300, 3)  # the takeover
+        assert run2 is not None
+        new = repo.Lease.of(run2)
+        assert new.number == 2
+        repo.heartbeat(s2, new, 0, 2, 2e4)
+
+        assert not repo.touch(s1, old) and not repo.still_holds(s1, old)
+        with pytest.raises(repo.Superseded):
+            repo.heartbeat(s1, old, 2, 2, None)
+        with pytest.raises(repo.Superseded):
+            repo.store_result(s1, run1, {"speed_points": [], "by": "w1"}, {}, complete=True,
+                              lease=old)
+        with pytest.raises(repo.Superseded):
+            repo.finish(s1, old, "succeeded")
+        run, result = _result(db_url, run_id)
+        assert (run.status, run.worker, run.attempts, run.points_done) == ("running", "w2", 2, 0)
+        assert result is None and run.key_results is None
+
+        repo.heartbeat(s2, new, 2, 2, None)
+        repo.store_result(s2, run2, {"speed_points": [], "by": "w2"}, {}, complete=True,
+                          lease=new)
+        repo.finish(s2, new, "succeeded")
+        for late in (lambda: repo.heartbeat(s1, old, 1, 2, 4e4),
+                     lambda: repo.store_result(s1, run1, {"speed_points": [], "by": "w1"}, {},
+                                               complete=False, lease=old),
+                     lambda: repo.finish(s1, old, "failed", "attempt 1 woke up")):
+            with pytest.raises(repo.Superseded):
+                late()
+        assert not repo.touch(s1, old)
+    run, result = _result(db_url, run_id)
+    assert (run.status, run.error, run.points_done, run.progress_fraction) == (
+        "succeeded", None, 2, 1.0)
+    assert result is not None and result.summary["by"] == "w2" and result.complete == 1
+
+
+def test_run_ended_while_its_worker_is_frozen_refuses_its_writes(db_url: str) -> None:
+    """The orphan rule ended the run (cancel requested, heartbeat stale) with the attempt
+    number unchanged: the frozen holder's writes are still refused (status is part of the
+    lease)."""
+    upgrade(db_url)
+    with session_factory(db_url)() as s:
+        run_id = repo.add_run(s, repo.add_design(s, "d", reduced_demo()), "quick", [2e4]).id
+        run = repo.claim(s, run_id, "w1", 300, 3)
+        assert run is not None
+        lease = repo.Lease.of(run)
+        repo.request_cancel(s, run)
+        _go_stale(s, RunRow, RunRow.id == run_id)
+        assert repo.claim(s, run_id, "w2", 300, 3) is None  # ends it: nobody is on it
+        with pytest.raises(repo.Superseded):
+            repo.finish(s, lease, "succeeded")
+    run, _ = _result(db_url, run_id)
+    assert run.status == "cancelled" and run.attempts == 1
+
+
+def test_stale_point_attempt_writes_are_refused(db_url: str) -> None:
+    """Fan-out: a point's writes are fenced by the point's attempt number."""
+    upgrade(db_url)
+    with session_factory(db_url)() as s1, session_factory(db_url)() as s2:
+        run_id = repo.add_run(s1, repo.add_design(s1, "d", reduced_demo()), "quick",
+                              [2e4, 4e4], fan_out=True).id
+        p_old = repo.claim_point(s1, run_id, 0, "w1", 300, 3)
+        assert p_old is not None
+        old = repo.PointLease.of(p_old)
+        assert repo.touch(s1, old)
+        _go_stale(s1, RunPointRow, RunPointRow.run_id == run_id, RunPointRow.idx == 0)
+        p_new = repo.claim_point(s2, run_id, 0, "w2", 300, 3)
+        assert p_new is not None
+        new = repo.PointLease.of(p_new)
+        assert (old.number, new.number) == (1, 2)
+
+        assert not repo.touch(s1, old)
+        with pytest.raises(repo.Superseded):
+            repo.end_point(s1, old, "succeeded", None, {"speed_points": [], "by": "w1"}, {})
+        with session_factory(db_url)() as s:
+            point = s.get(RunPointRow, (run_id, 0))
+            assert point is not None
+            assert (point.status, point.worker, point.summary) == ("running", "w2", None)
+            assert s.get(RunRow, run_id).points_done == 0  # type: ignore[union-attr]
+
+        repo.end_point(s2, new, "succeeded", None, {"speed_points": [], "by": "w2"}, {})
+        with pytest.raises(repo.Superseded):
+            repo.end_point(s1, old, "failed", "attempt 1 woke up")
+        with session_factory(db_url)() as s:
+            point = s.get(RunPointRow, (run_id, 0))
+            assert point is not None
+            assert (point.status, point.error, point.summary["by"]) == ("succeeded", None, "w2")
+            assert s.get(RunRow, run_id).points_done == 1  # type: ignore[union-attr]
+
+
+def test_stale_assembler_writes_are_refused(db_url: str) -> None:
+    """Fan-out: the assembler's writes are fenced by the run's assembly number; a run whose
+    assembler looks dead is reopened (conditionally) and assembled anew."""
+    upgrade(db_url)
+    with session_factory(db_url)() as s1, session_factory(db_url)() as s2:
+        run_id = repo.add_run(s1, repo.add_design(s1, "d", reduced_demo()), "quick", [2e4],
+                              fan_out=True).id
+        p = repo.claim_point(s1, run_id, 0, "w1", 300, 3)
+        assert p is not None
+        repo.end_point(s1, repo.PointLease.of(p), "succeeded", None, {"speed_points": []}, {})
+        run1 = s1.get(RunRow, run_id)
+        assert run1 is not None
+        first = repo.take_assembly(s1, run1)
+        assert first is not None and first.number == 1 and first.assembling
+        assert repo.take_assembly(s2, s2.get(RunRow, run_id)) is None  # type: ignore[arg-type]
+        assert not repo.reopen_assembly(s2, run_id, 300)  # its heartbeat is fresh
+        _go_stale(s2, RunRow, RunRow.id == run_id)
+        assert repo.reopen_assembly(s2, run_id, 300)
+        run2 = s2.get(RunRow, run_id)
+        assert run2 is not None
+        second = repo.take_assembly(s2, run2)
+        assert second is not None and second.number == 2
+
+        assert not repo.touch(s1, first)
+        with pytest.raises(repo.Superseded):
+            repo.store_result(s1, run1, {"speed_points": [], "by": "first"}, {}, complete=True,
+                              lease=first)
+        with pytest.raises(repo.Superseded):
+            repo.finish(s1, first, "failed", "first assembler woke up")
+        assert repo.touch(s2, second)
+        repo.store_result(s2, run2, {"speed_points": [], "by": "second"}, {}, complete=True,
+                          lease=second)
+        repo.finish(s2, second, "succeeded")
+        with pytest.raises(repo.Superseded):
+            repo.finish(s1, first, "failed", "first assembler woke up")
+        assert not repo.reopen_assembly(s2, run_id, 0)  # ended: never reopened
+    run, result = _result(db_url, run_id)
+    assert run.status == "succeeded" and run.assembly_attempts == 2
+    assert result is not None and result.summary["by"] == "second"
