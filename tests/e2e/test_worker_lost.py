@@ -1,6 +1,7 @@
 """Operations: a worker process killed mid-run loses nothing. The message is redelivered
 (acks_late + reject_on_worker_lost) or the API's reconciler re-enqueues the run once its
-heartbeat is stale; another worker picks it up and finishes it; attempts are counted."""
+heartbeat is stale; another worker picks it up and finishes it; attempts are counted. A worker
+that was only frozen and wakes after the takeover writes nothing (fenced by attempt number)."""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ import httpx
 import pytest
 
 from backend import devstack
+from backend.db.models import RunResultRow, RunRow
+from backend.db.session import session_factory
 from tests.conftest import reduced_demo, wait_for_run
 
 pytestmark = pytest.mark.e2e
@@ -52,6 +55,71 @@ def test_killed_worker_run_is_finished_by_another(fragile_stack) -> None:  # typ
     assert run["status"] == "succeeded", run["error"]
     assert run["attempts"] == 2
     assert run["worker"].startswith(devstack.socket.gethostname() + ":second@")
+
+
+def _stored(url: str, run_id: int) -> tuple[tuple, bytes | None, dict | None]:
+    """The run row's columns and its result, read from the database file itself."""
+    with session_factory(url)() as s:
+        run = s.get(RunRow, run_id)
+        assert run is not None
+        cols = tuple(getattr(run, c.key) for c in RunRow.__table__.columns)
+        res = s.get(RunResultRow, run_id)
+        return cols, (res.arrays_npz if res else None), (res.summary if res else None)
+
+
+def _wait_log(path, text: str, timeout_s: float) -> str:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while True:
+        log = path.read_text(errors="replace") if path.exists() else ""
+        if text in log:
+            return log
+        assert time.monotonic() < deadline, f"{text!r} not in {path.name}:\n{log[-3000:]}"
+        time.sleep(0.2)
+
+
+def test_frozen_worker_woken_after_takeover_writes_nothing(fragile_stack) -> None:  # type: ignore[no-untyped-def]
+    """SIGSTOP the pool process computing a run (its heartbeat goes stale, as if it had died);
+    the reconciler re-publishes the run, a second worker claims it as attempt 2 and finishes
+    it. Then SIGCONT the first: it finds its attempt superseded, stops and returns quietly
+    (no failure, no retry), and the run row and the stored result stay exactly the second
+    attempt's."""
+    first_worker = fragile_stack.procs[-2]
+    db_url = fragile_stack.env["RINGWHIRL_DATABASE_URL"]
+    spec = reduced_demo(speeds=[20000.0 * k for k in range(1, 9)], settle=0.05, record=0.05)
+    frozen: list[int] = []
+    try:
+        with httpx.Client(base_url=fragile_stack.api_url, timeout=30) as client:
+            d = client.post("/api/v1/designs", json={"spec": spec}).json()
+            run_id = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()["id"]
+            deadline = time.monotonic() + 120
+            while client.get(f"/api/v1/runs/{run_id}").json()["progress"]["points_done"] < 1:
+                assert time.monotonic() < deadline, "run never made progress"
+                time.sleep(0.05)
+            frozen = _children(first_worker.pid)  # the pool process doing the work
+            for child in frozen:
+                os.kill(child, signal.SIGSTOP)
+            stopped_at = client.get(f"/api/v1/runs/{run_id}").json()
+            assert stopped_at["status"] == "running" and stopped_at["attempts"] == 1
+            assert stopped_at["progress"]["points_done"] < 8, "the run ended before the stop"
+            fragile_stack.add_worker("second")
+            run = wait_for_run(client, run_id)
+        assert run["status"] == "succeeded", run["error"]
+        assert run["attempts"] == 2
+        assert run["worker"].startswith(devstack.socket.gethostname() + ":second@")
+        before = _stored(db_url, run_id)
+        assert before[2] is not None and len(before[2]["speed_points"]) == 8
+        for child in frozen:
+            os.kill(child, signal.SIGCONT)
+        frozen = []
+        log_path = fragile_stack.var_dir / "log" / "worker.log"
+        log = _wait_log(log_path, "'superseded'", 120)  # the first task's return value
+    finally:
+        for child in frozen:
+            os.kill(child, signal.SIGCONT)
+    assert "superseded, stopping without writing" in log
+    assert "Traceback" not in log and "raised unexpected" not in log
+    after = _stored(db_url, run_id)
+    assert after == before  # nothing the first attempt did after the takeover landed
 
 
 def test_submission_while_broker_is_down_is_kept_and_run_later(redis_port: int, tmp_path) -> None:  # type: ignore[no-untyped-def]
