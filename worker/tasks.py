@@ -148,7 +148,10 @@ def _end(session: Session, run: RunRow, lease: repo.Lease, design: Design, compl
     try:
         if completed:
             partial = result_of_points(design, completed, time.perf_counter() - t0)
-            partial.housing = housing_modes(design)
+            try:
+                partial.housing = housing_modes(design)
+            except Exception:  # noqa: BLE001 - the points matter more than the mode table
+                log.warning("run %s: no housing mode table", run.id, exc_info=True)
             repo.store_result(session, run, partial.summary(), partial.arrays(),
                               complete=False, lease=lease)
     except repo.Superseded:
