@@ -35,6 +35,6 @@ def housing_modes(design: Design) -> dict[str, Any] | None:
         return None
     from worker.engine.full.model import build_housing
     from worker.engine.params import from_design
-    from worker.engine.runup import _housing_modes
+    from worker.engine.runup import housing_modes_summary
 
-    return _housing_modes(build_housing(design, from_design(design)))
+    return housing_modes_summary(build_housing(design, from_design(design)))

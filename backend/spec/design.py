@@ -231,8 +231,9 @@ class FullOptions(_Strict):
     ``steps_per_revolution`` None uses ``analysis.steps_per_revolution``; ``newton_tol`` is the
     Newton tolerance relative to the film clearances (and × Ω for velocities);
     ``journal_tilt``: the journal's slopes tilt the inner films (misalignment) and their
-    moments load the rotor; ``film_time_scheme``: the films' content θh in time (BDF2 like the
-    structure, or implicit Euler).
+    moments load the rotor (off by default: the rings have no tilt DOF, so a tilting journal
+    in an untilted ring overstates the edge loading); ``film_time_scheme``: the films' content
+    θh in time (BDF2 like the structure, or implicit Euler).
     """
 
     inner_grid: Grid = Grid(n_theta=64, n_z=16)
@@ -244,7 +245,7 @@ class FullOptions(_Strict):
     newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-3
     asperity_contact: bool = True
     roughness_um: Annotated[float, Field(gt=0, le=5)] = 0.3
-    journal_tilt: bool = True
+    journal_tilt: bool = False
     film_time_scheme: Literal["bdf2", "euler"] = "bdf2"
 
 

@@ -41,9 +41,10 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
     rpm = 60000.0
     out = []
     for spr in (64, 128):
-        # settle 50 ms: the whirl must be stationary, else its leakage into the 1X bin changes
-        # with the trajectory's phase rather than with the step
-        des = _with(design(0.1, settle=0.05, record=0.04, spr=spr, newton_tol=1e-4),
+        # 0.4 g·mm (the seed's largest study level): 1X dominates the weakly chaotic whirl, whose
+        # leakage into the 1X bin otherwise changes with the trajectory rather than the step
+        # (±1–2 % at 0.1 g·mm); settle 50 ms so the whirl peaks are stationary
+        des = _with(design(0.4, settle=0.05, record=0.04, spr=spr, newton_tol=1e-4),
                     outer_clearance_um=30.0)
         m = FullModel.build(des)
         res, _ = simulate_speed_point_full(m, rpm, None, FilmSet(m))

@@ -431,10 +431,10 @@ def _run_full(design: Design, t0: float,
     return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION_FULL,
                        design_name=design.name, mode=inputs.mode,
-                       housing=_housing_modes(model.housing))
+                       housing=housing_modes_summary(model.housing))
 
 
-def _housing_modes(h: Any) -> dict[str, Any] | None:
+def housing_modes_summary(h: Any) -> dict[str, Any] | None:
     """The reduced housing's modal data for the summary (None for a rigid housing)."""
     if h is None:
         return None

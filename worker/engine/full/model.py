@@ -152,12 +152,14 @@ class FullModel:
 
     # ------------------------------------------------------------------ linear structure
     def structural_accel(self, u: FloatArray, v: FloatArray, omega: float, phi: float,
-                         q_film: FloatArray, base_accel: FloatArray | None = None
-                         ) -> FloatArray:
-        """ü = M⁻¹ (f_unb + f_grav − M r a_b + Q_film − (D + ΩG) u̇ − K u); u relative to the
-        mount, whose acceleration is ``base_accel`` (x, y) [m/s²] (foundation excitation)."""
+                         q_film: FloatArray, base_accel: FloatArray | None = None,
+                         unbalance_scale: float = 1.0) -> FloatArray:
+        """ü = M⁻¹ (s f_unb + f_grav − M r a_b + Q_film − (D + ΩG) u̇ − K u); u relative to the
+        mount, whose acceleration is ``base_accel`` (x, y) [m/s²] (foundation excitation); s:
+        ``unbalance_scale`` (a fade-in from the static equilibrium)."""
         c, s = math.cos(phi), math.sin(phi)
-        f = omega * omega * (c * self.unb_cos + s * self.unb_sin) + self.f_grav + q_film
+        w2 = unbalance_scale * omega * omega
+        f = w2 * (c * self.unb_cos + s * self.unb_sin) + self.f_grav + q_film
         if base_accel is not None:
             f = f - base_accel @ self.weight_xy
         f -= self.D @ v + omega * (self.G @ v) + self.K @ u

@@ -170,10 +170,12 @@ def _start(model: FullModel, films: FilmSet, speed_rpm: float,
 
 def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
               n_skip: int, n_rec: int, *, accel: float = 0.0, speed_txt: str = "",
-              base: BaseExcitation | None = None) -> tuple[np.ndarray, FullState, Integrator]:
+              base: BaseExcitation | None = None, unbalance_fade_s: float = 0.0
+              ) -> tuple[np.ndarray, FullState, Integrator]:
     """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS)."""
     tol = model.design.analysis.full.newton_tol
-    itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel, base=base)
+    itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel, base=base,
+                     unbalance_fade_s=unbalance_fade_s)
     n_d = model.n_d
     rec = np.zeros((n_rec, T.N_COLS))
     hist = [st.y.copy()]
@@ -231,14 +233,18 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     t_wall = time.perf_counter()
     films = films if films is not None else FilmSet(model)
     st = _start(model, films, speed_rpm, state0)
-    n0, t0s = films.n_solves, films.t_solve
+    n0, t0s, r0 = films.n_solves, films.t_solve, films.n_reused
     t_eq = time.perf_counter() - t_wall
     dt, n_settle, n_record = time_grid(model, speed_rpm)
     t_int = time.perf_counter()
     fnd = model.design.foundation
     base = (None if fnd is None else
             BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=0.5 * dt * n_settle))
-    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base)
+    # from the static equilibrium (no unbalance in it) the unbalance is faded in over half the
+    # settling window; a continued state already carries its 1X orbit
+    fade = 0.5 * dt * n_settle if (state0 is None or isinstance(state0, str)) else 0.0
+    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base,
+                              unbalance_fade_s=fade)
     t_red = time.perf_counter()
     om = speed_rpm * math.pi / 30.0
     res = reduce_record(model, speed_rpm, om, dt, rec, base)
@@ -252,6 +258,9 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "film_solves_per_revolution": float((films.n_solves - n0) / max(n_rev, 1e-12)),
         "lte_max_rel": s.lte_max_rel, "n_substepped_steps": float(s.n_substepped),
         "n_damped_iterations": float(s.n_damped),
+        "n_repredicted_steps": float(s.n_repredicted),
+        "n_stalled_steps": float(s.n_stalled),
+        "n_film_reuses": float(films.n_reused - r0),
         "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
         "films_s": t_films, "linalg_s": s.t_linalg,
         "rest_s": (t_red - t_int) - t_films - s.t_linalg,

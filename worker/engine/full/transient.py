@@ -33,11 +33,13 @@ from worker.engine.full.model import FullModel
 from worker.engine.integrate import lu_factor, lu_solve
 
 MAX_ITERS = 12
+STALL_ACCEPT = 10.0  # a fresh-Jacobian Newton stalled below this × tol is accepted
 SLOW_ITERS = 4
 SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
 FREEZE_DEFORMATION = True
+REUSE_FILMS = True  # Newton re-evaluations reuse films that barely moved (FilmSet.evaluate)
 MAX_DE = 0.05
 STOP_EARLY = True  # stop Newton on the estimated remaining error (Hairer), not ‖Δ‖
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
@@ -83,6 +85,8 @@ class Stats:
     lte_max_rel: float = 0.0
     n_substepped: int = 0
     n_damped: int = 0
+    n_repredicted: int = 0
+    n_stalled: int = 0
 
 
 class Integrator:
@@ -90,13 +94,15 @@ class Integrator:
 
     def __init__(self, model: FullModel, films: FilmSet, speed_rpm: float, dt: float,
                  tol: float, accel_rad_s2: float = 0.0,
-                 base: BaseExcitation | None = None) -> None:
+                 base: BaseExcitation | None = None, unbalance_fade_s: float = 0.0) -> None:
         self.m, self.films = model, films
         self.base = base
+        self.unbalance_fade_s = unbalance_fade_s
         self.om0 = speed_rpm * math.pi / 30.0
         self.alpha = accel_rad_s2
         self.dt = dt
         self.typ = model.scales(max(speed_rpm, 1.0))
+        self._typ_plain = self.typ.copy()  # ×Ω velocity scales, before the step-size floor
         # velocities: u̇ increments of a BDF2 Newton step are Δu/(γh) — judge them on the
         # displacement scale (typ_u / h), else the velocity rows (×Ω) are ~10× stricter
         n_d0 = model.n_d
@@ -118,17 +124,39 @@ class Integrator:
     def omega(self, t: float) -> float:
         return self.om0 + self.alpha * t
 
+    def _typ_for(self, h: float) -> np.ndarray:
+        """Typical magnitudes for a (sub-)step h: velocity increments of a Newton step are
+        Δu/(γh), so velocities are judged on typ_u / h (with the full step this is ``typ``; a
+        64× sub-step would otherwise be judged 64× more strictly)."""
+        if h == self.dt:
+            return self.typ
+        n = self.n_d
+        t = self._typ_plain.copy()
+        t[n:2 * n] = np.maximum(t[n:2 * n], t[:n] / h)
+        return t
+
+    def unbalance_scale(self, t: float) -> float:
+        """½(1 − cos πt/T) for t < T = ``unbalance_fade_s``, else 1: a point started from the
+        static equilibrium takes its unbalance in smoothly (a sudden load overshoots ~2×)."""
+        T = self.unbalance_fade_s
+        if t >= T:
+            return 1.0
+        return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
+
     def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
-            dt_film: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
+            dt_film: float, reuse: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t;
+        ``reuse``: a Newton re-evaluation (``FilmSet.evaluate``)."""
         m, n_d = self.m, self.n_d
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
-        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film)
+        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film,
+                                                   reuse=reuse and REUSE_FILMS)
         self.stats.n_f += 1
         dom = torque / self.J_R
         a = m.structural_accel(u, v, om, phi, Q,
-                               None if self.base is None else self.base.acceleration(t))
+                               None if self.base is None else self.base.acceleration(t),
+                               self.unbalance_scale(t))
         if self.alpha != 0.0:  # angular-acceleration part of the unbalance force
             c, s = math.cos(phi), math.sin(phi)
             a[:m.rotor.n] += self.alpha * (s * m.unb_cos - c * m.unb_sin)[:m.rotor.n]
@@ -188,13 +216,14 @@ class Integrator:
         if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
             self._factor(t1, y, ring_angle, gh)
         refreshed = False
-        scale = self.tol * self.typ
+        scale = self.tol * self._typ_for(h)
         it = 0
         prev = math.inf
         rate = 0.0
         eta = max(self.eta, 1e-3) ** 0.8
+        self.films.begin_step()
         while True:
-            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
+            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h, reuse=it > 0)
             r = y - psi - gh * dy
             t0 = time.perf_counter()
             assert self.lu is not None
@@ -232,6 +261,11 @@ class Integrator:
             if not damped and (nrm <= 1.0 or (STOP_EARLY and eta * nrm <= 1.0)):
                 break
             if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
+                if refreshed and nrm <= STALL_ACCEPT:
+                    # stalled at the films' noise floor within STALL_ACCEPT × tol (seen on the
+                    # stiff housing modes next to a near-contact outer film): accept, count it
+                    self.stats.n_stalled += 1
+                    break
                 if refreshed:
                     raise TransientFailure("Newton did not converge", t1, y)
                 self._factor(t1, y, ring_angle, gh)
@@ -271,12 +305,32 @@ class Integrator:
             # keeps the deformation–pressure feedback, absent from the film Jacobian, out of
             # the Newton iteration (it diverged at ε_outer ≈ 0.95 otherwise)
             self.films.frozen_q = y0[m.n_r:m.n_r + m.n_h].copy()
+        failure: TransientFailure | None = None
+        y: np.ndarray | None = None
         try:
             y, out, Q = self._newton(t1, psi, y0, gamma * h, phi1, ring_angle, h)
             self.films.accept()
         except TransientFailure as exc:
             failure = exc
             y = None
+            if len(hist) >= 2:
+                # near contact the history has kinks (the stiff housing modes follow the film
+                # load quasi-statically), and the quadratic predictor can land far off:
+                # retry from y_n with a fresh Jacobian before sub-stepping
+                for s, st in zip(self.films.solvers, states, strict=True):
+                    s.set_state(st)
+                self.lu = None
+                if m.housing is not None and FREEZE_DEFORMATION:
+                    self.films.frozen_q = hist[0][m.n_r:m.n_r + m.n_h].copy()
+                try:
+                    y, out, Q = self._newton(t1, psi, hist[0].copy(), gamma * h, phi1,
+                                             ring_angle, h)
+                    self.films.accept()
+                    self.stats.n_repredicted += 1
+                except TransientFailure as exc2:
+                    failure = exc2
+                    y = None
+        if y is None:
             for n_sub in (N_SUB, N_SUB ** 2, N_SUB ** 3):
                 for s, st in zip(self.films.solvers, states, strict=True):
                     s.set_state(st)
@@ -288,6 +342,7 @@ class Integrator:
                     failure = exc2
             if y is None:
                 self.films.frozen_q = None
+                assert failure is not None
                 raise failure from None
             self.stats.n_substepped += 1
             self.lu = None
@@ -335,7 +390,7 @@ def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.nd
     om = float(itg.omega(t))
     # power bookkeeping (energy theorem, for the power-balance check), in the mount's frame
     cph, sph = math.cos(phi), math.sin(phi)
-    f_unb = om * om * (cph * m.unb_cos + sph * m.unb_sin)
+    f_unb = itg.unbalance_scale(t) * om * om * (cph * m.unb_cos + sph * m.unb_sin)
     f_ext = f_unb + m.f_grav
     if itg.base is not None:
         f_ext = f_ext - itg.base.acceleration(t) @ m.weight_xy
