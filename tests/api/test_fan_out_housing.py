@@ -5,6 +5,9 @@ store it with each point and the assembler puts it in the run's summary, so the 
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
+
 from backend.db import repo
 from backend.db.migrate import upgrade
 from backend.db.models import RunRow
@@ -34,5 +37,12 @@ def test_fanned_out_full_run_has_the_housing_modes(sqlite_url: str) -> None:
         assert run.result is not None
         summary, arrays = run.result.summary, repo.unpack_arrays(run.result.arrays_npz)
     assert [p["speed_rpm"] for p in summary["speed_points"]] == [40000.0, 60000.0]
-    assert summary["housing"] == serial
+    got = summary["housing"]
+    # the same reduced housing: built in one call and loaded from the cache in the other, so
+    # equal to rounding (the eigen-solve is redone on the loaded Craig-Bampton model); the FE
+    # size is only known to the call that built it
+    assert got["n_coordinates"] == serial["n_coordinates"]
+    for key in ("frequencies_Hz", "damping_ratio"):
+        assert np.allclose(got[key], serial[key], rtol=1e-9, atol=0.0)
+    assert got["highest_Hz"] == pytest.approx(serial["highest_Hz"], rel=1e-9)
     assert "housing_modes" in available(summary, arrays)
