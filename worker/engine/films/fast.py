@@ -842,7 +842,7 @@ def outputs(
     )
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, nogil=True)
 def fast_step(
     P: np.ndarray,
     bc: np.ndarray,

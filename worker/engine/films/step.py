@@ -86,7 +86,7 @@ def feed_cells(
                 pfix[i, j] = feeds[f, 4]
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, nogil=True)
 def journal_step(
     P: np.ndarray,
     bc: np.ndarray,

@@ -136,12 +136,25 @@ class FilmSet:
         reuse (a Newton re-evaluation within one time step): a film whose (e, ė) moved by at
         most REUSE × the Jacobian's difference steps since its last solve in this step, with
         the same tilt, speeds and feed angle, is not solved again: its loads are the last ones
-        plus J Δx (the error is second order in Δx, ~1e-6 of the load at ε = 0.9)."""
+        plus J Δx (the error is second order in Δx, ~1e-6 of the load at ε = 0.9).
+        (Solving bearing 0's films on a second thread was tried: the kernel releases the GIL
+        and scales 2× on its own, but handing work to a thread costs ~100 µs here, more than
+        a pair of solves.)"""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
+        n_solved = self._evaluate_films((0, 1, 2, 3), u, kin, tilt, ring_angle, dt, reuse)
+        self.n_solves += n_solved
+        self.n_reused += 4 - n_solved
+        self.t_solve += time.perf_counter() - t0
+        return self.out
+
+    def _evaluate_films(self, films: tuple[int, ...], u: np.ndarray, kin: list, tilt: list,
+                        ring_angle: np.ndarray, dt: float | None, reuse: bool) -> int:
+        """Solve (or reuse) the given films; returns the number solved."""
         n_solved = 0
-        for f, s in enumerate(self.solvers):
+        for f in films:
+            s = self.solvers[f]
             k = f // 2
             ex, ey, dex, dey, oi, oo = kin[f]
             outer = f % 2 == 1
@@ -168,10 +181,7 @@ class FilmSet:
                         self.pressure_outer[k] * self.cell_area[k])
                     self.housing_load[k] = hl
             self._last[f] = (np.concatenate([x, side]), o.copy(), hl)
-        self.n_solves += n_solved
-        self.n_reused += 4 - n_solved
-        self.t_solve += time.perf_counter() - t0
-        return self.out
+        return n_solved
 
     def _predict(self, f: int, x: np.ndarray, side: np.ndarray, o: np.ndarray) -> bool:
         """Linear update of film f's loads from its last solve, if its inputs barely moved."""
@@ -234,50 +244,51 @@ class FilmSet:
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
-        jac = []
-        for f, s in enumerate(self.solvers):
-            k = f // 2
-            outer = f % 2 == 1
-            extra = self.extra_gap(k, u) if outer else None
-            rot = 0.0 if outer else float(ring_angle[k])
-            state = s.get_state()
-            x0 = np.array(kin[f][:4], dtype=float)
-            oi, oo = kin[f][4], kin[f][5]
-            c = s.geometry.clearance
-            de = JAC_REL_STEP * c
-            dv = de * max(abs(oi + oo) / 2.0, 1.0)
-            hmap = (self.model.housing.deformation[k]
-                    if outer and self.model.housing is not None else None)
-            area = s.geometry.radius * (2 * math.pi / s.grid.n_theta) * (
-                s.geometry.length / s.grid.n_z)
-
-            def outs(x: np.ndarray, s: FilmSolver = s, f: int = f, oi: float = oi,
-                     oo: float = oo, extra: np.ndarray | None = extra,
-                     rot: float = rot, outer: bool = outer,
-                     hmap: np.ndarray | None = hmap, area: float = area) -> np.ndarray:
-                r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
-                            extra_gap=extra, dt=dt, feed_rotation=rot)
-                head = np.array([r.force_x, r.force_y, r.torque_inner] if outer else
-                                [r.force_x, r.force_y, r.torque_outer, r.moment_x, r.moment_y])
-                if outer and hmap is not None:
-                    return np.concatenate([head, hmap.T @ (r.pressure.ravel() * area)])
-                return head
-
-            try:
-                f0 = outs(x0)
-                J = np.zeros((f0.size, 4))
-                for j, step in enumerate((de, de, dv, dv)):
-                    xp = x0.copy()
-                    xp[j] += step
-                    J[:, j] = (outs(xp) - f0) / step
-            finally:
-                s.set_state(state)
-            jac.append(J)
+        jac = [self._film_jacobian(f, u, kin, tilt, ring_angle, dt) for f in range(4)]
         self.jac = jac
         self._last = [None] * 4  # the solvers' fields are back at their pre-Jacobian state
         self.n_solves += 20
         self.t_solve += time.perf_counter() - t0
         return jac
+
+    def _film_jacobian(self, f: int, u: np.ndarray, kin: list, tilt: list,
+                       ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
+        """Film f's forward-difference Jacobian (see ``jacobian``); its state is restored."""
+        s = self.solvers[f]
+        k = f // 2
+        outer = f % 2 == 1
+        extra = self.extra_gap(k, u) if outer else None
+        rot = 0.0 if outer else float(ring_angle[k])
+        state = s.get_state()
+        x0 = np.array(kin[f][:4], dtype=float)
+        oi, oo = kin[f][4], kin[f][5]
+        c = s.geometry.clearance
+        de = JAC_REL_STEP * c
+        dv = de * max(abs(oi + oo) / 2.0, 1.0)
+        hmap = (self.model.housing.deformation[k]
+                if outer and self.model.housing is not None else None)
+        area = s.geometry.radius * (2 * math.pi / s.grid.n_theta) * (
+            s.geometry.length / s.grid.n_z)
+
+        def outs(x: np.ndarray) -> np.ndarray:
+            r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
+                        extra_gap=extra, dt=dt, feed_rotation=rot)
+            head = np.array([r.force_x, r.force_y, r.torque_inner] if outer else
+                            [r.force_x, r.force_y, r.torque_outer, r.moment_x, r.moment_y])
+            if outer and hmap is not None:
+                return np.concatenate([head, hmap.T @ (r.pressure.ravel() * area)])
+            return head
+
+        try:
+            f0 = outs(x0)
+            J = np.zeros((f0.size, 4))
+            for j, step in enumerate((de, de, dv, dv)):
+                xp = x0.copy()
+                xp[j] += step
+                J[:, j] = (outs(xp) - f0) / step
+        finally:
+            s.set_state(state)
+        return J
 
     def petroff_torque_slope(self) -> np.ndarray:
         """∂T_ring/∂Ω_R per bearing (N·m·s, negative): −2π R³ L (μ_i/c_i + μ_o/c_o · R_o³L_o
