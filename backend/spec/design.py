@@ -356,6 +356,17 @@ class Design(_Strict):
         if self.foundation is not None and self.analysis.fidelity != "full":
             raise SpecRuleError("foundation", "(set)", 'foundation excitation is modelled at '
                                 'analysis.fidelity "full" only')
+        if self.foundation is not None:
+            e_max = max(p.engine_rpm for p in self.foundation.engine_speed_map)
+            f_lim = self.analysis.max_frequency_Hz
+            for i, o in enumerate(self.foundation.orders):
+                if o.order * e_max / 60.0 > f_lim:
+                    raise SpecRuleError(
+                        f"foundation.orders.{i}.order", o.order,
+                        f"order × the highest engine speed ({e_max:g} rpm) = "
+                        f"{o.order * e_max / 60.0:.0f} Hz must not exceed "
+                        f"analysis.max_frequency_Hz = {f_lim:g} Hz (the time step resolves "
+                        "frequencies up to it)")
         n_nodes = self.rotor.n_nodes
         for i, b in enumerate(self.bearings):
             if b.node >= n_nodes:

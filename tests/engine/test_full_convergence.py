@@ -74,5 +74,4 @@ def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> No
     assert len(exc.completed) == 1 and exc.completed[0].speed_rpm == 20000
     assert "150000 rpm" in exc.reason
     assert "touches" in exc.reason
-    # the centre eccentricity, or (journal tilted) the edge's film thickness, is named
-    assert "eccentricity ratio" in exc.reason or "minimum film thickness" in exc.reason
+    assert "eccentricity ratio" in exc.reason  # no journal tilt: the centre eccentricity

@@ -69,7 +69,8 @@ def test_foundation_response_matches_linear_base_excitation() -> None:
     ref = {loc: float(np.max(np.abs(1j * w * (rows @ U[:model.n_r]) + vb))) * 1e3
            for loc, rows in (("compressor", model.end_rows[0]), ("turbine", model.end_rows[1]))}
     assert ref["turbine"] < 0.7 * abs(vb[1]) * 1e3  # the relative motion matters here
-    res, _ = simulate_speed_point_full(model, RPM, st, films)
+    # from the equilibrium itself, so the excitation fades in (as a fanned-out point does)
+    res, _ = simulate_speed_point_full(model, RPM, "equilibrium", films)
     k = int(round(F_EX / res.frequencies_Hz[1]))
     got = {"compressor": res.spectrum_compressor_mm_s[k], "turbine": res.spectrum_turbine_mm_s[k]}
     print("foundation transient", got, "linear", ref)
@@ -96,3 +97,37 @@ def test_foundation_needs_full_fidelity_and_an_increasing_map() -> None:
         Design.model_validate(d)
     err = describe_errors(e.value)[0]
     assert err["field"] == "foundation.engine_speed_map.1.turbo_rpm" and err["value"] == 40000
+    d["foundation"] = _foundation()
+    d["foundation"]["orders"][0]["order"] = 40  # 40 × 6000 rpm / 60 = 4 kHz > 3.2 kHz
+    d["analysis"]["max_frequency_Hz"] = 3200.0
+    with pytest.raises(ValidationError) as e:
+        Design.model_validate(d)
+    err = describe_errors(e.value)[0]
+    assert err["field"] == "foundation.orders.0.order" and "max_frequency_Hz" in err["rule"]
+
+
+def test_weight_vectors_are_the_consistent_mass_times_a_rigid_translation() -> None:
+    """The mount's inertial load −M r a uses ``weight_xy`` = M r: gravity is the same field
+    (f_grav = −g w_y exactly), and w·(unit translation) is the rotor + ring mass (the rotor's
+    element masses ρAL, the disks, two rings — summed independently here)."""
+    des = design(0.0)
+    model = FullModel.build(des)
+    g = des.analysis.gravity_m_s2
+    assert np.allclose(model.f_grav, -g * model.weight_xy[1], rtol=0, atol=1e-12)
+    rotor = des.rotor
+    shaft = sum(des.rotor.material.density_kg_m3 * math.pi / 4.0
+                * ((e.outer_diameter_mm * 1e-3) ** 2 - (e.inner_diameter_mm * 1e-3) ** 2)
+                * e.length_mm * 1e-3 for e in rotor.shaft_elements)
+    disks = sum(d.mass_kg for d in rotor.disks)
+    rings = sum(b.ring_mass_g * 1e-3 for b in des.bearings)
+    # a rigid x-translation of the rotor in modal coordinates: the reduced basis holds it
+    # exactly (journal translations are interface coordinates), so wᵀ Φ⁺ r = total mass
+    r = np.zeros(model.rotor.Phi.shape[0])
+    r[0::4] = 1.0
+    eta = np.linalg.lstsq(model.rotor.Phi, r, rcond=None)[0]
+    assert np.allclose(model.rotor.Phi @ eta, r, atol=1e-9)  # rigid motion is in the basis
+    u = np.zeros(model.n_d)
+    u[:model.n_r] = eta
+    for k in range(2):
+        u[model.ring_slice(k).start] = 1.0
+    assert float(model.weight_xy[0] @ u) == pytest.approx(shaft + disks + rings, rel=1e-9)

@@ -446,10 +446,16 @@ def housing_modes_summary(h: Any) -> dict[str, Any] | None:
 
 
 def _settle_full(model: Any, films: Any, rpm: float) -> tuple[None, Any]:
-    """Static equilibrium at ``rpm`` integrated for settle_time_s (ramp start)."""
+    """Static equilibrium at ``rpm`` integrated for settle_time_s (ramp start), the
+    unbalance and any foundation excitation faded in over its first half."""
+    from worker.engine.full.foundation import BaseExcitation
     from worker.engine.full.runup import integrate, static_equilibrium, time_grid
 
     st = static_equilibrium(model, films, rpm)
     dt, n_settle, _ = time_grid(model, rpm)
-    _, end, _ = integrate(model, films, st, rpm, dt, n_settle, 1)
+    fade = 0.5 * dt * n_settle
+    fnd = model.design.foundation
+    base = None if fnd is None else BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade)
+    _, end, _ = integrate(model, films, st, rpm, dt, n_settle, 1, base=base,
+                          unbalance_fade_s=fade)
     return None, end

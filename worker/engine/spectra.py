@@ -11,9 +11,11 @@ Labels (per peak, frequency f, 1X frequency f₁ = Ω/2π, bin width Δf):
     "<k>X"         |f − k f₁| ≤ 2 Δf, k = 2…8
     "inner_whirl"  within ±15 % of ½(Ω_J + Ω_R)/2π for either bearing
     "outer_whirl"  within ±15 % of ½ Ω_R/2π for either bearing
+    "engine_order_<k>"  within 1 Δf of k Ω_e/2π (foundation excitation, full fidelity)
     "other"        otherwise
-(The first matching rule wins in the order above; whirl bands are wide on purpose: the film
-whirl ratio of a loaded short bearing falls below ½.)
+(1X and <k>X win first; then, of the whirl bands and engine orders that match, the one whose
+centre is nearest to f. Whirl bands are wide on purpose: the film whirl ratio of a loaded
+short bearing falls below ½.)
 """
 
 from __future__ import annotations
@@ -64,24 +66,20 @@ def find_peaks(amp: np.ndarray, *, rel: float = 0.03, floor: float = 1e-3,
 def label_frequency(f: float, f1x: float, df: float, inner_whirl_Hz: list[float],
                     outer_whirl_Hz: list[float],
                     engine_orders_Hz: dict[str, float] | None = None) -> str:
-    """Label of a spectral peak at ``f`` (rules in the module docstring); foundation
-    excitation adds ``engine_order_<k>`` at k × the engine speed (within 2 bins)."""
+    """Label of a spectral peak at ``f`` (rules in the module docstring)."""
     tol = 2.0 * df
     if abs(f - f1x) <= tol:
         return "1X"
     for k in range(2, 9):
         if abs(f - k * f1x) <= tol:
             return f"{k}X"
-    for name, fe in (engine_orders_Hz or {}).items():
-        if abs(f - fe) <= tol:
-            return name
-    for fw in inner_whirl_Hz:
-        if abs(f - fw) <= WHIRL_TOL * fw:
-            return "inner_whirl"
-    for fw in outer_whirl_Hz:
-        if abs(f - fw) <= WHIRL_TOL * fw:
-            return "outer_whirl"
-    return "other"
+    candidates = [(abs(f - fw), "inner_whirl") for fw in inner_whirl_Hz
+                  if abs(f - fw) <= WHIRL_TOL * fw]
+    candidates += [(abs(f - fw), "outer_whirl") for fw in outer_whirl_Hz
+                   if abs(f - fw) <= WHIRL_TOL * fw]
+    candidates += [(abs(f - fe), name) for name, fe in (engine_orders_Hz or {}).items()
+                   if abs(f - fe) <= df]
+    return min(candidates)[1] if candidates else "other"
 
 
 def labelled_peaks(freqs: np.ndarray, spectra_by_location: list[tuple[str, np.ndarray]],

@@ -27,7 +27,6 @@ from worker.engine.full.model import FullModel
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
 N_OUT = 11
 JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to the clearance
-REUSE = 1.0  # Newton re-evaluation: reuse a film moved < REUSE × the difference steps
 
 
 class FilmSet:
@@ -67,23 +66,17 @@ class FilmSet:
         # housing coordinates held for the bore deformation during a time step's Newton
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
-        # Newton re-evaluations reuse a film whose inputs moved less than REUSE × the
-        # Jacobian's difference steps since its last solve in this step: F ≈ F_last + J Δx
-        self.jac: list[np.ndarray] | None = None
-        self._last: list[tuple[np.ndarray, np.ndarray, np.ndarray | None] | None] = [None] * 4
-        self.housing_load = [np.zeros(0), np.zeros(0)]
-        self.n_reused = 0
+        self.housing_load = [np.zeros(0), np.zeros(0)]  # Dᵀ (p ΔA) per outer film
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
 
     def evaluate_loads(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                       ring_angle: np.ndarray, dt: float | None, *, reuse: bool = False
+                       ring_angle: np.ndarray, dt: float | None
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Solve the four films; (out 4 × N_OUT, generalized film load Q (n_d), ring torques
-        (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA). ``reuse``: see
-        ``evaluate``."""
+        (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA)."""
         m = self.model
-        out = self.evaluate(u, v, omega, om_r, ring_angle, dt, reuse=reuse)
+        out = self.evaluate(u, v, omega, om_r, ring_angle, dt)
         Q = np.zeros(m.n_d)
         torque = np.zeros(2)
         for k in range(2):
@@ -130,94 +123,37 @@ class FilmSet:
         return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                 ring_angle: np.ndarray, dt: float | None, *, reuse: bool = False) -> np.ndarray:
+                 ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
         """Solve the four films; fills and returns ``out`` (4 × N_OUT) and ``housing_load``.
 
-        reuse (a Newton re-evaluation within one time step): a film whose (e, ė) moved by at
-        most REUSE × the Jacobian's difference steps since its last solve in this step, with
-        the same tilt, speeds and feed angle, is not solved again: its loads are the last ones
-        plus J Δx (the error is second order in Δx, ~1e-6 of the load at ε = 0.9).
-        (Solving bearing 0's films on a second thread was tried: the kernel releases the GIL
-        and scales 2× on its own, but handing work to a thread costs ~100 µs here, more than
-        a pair of solves.)"""
+        (Two things were tried and dropped: reusing a barely moved film with F + J Δx — with
+        the Jacobian refreshed only every 4–16 steps that is a first-order error of ~1 % of
+        J Δx; and solving bearing 0's films on a second thread — the kernel releases the GIL
+        and scales 2× on its own, but a thread hand-off costs ~100 µs here.)"""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
-        n_solved = self._evaluate_films((0, 1, 2, 3), u, kin, tilt, ring_angle, dt, reuse)
-        self.n_solves += n_solved
-        self.n_reused += 4 - n_solved
-        self.t_solve += time.perf_counter() - t0
-        return self.out
-
-    def _evaluate_films(self, films: tuple[int, ...], u: np.ndarray, kin: list, tilt: list,
-                        ring_angle: np.ndarray, dt: float | None, reuse: bool) -> int:
-        """Solve (or reuse) the given films; returns the number solved."""
-        n_solved = 0
-        for f in films:
-            s = self.solvers[f]
+        for f, s in enumerate(self.solvers):
             k = f // 2
             ex, ey, dex, dey, oi, oo = kin[f]
             outer = f % 2 == 1
-            rot = 0.0 if outer else float(ring_angle[k])
-            x = np.array([ex, ey, dex, dey])
-            side = np.array([oi, oo, rot, *tilt[f][0], *tilt[f][1]])
-            o = self.out[f]
-            if reuse and self._predict(f, x, side, o):
-                continue
             r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
                         extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
-                        feed_rotation=rot)
-            n_solved += 1
+                        feed_rotation=0.0 if outer else float(ring_angle[k]))
+            o = self.out[f]
             o[FX], o[FY] = r.force_x, r.force_y
             o[T_IN], o[T_OUT] = r.torque_inner, r.torque_outer
             o[PMAX], o[HMIN], o[POW], o[ITER] = r.p_max, r.h_min, r.power_loss, r.iterations
             o[FC] = math.hypot(r.contact_force_x, r.contact_force_y)
             o[MX], o[MY] = r.moment_x, r.moment_y
-            hl = None
             if outer:
                 self.pressure_outer[k] = r.pressure.ravel().copy()
                 if self.model.housing is not None:
-                    hl = self.model.housing.deformation[k].T @ (
+                    self.housing_load[k] = self.model.housing.deformation[k].T @ (
                         self.pressure_outer[k] * self.cell_area[k])
-                    self.housing_load[k] = hl
-            self._last[f] = (np.concatenate([x, side]), o.copy(), hl)
-        return n_solved
-
-    def _predict(self, f: int, x: np.ndarray, side: np.ndarray, o: np.ndarray) -> bool:
-        """Linear update of film f's loads from its last solve, if its inputs barely moved."""
-        last = self._last[f]
-        if last is None or self.jac is None:
-            return False
-        s = self.solvers[f]
-        c = s.geometry.clearance
-        de = JAC_REL_STEP * c
-        dv = de * max(abs(side[0] + side[1]) / 2.0, 1.0)
-        dx = x - last[0][:4]
-        ds = side - last[0][4:]  # Ω_in, Ω_out, feed angle, tilt (2), tilt rate (2)
-        L = s.geometry.length
-        if (max(abs(dx[0]), abs(dx[1])) > REUSE * de or max(abs(dx[2]), abs(dx[3])) > REUSE * dv
-                or max(abs(ds[0]), abs(ds[1])) > 1e-6 * (abs(side[0]) + abs(side[1]))
-                or ds[2] != 0.0 or max(abs(ds[3]), abs(ds[4])) > REUSE * de / L
-                or max(abs(ds[5]), abs(ds[6])) > REUSE * dv / L):
-            return False
-        J = self.jac[f]
-        d = J @ dx
-        o[:] = last[1]
-        o[FX] += d[0]
-        o[FY] += d[1]
-        if f % 2 == 0:
-            o[T_OUT] += d[2]
-            o[MX] += d[3]
-            o[MY] += d[4]
-        else:
-            o[T_IN] += d[2]
-            if last[2] is not None:
-                self.housing_load[f // 2] = last[2] + d[3:]
-        return True
-
-    def begin_step(self) -> None:
-        """A new time step: the next evaluation solves every film."""
-        self._last = [None] * 4
+        self.n_solves += 4
+        self.t_solve += time.perf_counter() - t0
+        return self.out
 
     def accept(self) -> None:
         for s in self.solvers:
@@ -228,8 +164,8 @@ class FilmSet:
             s.reset()
 
     def restart_content_history(self) -> None:
-        """Next transient film step by implicit Euler (after sub-steps: a BDF2 step whose
-        previous step was 1/16 of it would amplify the old level ×15 and is not zero-stable)."""
+        """Next transient film step by implicit Euler (after sub-steps: variable-step BDF2 is
+        not zero-stable for a step more than 1 + √2 times the previous one)."""
         for s in self.solvers:
             s.restart_time_history()
 
@@ -245,8 +181,6 @@ class FilmSet:
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
         jac = [self._film_jacobian(f, u, kin, tilt, ring_angle, dt) for f in range(4)]
-        self.jac = jac
-        self._last = [None] * 4  # the solvers' fields are back at their pre-Jacobian state
         self.n_solves += 20
         self.t_solve += time.perf_counter() - t0
         return jac

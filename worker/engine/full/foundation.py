@@ -7,13 +7,16 @@ translating frame), so every body gets the inertial load −m a_b — the same f
 Q_base = −(a_x w_x + a_y w_y) with the weight vectors w of ``FullModel`` (rotor consistent
 mass, ring masses). Film kinematics are relative motions and do not change; absolute
 velocities (rotor ends, housing output) are the relative ones plus the base velocity
-v_b(t) = Σ A_k/(k Ω_e) d_k sin ψ_k. A held speed point fades the excitation in over the first
-half of its settling window (a sudden start would ring the lightly damped ring modes).
+v_b(t) = Σ A_k/(k Ω_e) d_k sin ψ_k. The crank angle is carried from point to point (and
+segment to segment on a ramp), so the excitation stays continuous; a start from the static
+equilibrium fades it in over the first half of the settling window (a sudden start would ring
+the lightly damped ring modes).
 
 Approximation: the housing's own modal inertial load Φᵀ M r a_b is left out (the reduced
 housing carries no participation factors). The housing is clamped at the mount and engine
 orders lie below ~1 kHz, far under its first elastic mode, so its elastic response to its own
-inertia is quasi-static and small: relative size (f / f₁)² of the rigid motion (reported).
+inertia is quasi-static and small: relative size (f / f₁)² of the rigid motion (f₁: the
+housing's first mode, in the run's housing mode table).
 """
 
 from __future__ import annotations
@@ -40,12 +43,15 @@ class BaseExcitation:
     direction: np.ndarray  # (n, 2)
     phase: np.ndarray  # (n,)
     fade_in_s: float = 0.0  # amplitude × ½(1 − cos πt/T) for t < T: no start-up shock
+    theta0: float = 0.0  # engine crank angle at t = 0 [rad] (continuity between points)
 
     @classmethod
     def from_spec(cls, spec: Foundation, rpm_start: float, rpm_end: float | None = None,
-                  duration_s: float = 0.0, fade_in_s: float = 0.0) -> BaseExcitation:
-        """Excitation at a held speed (``rpm_end`` None) or over a ramp segment, faded in
-        over ``fade_in_s`` (held points: half the settling window)."""
+                  duration_s: float = 0.0, fade_in_s: float = 0.0,
+                  theta0: float = 0.0) -> BaseExcitation:
+        """Excitation at a held speed (``rpm_end`` None) or over a ramp segment, from crank
+        angle ``theta0``, faded in over ``fade_in_s`` (a start from the static equilibrium:
+        half the settling window; a continued state: 0)."""
         e0 = spec.engine_rpm(rpm_start) * math.pi / 30.0
         alpha = 0.0
         if rpm_end is not None and duration_s > 0.0:
@@ -57,15 +63,19 @@ class BaseExcitation:
             amplitude=np.array([o.acceleration_m_s2 for o in spec.orders]),
             direction=np.stack([np.cos(ang), np.sin(ang)], axis=1),
             phase=np.radians([o.phase_deg for o in spec.orders]),
-            fade_in_s=fade_in_s,
+            fade_in_s=fade_in_s, theta0=theta0,
         )
 
     def frequencies_Hz(self, t: float = 0.0) -> np.ndarray:
         """Order frequencies k Ω_e(t) / 2π [Hz]."""
         return self.orders * (self.omega0 + self.alpha * t) / (2.0 * math.pi)
 
+    def crank_angle(self, t: float) -> float:
+        """Engine crank angle θ_e(t) = θ₀ + Ω_e0 t + ½ α t² [rad]."""
+        return self.theta0 + self.omega0 * t + 0.5 * self.alpha * t * t
+
     def _psi(self, t: float) -> np.ndarray:
-        return self.orders * (self.omega0 * t + 0.5 * self.alpha * t * t) + self.phase
+        return self.orders * self.crank_angle(t) + self.phase
 
     def _fade(self, t: float) -> float:
         if t >= self.fade_in_s:

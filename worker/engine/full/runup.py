@@ -165,7 +165,8 @@ def _start(model: FullModel, films: FilmSet, speed_rpm: float,
         return state0
     y = state0.y.copy()
     y[2 * model.n_d:] *= speed_rpm / state0.speed_rpm
-    return FullState(y, speed_rpm, state0.angle_rad, state0.ring_angle.copy())
+    return FullState(y, speed_rpm, state0.angle_rad, state0.ring_angle.copy(),
+                     state0.engine_angle_rad)
 
 
 def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
@@ -201,16 +202,20 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
             raise FullFailure(_failure_reason(
                 model, TransientFailure("film rupture", t1, y),
                 speed_txt or f"at {speed_rpm:.0f} rpm", y))
-        if min(h_rel) <= 1.0 - eps_fail:  # the film closes at an edge: tilt (misalignment)
+        if min(h_rel) <= 1.0 - eps_fail:  # the film closes locally, not at its centre line
             f = int(np.argmin(h_rel))
-            what = ("journal touches the ring bore (inner film)" if f % 2 == 0
-                    else "ring touches the housing bore (outer film)")
+            if f % 2 == 0:
+                what = "journal touches the ring bore (inner film)"
+                why = (" with the journal tilted (misalignment)"
+                       if model.design.analysis.full.journal_tilt else "")
+            else:
+                what = "ring touches the housing bore (outer film)"
+                why = " where the bore deforms" if model.housing is not None else ""
             raise FullFailure(
                 f"film rupture / contact {speed_txt or f'at {speed_rpm:.0f} rpm'}, "
                 f"t = {t1 * 1e3:.3f} ms into the speed point: {model.bearing_names[f // 2]} — "
-                f"{what} at the film's edge, minimum film thickness "
-                f"{out[f, HMIN] * 1e6:.3f} µm = {h_rel[f]:.3f} of the clearance with the "
-                f"journal tilted (misalignment); last state: {_eps_text(model, y)}. The "
+                f"{what}, minimum film thickness {out[f, HMIN] * 1e6:.3f} µm = "
+                f"{h_rel[f]:.3f} of the clearance{why}; last state: {_eps_text(model, y)}. The "
                 "clearance is too small or the unbalance/load too large for a hydrodynamic "
                 "film.")
         ring_angle = ring_angle + 0.5 * dt * (hist[0][2 * n_d:] + y[2 * n_d:])
@@ -220,7 +225,8 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
             record_row(model, itg, t, phi1, y, out, Q, rec[i - n_skip])
     end = FullState(y.copy(), speed_rpm, math.fmod(phi0 + itg.om0 * t + 0.5 * accel * t * t,
                                                    2.0 * math.pi),
-                    np.fmod(ring_angle, 2.0 * math.pi))
+                    np.fmod(ring_angle, 2.0 * math.pi),
+                    st.engine_angle_rad if base is None else base.crank_angle(t))
     return rec, end, itg
 
 
@@ -233,16 +239,18 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     t_wall = time.perf_counter()
     films = films if films is not None else FilmSet(model)
     st = _start(model, films, speed_rpm, state0)
-    n0, t0s, r0 = films.n_solves, films.t_solve, films.n_reused
+    n0, t0s = films.n_solves, films.t_solve
     t_eq = time.perf_counter() - t_wall
     dt, n_settle, n_record = time_grid(model, speed_rpm)
     t_int = time.perf_counter()
+    # from the static equilibrium (no unbalance, no mount motion in it) the unbalance and the
+    # foundation excitation are faded in over half the settling window; a continued state
+    # already carries its orbit and the engine's crank angle
+    fade = 0.5 * dt * n_settle if (state0 is None or isinstance(state0, str)) else 0.0
     fnd = model.design.foundation
     base = (None if fnd is None else
-            BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=0.5 * dt * n_settle))
-    # from the static equilibrium (no unbalance in it) the unbalance is faded in over half the
-    # settling window; a continued state already carries its 1X orbit
-    fade = 0.5 * dt * n_settle if (state0 is None or isinstance(state0, str)) else 0.0
+            BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=fade,
+                                     theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base,
                               unbalance_fade_s=fade)
     t_red = time.perf_counter()
@@ -260,7 +268,6 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "n_damped_iterations": float(s.n_damped),
         "n_repredicted_steps": float(s.n_repredicted),
         "n_stalled_steps": float(s.n_stalled),
-        "n_film_reuses": float(films.n_reused - r0),
         "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
         "films_s": t_films, "linalg_s": s.t_linalg,
         "rest_s": (t_red - t_int) - t_films - s.t_linalg,
@@ -385,7 +392,8 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
     txt = f"on the ramp {rpm_start:.0f} → {rpm_end:.0f} rpm"
     fnd = model.design.foundation
     base = (None if fnd is None
-            else BaseExcitation.from_spec(fnd, rpm_start, rpm_end, duration_s))
+            else BaseExcitation.from_spec(fnd, rpm_start, rpm_end, duration_s,
+                                          theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, rpm_start, dt, 0, n, accel=alpha, speed_txt=txt,
                               base=base)
     rpm_mean = 0.5 * (rpm_start + rpm_end)

@@ -1,21 +1,25 @@
-"""Implicit time integration of the full model: BDF2 + modified Newton with a film Jacobian.
+"""Implicit time integration of the full model: BDF2 + damped modified Newton, film Jacobian.
 
     y_{n+1} − (4 y_n − y_{n−1})/3 = (2/3) h f(t_{n+1}, y_{n+1})     (BDF2; first step: BE)
 
-y = [u, u̇, Ω_R] (``FullModel``). f evaluates the four transient JFO films (implicit Euler in
-the film content θh over the same step h, accepted once per converged step) and the linear
-structure. Newton matrix A = I − γ h J with
+y = [u, u̇, Ω_R] (``FullModel``). f evaluates the four transient JFO films (their content θh
+over the same step h by BDF2 or implicit Euler, ``analysis.full.film_time_scheme``; accepted
+once per converged step) and the linear structure. Newton matrix A = I − γ h J with
 
-    J = [[0, I, 0], [−M⁻¹(K + Σ Eᵀ K_f E), −M⁻¹(D + ΩG + Σ Eᵀ C_f E), 0],
+    J = [[0, I, 0], [−M⁻¹(K + Σ (E + A)ᵀ K_f E + H_e), −M⁻¹(D + ΩG + Σ (E + A)ᵀ C_f E + H_ė), 0],
          [J_R⁻¹ Σ ∂T/∂e E, J_R⁻¹ Σ ∂T/∂ė E, J_R⁻¹ ∂T/∂Ω_R]]
 
-(K_f, C_f = −∂F/∂e, −∂F/∂ė of each film by forward differences in the transient film, ∂T/∂Ω_R
-from Petroff), factorized once and reused over steps (modified Newton) until Newton needs more
-than ``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older
-than ``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Converged
-when max_i |Δy_i| / (tol · typ_i) ≤ 1 (typ from ``FullModel.scales``). The Newton update is the
-corrector − predictor difference, so a local error estimate LTE ≈ (2/9)|y − y_pred| (BDF2 vs
-the quadratic predictor) is reported per speed point (``lte_max_rel``) — fixed step, not
+(K_f, C_f = −∂(F, M)/∂(e, ė) of each film by forward differences in the transient film, the
+tilt-moment rows through A for inner films, H the outer films' elastic housing loads
+∂(Dᵀ p ΔA)/∂(e, ė); ∂T/∂Ω_R from Petroff; tilt and bore-deformation derivatives are left
+out), factorized once and reused over steps (modified Newton) until Newton needs more than
+``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older than
+``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Stop when
+‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8), ‖Δ‖ = max_i |Δy_i| / (tol · typ_i)
+(typ from ``FullModel.scales``, velocities on the (sub-)step's scale). Updates moving a film
+by more than ``MAX_DE`` of its clearance are shortened. Failures: re-prediction from y_n, then
+backward-Euler sub-steps (``step``). The local error estimate LTE ≈ (2/9)|y − y_pred| (BDF2
+vs the quadratic predictor) is reported per speed point (``lte_max_rel``) — fixed step, not
 adapted.
 """
 
@@ -27,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, FilmSet
+from worker.engine.full.films import FC, FX, FY, HMIN, N_OUT, PMAX, POW, T_IN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
 from worker.engine.integrate import lu_factor, lu_solve
@@ -38,10 +42,7 @@ SLOW_ITERS = 4
 SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
-FREEZE_DEFORMATION = True
-REUSE_FILMS = True  # Newton re-evaluations reuse films that barely moved (FilmSet.evaluate)
 MAX_DE = 0.05
-STOP_EARLY = True  # stop Newton on the estimated remaining error (Hairer), not ‖Δ‖
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
 EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
@@ -66,12 +67,15 @@ class TransientFailure(RuntimeError):  # noqa: N818 - mirrors EngineFailure
 
 @dataclass
 class FullState:
-    """State between steps / speed points: y, rotor angle ϑ, ring angles, speed."""
+    """State between steps / speed points: y, rotor angle ϑ, ring angles, speed, and the
+    engine's crank angle (foundation excitation; unwrapped, so non-integer orders stay
+    continuous)."""
 
     y: np.ndarray
     speed_rpm: float
     angle_rad: float = 0.0
     ring_angle: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    engine_angle_rad: float = 0.0
 
 
 @dataclass
@@ -118,7 +122,7 @@ class Integrator:
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
         self.E_all = np.vstack([E for k in range(2) for E in (model.E_inner[k], model.E_outer[k])])
         self.c_all = np.repeat([c for b in model.inputs.bearings for c in (b.c_i, b.c_o)], 2)
-        self.last_out = np.zeros((4, 9))
+        self.last_out = np.zeros((4, N_OUT))
 
     # ------------------------------------------------------------------ f(t, y)
     def omega(self, t: float) -> float:
@@ -144,14 +148,12 @@ class Integrator:
         return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
 
     def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
-            dt_film: float, reuse: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t;
-        ``reuse``: a Newton re-evaluation (``FilmSet.evaluate``)."""
+            dt_film: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
         m, n_d = self.m, self.n_d
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
-        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film,
-                                                   reuse=reuse and REUSE_FILMS)
+        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film)
         self.stats.n_f += 1
         dom = torque / self.J_R
         a = m.structural_accel(u, v, om, phi, Q,
@@ -197,8 +199,10 @@ class Integrator:
         self.stats.n_jac += 1
         return J
 
-    def _factor(self, t: float, y: np.ndarray, ring_angle: np.ndarray, gamma_h: float) -> None:
-        J = self.jacobian(t, y, ring_angle, self.dt)
+    def _factor(self, t: float, y: np.ndarray, ring_angle: np.ndarray, gamma_h: float,
+                h: float) -> None:
+        """Film Jacobian at y with the films' (sub-)step h, Newton matrix I − γh J, its LU."""
+        J = self.jacobian(t, y, ring_angle, h)
         t0 = time.perf_counter()
         A = np.ascontiguousarray(np.eye(J.shape[0]) - gamma_h * J)
         piv = np.zeros(A.shape[0], dtype=np.int64)
@@ -213,27 +217,28 @@ class Integrator:
     def _newton(self, t1: float, psi: np.ndarray, y: np.ndarray, gh: float, phi1: float,
                 ring_angle: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Solve y − ψ − γh f(t₁, y) = 0 by modified Newton from the predictor ``y``."""
-        if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
-            self._factor(t1, y, ring_angle, gh)
         refreshed = False
+        if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
+            self._factor(t1, y, ring_angle, gh, h)
+            refreshed = True
         scale = self.tol * self._typ_for(h)
         it = 0
         prev = math.inf
         rate = 0.0
         eta = max(self.eta, 1e-3) ** 0.8
-        self.films.begin_step()
+        best: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
         while True:
-            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h, reuse=it > 0)
+            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
             r = y - psi - gh * dy
             t0 = time.perf_counter()
             assert self.lu is not None
             delta = np.ascontiguousarray(r)
             lu_solve(self.lu[0], self.lu[1], delta)
             self.stats.t_linalg += time.perf_counter() - t0
-            # damping: no film eccentricity may move by more than MAX_DE of its clearance in
-            # one iteration (a stale Jacobian's overshoot into a near-contact film diverges)
-            # (convergence is judged on the undamped update; a damped iteration neither stops
-            # nor counts as slow contraction)
+            # convergence is judged on the undamped update; damping (no film eccentricity may
+            # move by more than MAX_DE of its clearance in one iteration: a stale Jacobian's
+            # overshoot into a near-contact film diverged) then shortens the step, and a
+            # damped iteration neither stops nor counts towards the contraction rate
             wz = np.abs(delta) / scale
             nrm = float(np.max(wz))
             de = float(np.max(np.abs(self.E_all @ delta[:self.n_d]) / self.c_all))
@@ -250,28 +255,34 @@ class Integrator:
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
             if damped:
                 prev = math.inf
+                eta = math.inf  # no early stop until two undamped iterations give a rate
                 if it < MAX_ITERS:
                     continue
             if math.isfinite(prev):
                 rate = nrm / prev
                 eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
             prev = nrm
+            if not damped and (best is None or nrm < best[0]):
+                best = (nrm, y, out, Q)
             # Hairer & Wanner (IV.8.10): the error left after this update is ≈ η‖Δ‖ with
             # η = θ/(1 − θ), θ the contraction rate (the last step's on the first iteration)
-            if not damped and (nrm <= 1.0 or (STOP_EARLY and eta * nrm <= 1.0)):
+            if not damped and (nrm <= 1.0 or eta * nrm <= 1.0):
                 break
             if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
-                if refreshed and nrm <= STALL_ACCEPT:
-                    # stalled at the films' noise floor within STALL_ACCEPT × tol (seen on the
-                    # stiff housing modes next to a near-contact outer film): accept, count it
+                if refreshed and best is not None and best[0] <= STALL_ACCEPT and rate <= 1.1:
+                    # a fresh Jacobian's Newton stalled (not diverging) within STALL_ACCEPT ×
+                    # tol — the films' noise floor, seen on the stiff housing modes next to a
+                    # near-contact outer film: keep its best iterate, count it
                     self.stats.n_stalled += 1
+                    _, y, out, Q = best
                     break
                 if refreshed:
                     raise TransientFailure("Newton did not converge", t1, y)
-                self._factor(t1, y, ring_angle, gh)
+                self._factor(t1, y, ring_angle, gh, h)
                 refreshed = True
                 it = 0
                 prev = math.inf
+                best = None
         self.age += 1
         self.eta = eta if math.isfinite(eta) else 1.0
         if it > SLOW_ITERS or rate > SLOW_RATE:
@@ -300,7 +311,7 @@ class Integrator:
             y0 = hist[0].copy()
         states = [s.get_state() for s in self.films.solvers]
         m = self.m
-        if m.housing is not None and FREEZE_DEFORMATION:
+        if m.housing is not None:
             # bore deformation from the predicted housing state (O(h³) off the converged one):
             # keeps the deformation–pressure feedback, absent from the film Jacobian, out of
             # the Newton iteration (it diverged at ε_outer ≈ 0.95 otherwise)
@@ -320,7 +331,7 @@ class Integrator:
                 for s, st in zip(self.films.solvers, states, strict=True):
                     s.set_state(st)
                 self.lu = None
-                if m.housing is not None and FREEZE_DEFORMATION:
+                if m.housing is not None:
                     self.films.frozen_q = hist[0][m.n_r:m.n_r + m.n_h].copy()
                 try:
                     y, out, Q = self._newton(t1, psi, hist[0].copy(), gamma * h, phi1,
