@@ -131,3 +131,27 @@ def test_weight_vectors_are_the_consistent_mass_times_a_rigid_translation() -> N
     for k in range(2):
         u[model.ring_slice(k).start] = 1.0
     assert float(model.weight_xy[0] @ u) == pytest.approx(shaft + disks + rings, rel=1e-9)
+
+
+def test_excitation_is_continuous_across_points_and_ramp_segments() -> None:
+    """The crank angle carried from one point/segment to the next (``theta0``) makes the mount
+    acceleration continuous where the engine speed changes — here a held point at 60 krpm
+    followed by a ramp segment 60 → 100 krpm, and a non-integer order (1.5) — while a restart
+    from angle 0 would jump. Reference: the analytic a(t) of one continuous crank angle."""
+    d = design(0.0).model_dump()
+    d["foundation"] = {"engine_speed_map": [{"turbo_rpm": 20000, "engine_rpm": 1000},
+                                            {"turbo_rpm": 200000, "engine_rpm": 5000}],
+                       "orders": [{"order": 1.5, "acceleration_m_s2": 2.0},
+                                  {"order": 2, "acceleration_m_s2": 1.0, "phase_deg": 40.0}]}
+    fnd = Design.model_validate(d).foundation
+    assert fnd is not None
+    held = BaseExcitation.from_spec(fnd, 60000)
+    t1 = 0.0173
+    ramp = BaseExcitation.from_spec(fnd, 60000, 100000, 0.05, theta0=held.crank_angle(t1))
+    assert np.allclose(ramp.acceleration(0.0), held.acceleration(t1), rtol=0, atol=1e-12)
+    assert np.allclose(ramp.velocity(0.0), held.velocity(t1), rtol=0, atol=1e-12)
+    restarted = BaseExcitation.from_spec(fnd, 60000, 100000, 0.05)
+    assert np.max(np.abs(restarted.acceleration(0.0) - held.acceleration(t1))) > 0.1
+    # the ramp's crank angle is the integral of the linear engine speed
+    w0, w1 = (fnd.engine_rpm(r) * math.pi / 30.0 for r in (60000, 100000))
+    assert ramp.crank_angle(0.05) - ramp.crank_angle(0.0) == pytest.approx(0.5 * (w0 + w1) * 0.05)
