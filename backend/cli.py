@@ -60,6 +60,11 @@ def cmd_run(args: argparse.Namespace) -> int:
     except OSError as exc:
         _fail(f"--out = {args.out!r}: cannot be used as a results folder ({exc})")
     n = len(design.speed_points_rpm())
+    if args.workers < 1:
+        _fail(f"--workers = {args.workers}: must be at least 1")
+    if args.workers > 1 and design.operating.mode != "stepped":
+        _fail(f"--workers = {args.workers}: needs a stepped run-up "
+              f"(operating.mode = {design.operating.mode!r})")
 
     def on_point(i: int, n_points: int, point: Any) -> None:
         print(f"  speed point {i + 1}/{n_points}: {point.speed_rpm:.0f} rpm done", flush=True)
@@ -69,7 +74,12 @@ def cmd_run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     code = 0
     try:
-        result = run_runup(design, on_point=on_point)
+        if args.workers > 1:
+            from worker.engine.parallel import run_points_parallel
+
+            result = run_points_parallel(design, args.workers, on_point)
+        else:
+            result = run_runup(design, on_point=on_point)
     except NotImplementedError as exc:
         _fail(f"not available: {exc}", 1)
     except (EngineFailure, RunCancelled) as exc:
@@ -225,6 +235,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--fidelity", choices=["quick", "full"])
     r.add_argument("--no-structure", action="store_true",
                    help="leave the Campbell diagrams and mode shapes out of report.html")
+    r.add_argument("--workers", type=int, default=1,
+                   help="run the speed points as independent jobs on N local processes "
+                        "(each from the static equilibrium, as the service's fan-out)")
     r.set_defaults(func=cmd_run)
 
     s = sub.add_parser("serve", help="serve the API and dashboard")

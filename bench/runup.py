@@ -82,7 +82,9 @@ def main() -> None:
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}; "
           f"{'serial chain' if args.workers == 0 else f'fan-out on {args.workers} processes'}")
     if args.workers > 0:
-        points = fan_out(design, args.workers, on_point)
+        from worker.engine.parallel import run_points_parallel
+
+        points = run_points_parallel(design, args.workers, on_point).points
     else:
         points = run_runup(design, on_point=on_point).points
     wall = time.perf_counter() - t0
@@ -100,31 +102,6 @@ def main() -> None:
           + f" (equilibrium {tot['equilibrium_s']:.1f} s)")
     print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs")
     print(f"  load average at the end {os.getloadavg()[0]:.2f}")
-
-
-def _point(design_json: str, index: int):  # type: ignore[no-untyped-def]
-    from backend.spec.design import Design
-    from worker.engine.runup import run_speed_point
-
-    return run_speed_point(Design.model_validate_json(design_json), index)
-
-
-def fan_out(design, workers: int, on_point):  # type: ignore[no-untyped-def]
-    """Every speed point as its own job (from the static equilibrium) on ``workers`` processes."""
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
-    n = len(design.speed_points_rpm())
-    js = design.model_dump_json()
-    out = [None] * n
-    with ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn")) as ex:
-        # the fastest first would idle a worker at the end: submit the highest speeds first
-        futs = {ex.submit(_point, js, i): i for i in reversed(range(n))}
-        for f in as_completed(futs):
-            i = futs[f]
-            out[i] = f.result()
-            on_point(i, n, out[i])
-    return out
 
 
 if __name__ == "__main__":

@@ -32,6 +32,33 @@ def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> 
     assert "fig-campbell_floating_rings" in html and "fig-mode_shapes" in html
 
 
+def test_run_with_workers_fans_the_points_out_over_processes(tmp_path: Path) -> None:
+    """``--workers 2``: every point an independent job (as the service's fan-out) on two
+    spawned processes; the summary lists the points in speed order and each equals the same
+    point computed on its own in this process (``run_speed_point``, deterministic)."""
+    from backend.spec.design import Design
+    from worker.engine.runup import run_speed_point
+
+    spec = reduced_demo(speeds=(20000.0, 60000.0, 100000.0), settle=0.01, record=0.01)
+    design = tmp_path / "d.json"
+    design.write_text(json.dumps(spec))
+    p = _cli("run", str(design), "--out", str(tmp_path / "out"), "--workers", "2",
+             "--no-structure")
+    assert p.returncode == 0, p.stderr
+    points = json.loads((tmp_path / "out" / "summary.json").read_text())["speed_points"]
+    assert [q["speed_rpm"] for q in points] == [20000.0, 60000.0, 100000.0]
+    d = Design.model_validate(spec)
+    for i in (0, 2):
+        alone = run_speed_point(d, i).summary()
+        assert points[i]["peak_pressure_inner_MPa"] == alone["peak_pressure_inner_MPa"]
+        assert points[i]["ring_speed_ratio"] == alone["ring_speed_ratio"]
+    ramp = dict(spec, operating={"mode": "ramp", "start_rpm": 20000, "end_rpm": 40000,
+                                 "duration_s": 0.01})
+    design.write_text(json.dumps(ramp))
+    bad = _cli("run", str(design), "--out", str(tmp_path / "o2"), "--workers", "2")
+    assert bad.returncode == 2 and "--workers" in bad.stderr and "stepped" in bad.stderr
+
+
 def test_film_solve_prints_the_contract(tmp_path: Path) -> None:
     problem = {"radius_mm": 4.0, "clearance_um": 15.0, "length_mm": 5.0,
                "eccentricity_ratio": 0.5, "inner_rpm": 100000, "outer_rpm": 30000,
