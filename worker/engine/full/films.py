@@ -20,6 +20,7 @@ import time
 import numpy as np
 
 from worker.engine.contact import GreenwoodTripp
+from worker.engine.films import loads as ld
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
 from worker.engine.full.model import FullModel
 
@@ -66,6 +67,7 @@ class FilmSet:
         # housing coordinates held for the bore deformation during a time step's Newton
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
+        self._gap_cache: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
         self.housing_load = [np.zeros(0), np.zeros(0)]  # Dᵀ (p ΔA) per outer film
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
@@ -119,8 +121,13 @@ class FilmSet:
         if m.housing is None:
             return None
         q = u[m.n_r:m.n_r + m.n_h] if self.frozen_q is None else self.frozen_q
+        cached = self._gap_cache[k]
+        if cached is not None and cached[0] is q:  # the same frozen q: same field
+            return cached[1]
         s = self.solvers[2 * k + 1]
-        return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
+        gap = (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
+        self._gap_cache[k] = (q, gap) if self.frozen_q is not None else None
+        return gap
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
@@ -140,12 +147,11 @@ class FilmSet:
             r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
                         extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
                         feed_rotation=0.0 if outer else float(ring_angle[k]))
-            o = self.out[f]
-            o[FX], o[FY] = r.force_x, r.force_y
-            o[T_IN], o[T_OUT] = r.torque_inner, r.torque_outer
-            o[PMAX], o[HMIN], o[POW], o[ITER] = r.p_max, r.h_min, r.power_loss, r.iterations
-            o[FC] = math.hypot(r.contact_force_x, r.contact_force_y)
-            o[MX], o[MY] = r.moment_x, r.moment_y
+            o, ro = self.out[f], r.out
+            o[FX], o[FY], o[T_IN], o[T_OUT] = ro[ld.FX], ro[ld.FY], ro[ld.TIN], ro[ld.TOUT]
+            o[PMAX], o[HMIN], o[POW], o[ITER] = ro[ld.PMAX], ro[ld.HMIN], r.power_loss, ro[ld.ITERS]
+            o[FC] = math.hypot(ro[ld.FCX], ro[ld.FCY])
+            o[MX], o[MY] = ro[ld.MX], ro[ld.MY]
             if outer:
                 self.pressure_outer[k] = r.pressure.ravel().copy()
                 if self.model.housing is not None:
