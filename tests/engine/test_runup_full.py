@@ -72,3 +72,19 @@ def test_run_speed_point_from_equilibrium_matches_serial_first_point(
     p = run_speed_point(_design([40000.0, 60000.0]), 0)
     assert p.rotor_velocity_1x_mm_s["compressor"] == pytest.approx(
         result.points[0].rotor_velocity_1x_mm_s["compressor"], rel=1e-9)
+
+
+def test_ramp_runs_in_segments_with_order_tracking() -> None:
+    """A full-fidelity ramp 20 → 40 krpm over 10 ms with 5 ms windows: two constant-
+    acceleration segments reported at their mean speeds (25 and 35 krpm), each with an order
+    spectrum whose 1X bin is the reported 1X amplitude."""
+    d = design(0.1, settle=0.005, record=0.005).model_dump()
+    d["operating"] = {"mode": "ramp", "start_rpm": 20000, "end_rpm": 40000, "duration_s": 0.01}
+    res = run_runup(Design.model_validate(d))
+    assert res.mode == "ramp"
+    assert [p.speed_rpm for p in res.points] == pytest.approx([25000.0, 35000.0])
+    for p in res.points:
+        assert p.orders is not None and p.order_spectrum_compressor_mm_s is not None
+        k = int(np.argmin(np.abs(p.orders - 1.0)))
+        assert p.rotor_velocity_1x_mm_s["compressor"] == p.order_spectrum_compressor_mm_s[k]
+        assert p.rotor_velocity_1x_mm_s["compressor"] > 0.0

@@ -239,22 +239,47 @@ def run_runup(design: Design, *,
     model = QuickModel.build(inputs)
     if inputs.mode == "ramp":
         return _run_ramp(model, design, t0, on_point, should_cancel)
-    speeds = inputs.speeds_rpm
-    done: list[SpeedPointResult] = []
-    state: QuickState | None = None
-    for i, s in enumerate(speeds):
-        if should_cancel is not None and should_cancel():
-            raise RunCancelled(done)
-        try:
-            res, state = simulate_speed_point(model, s, state)
-        except EngineFailure as exc:
-            raise EngineFailure(exc.reason, done) from None
-        done.append(res)
-        if on_point is not None:
-            on_point(i, len(speeds), res)
+    jobs = [(s, s) for s in inputs.speeds_rpm]
+    done = _chain(jobs, lambda job, st: simulate_speed_point(model, job[0], st), None,
+                  on_point, should_cancel)
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
                        design_name=design.name, mode="stepped")
+
+
+def _chain(jobs: list[tuple[float, float]],
+           advance: Callable[[tuple[float, float], Any], tuple[SpeedPointResult, Any]],
+           state: Any, on_point: Callable[[int, int, SpeedPointResult], None] | None,
+           should_cancel: Callable[[], bool] | None,
+           failure: type[Exception] = EngineFailure) -> list[SpeedPointResult]:
+    """Speed points / ramp segments one after the other, each continuing the previous state:
+    cancellation checked before each (``RunCancelled``), a ``failure`` (with a ``reason``)
+    re-raised as ``EngineFailure`` carrying the points completed so far."""
+    done: list[SpeedPointResult] = []
+    for i, job in enumerate(jobs):
+        if should_cancel is not None and should_cancel():
+            raise RunCancelled(done)
+        try:
+            res, state = advance(job, state)
+        except failure as exc:
+            raise EngineFailure(getattr(exc, "reason", str(exc)), done) from None
+        done.append(res)
+        if on_point is not None:
+            on_point(i, len(jobs), res)
+    return done
+
+
+def _ramp_segments(inputs: Any) -> tuple[list[tuple[float, float]], float, int]:
+    """A ramp split into windows of ≈ record_time_s: (segment speeds, segment duration,
+    revolutions used for the order spectra)."""
+    assert inputs.ramp is not None
+    rpm0, rpm1, duration = inputs.ramp
+    n_seg = max(1, int(round(duration / inputs.analysis.record_time_s)))
+    t_seg = duration / n_seg
+    n_rev = max(1, int(math.floor(min(rpm0, rpm1) / 60.0 * t_seg)))
+    jobs = [(rpm0 + (rpm1 - rpm0) * i / n_seg, rpm0 + (rpm1 - rpm0) * (i + 1) / n_seg)
+            for i in range(n_seg)]
+    return jobs, t_seg, n_rev
 
 
 # --------------------------------------------------------------------------- ramp run-up
@@ -316,11 +341,8 @@ def _run_ramp(model: QuickModel, design: Design, t0: float,
               should_cancel: Callable[[], bool] | None) -> RunupResult:
     """Settle at start_rpm for settle_time_s, then ramp in windows of ≈ record_time_s."""
     a = model.inputs.analysis
-    assert model.inputs.ramp is not None
-    rpm0, rpm1, duration = model.inputs.ramp
-    n_seg = max(1, int(round(duration / a.record_time_s)))
-    t_seg = duration / n_seg
-    n_rev = max(1, int(math.floor(min(rpm0, rpm1) / 60.0 * t_seg)))
+    jobs, t_seg, n_rev = _ramp_segments(model.inputs)
+    rpm0 = jobs[0][0]
     state = model.initial_state(rpm0)
     if a.settle_time_s > 0.0:
         dt, _, _ = _time_grid(model, rpm0)
@@ -334,19 +356,8 @@ def _run_ramp(model: QuickModel, design: Design, t0: float,
             raise EngineFailure(_failure_reason(model, status, info, y_end, rpm0))
         om0 = rpm0 * math.pi / 30.0
         state = QuickState(y_end, rpm0, math.fmod(om0 * (n_settle + 1) * dt, 2.0 * math.pi))
-    done: list[SpeedPointResult] = []
-    for i in range(n_seg):
-        if should_cancel is not None and should_cancel():
-            raise RunCancelled(done)
-        r_a = rpm0 + (rpm1 - rpm0) * i / n_seg
-        r_b = rpm0 + (rpm1 - rpm0) * (i + 1) / n_seg
-        try:
-            res, state = simulate_ramp_segment(model, r_a, r_b, t_seg, state, n_rev_orders=n_rev)
-        except EngineFailure as exc:
-            raise EngineFailure(exc.reason, done) from None
-        done.append(res)
-        if on_point is not None:
-            on_point(i, n_seg, res)
+    done = _chain(jobs, lambda job, st: simulate_ramp_segment(
+        model, job[0], job[1], t_seg, st, n_rev_orders=n_rev), state, on_point, should_cancel)
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
                        design_name=design.name, mode="ramp")
@@ -398,36 +409,22 @@ def _run_full(design: Design, t0: float,
     )
 
     model, films = _full_model(design)
-    done: list[SpeedPointResult] = []
     inputs = model.inputs
-    state = None
     if inputs.mode == "ramp":
-        assert inputs.ramp is not None
-        rpm0, rpm1, duration = inputs.ramp
-        a = inputs.analysis
-        n_seg = max(1, int(round(duration / a.record_time_s)))
-        t_seg = duration / n_seg
-        n_rev = max(1, int(math.floor(min(rpm0, rpm1) / 60.0 * t_seg)))
-        jobs = [(rpm0 + (rpm1 - rpm0) * i / n_seg, rpm0 + (rpm1 - rpm0) * (i + 1) / n_seg)
-                for i in range(n_seg)]
+        jobs, t_seg, n_rev = _ramp_segments(inputs)
+
+        def advance(job: tuple[float, float], state: Any) -> tuple[SpeedPointResult, Any]:
+            if state is None and inputs.analysis.settle_time_s > 0.0:
+                _, state = _settle_full(model, films, job[0])
+            return simulate_ramp_segment_full(model, job[0], job[1], t_seg, state, films,
+                                              n_rev_orders=n_rev)
     else:
         jobs = [(s, s) for s in inputs.speeds_rpm]
-    for i, (ra, rb) in enumerate(jobs):
-        if should_cancel is not None and should_cancel():
-            raise RunCancelled(done)
-        try:
-            if inputs.mode == "ramp":
-                if state is None and a.settle_time_s > 0.0:
-                    _, state = _settle_full(model, films, ra)
-                res, state = simulate_ramp_segment_full(model, ra, rb, t_seg, state, films,
-                                                        n_rev_orders=n_rev)
-            else:
-                res, state = simulate_speed_point_full(model, ra, state, films)
-        except FullFailure as exc:
-            raise EngineFailure(exc.reason, done) from None
-        done.append(res)
-        if on_point is not None:
-            on_point(i, len(jobs), res)
+
+        def advance(job: tuple[float, float], state: Any) -> tuple[SpeedPointResult, Any]:
+            return simulate_speed_point_full(model, job[0], state, films)
+
+    done = _chain(jobs, advance, None, on_point, should_cancel, FullFailure)
     return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION_FULL,
                        design_name=design.name, mode=inputs.mode,
