@@ -7,7 +7,7 @@ worker and CLI; see docs/engine_quick.md. Units are in the names.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -211,3 +211,43 @@ class RunupResult:
                    wall_time_s=summary["wall_time_s"], engine_version=summary["engine_version"],
                    design_name=summary.get("design_name", ""),
                    mode=summary.get("mode", "stepped"), housing=summary.get("housing"))
+
+
+class BearingStatistics(TypedDict):
+    """The per-bearing fields of ``SpeedPointResult`` (one value per bearing)."""
+
+    ring_speed_ratio: list[float]
+    peak_pressure_inner_MPa: list[float]
+    peak_pressure_outer_MPa: list[float]
+    h_min_inner_um: list[float]
+    h_min_outer_um: list[float]
+    power_loss_W: list[float]
+    eccentricity_inner_mean: list[float]
+    eccentricity_inner_max: list[float]
+    eccentricity_outer_mean: list[float]
+    eccentricity_outer_max: list[float]
+
+
+def bearing_statistics(series: list[dict[str, np.ndarray]]) -> BearingStatistics:
+    """Per-bearing results of a recorded speed point, keyed by the ``SpeedPointResult`` fields.
+
+    ``series``: per bearing, time series (SI) ``rsr`` (Ω_R/Ω), ``p_in``, ``p_out`` (peak film
+    pressure, Pa), ``h_in``, ``h_out`` (minimum film thickness, m), ``power`` (film power loss,
+    W), ``eps_in``, ``eps_out`` (eccentricity ratios). Ring speed ratio and power: means; peak
+    pressures: maxima (MPa); film thickness: minima (µm); eccentricities: mean and maximum."""
+    out = BearingStatistics(
+        ring_speed_ratio=[], peak_pressure_inner_MPa=[], peak_pressure_outer_MPa=[],
+        h_min_inner_um=[], h_min_outer_um=[], power_loss_W=[], eccentricity_inner_mean=[],
+        eccentricity_inner_max=[], eccentricity_outer_mean=[], eccentricity_outer_max=[])
+    for b in series:
+        out["ring_speed_ratio"].append(float(np.mean(b["rsr"])))
+        out["peak_pressure_inner_MPa"].append(float(np.max(b["p_in"])) * 1e-6)
+        out["peak_pressure_outer_MPa"].append(float(np.max(b["p_out"])) * 1e-6)
+        out["h_min_inner_um"].append(float(np.min(b["h_in"])) * 1e6)
+        out["h_min_outer_um"].append(float(np.min(b["h_out"])) * 1e6)
+        out["power_loss_W"].append(float(np.mean(b["power"])))
+        out["eccentricity_inner_mean"].append(float(np.mean(b["eps_in"])))
+        out["eccentricity_inner_max"].append(float(np.max(b["eps_in"])))
+        out["eccentricity_outer_mean"].append(float(np.mean(b["eps_out"])))
+        out["eccentricity_outer_max"].append(float(np.max(b["eps_out"])))
+    return out

@@ -27,7 +27,7 @@ from worker.engine.integrate import STATUS_MODEL, STATUS_NEWTON, STATUS_NONFINIT
 from worker.engine.params import from_design
 from worker.engine.quick import kernels as K  # noqa: N812
 from worker.engine.quick.model import QuickModel, QuickState
-from worker.engine.results import RunupResult, SpeedPointResult
+from worker.engine.results import RunupResult, SpeedPointResult, bearing_statistics
 
 ENGINE_VERSION = "quick-0.1.0"
 ENGINE_VERSION_FULL = "full-0.1.0"
@@ -174,24 +174,20 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
     spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
     spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
 
-    per: dict[str, list[float]] = {k: [] for k in (
-        "rsr", "pi", "po", "hi", "ho", "pw", "eim", "eix", "eom", "eox")}
+    series = []
     for k, b in enumerate(bearings):
         o = K.O_B0 + K.O_STRIDE * k
-        per["rsr"].append(float(np.mean(rec[:, o + K.OB_OMR] / rec[:, K.O_OMEGA])))
-        per["pi"].append(float(rec[:, o + K.OB_PI].max()) * 1e-6)
-        per["po"].append(float(rec[:, o + K.OB_PO].max()) * 1e-6)
-        per["hi"].append(b.c_i * (1.0 - float(rec[:, o + K.OB_EPSI].max())) * 1e6)
-        per["ho"].append(b.c_o * (1.0 - float(rec[:, o + K.OB_EPSO].max())) * 1e6)
-        per["pw"].append(float(np.mean(rec[:, o + K.OB_POWI] + rec[:, o + K.OB_POWO])))
-        per["eim"].append(float(rec[:, o + K.OB_EPSI].mean()))
-        per["eix"].append(float(rec[:, o + K.OB_EPSI].max()))
-        per["eom"].append(float(rec[:, o + K.OB_EPSO].mean()))
-        per["eox"].append(float(rec[:, o + K.OB_EPSO].max()))
+        eps_i, eps_o = rec[:, o + K.OB_EPSI], rec[:, o + K.OB_EPSO]
+        series.append({"rsr": rec[:, o + K.OB_OMR] / rec[:, K.O_OMEGA],
+                       "p_in": rec[:, o + K.OB_PI], "p_out": rec[:, o + K.OB_PO],
+                       "h_in": b.c_i * (1.0 - eps_i), "h_out": b.c_o * (1.0 - eps_o),
+                       "power": rec[:, o + K.OB_POWI] + rec[:, o + K.OB_POWO],
+                       "eps_in": eps_i, "eps_out": eps_o})
+    per = bearing_statistics(series)
 
     f1 = om / (2.0 * math.pi)
     peaks = spectra.labelled_peaks(freqs, [("compressor", spec_c), ("turbine", spec_t)], f1,
-                                   per["rsr"])
+                                   per["ring_speed_ratio"])
 
     k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
     sl = slice(None, None, k_dec)
@@ -202,12 +198,7 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
     orr = np.stack([rec[tail, K.O_B0 + K.O_STRIDE * k + K.OB_XR:
                         K.O_B0 + K.O_STRIDE * k + K.OB_YR + 1] for k in range(2)]) * 1e6
     return SpeedPointResult(
-        speed_rpm=float(speed_rpm),
-        ring_speed_ratio=per["rsr"],
-        peak_pressure_inner_MPa=per["pi"], peak_pressure_outer_MPa=per["po"],
-        h_min_inner_um=per["hi"], h_min_outer_um=per["ho"], power_loss_W=per["pw"],
-        eccentricity_inner_mean=per["eim"], eccentricity_inner_max=per["eix"],
-        eccentricity_outer_mean=per["eom"], eccentricity_outer_max=per["eox"],
+        speed_rpm=float(speed_rpm), **per,
         rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
                                 "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
         peaks=peaks,

@@ -23,7 +23,7 @@ from worker.engine.full.films import HMIN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
 from worker.engine.full.transient import FullState, Integrator, TransientFailure, record_row
-from worker.engine.results import SpeedPointResult
+from worker.engine.results import SpeedPointResult, bearing_statistics
 
 N_ORBIT = 512
 _DEBUG = False
@@ -297,21 +297,15 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         _, ah = spectra.amplitude_spectrum(vh, fs)
         spec_h = np.zeros(n_f)
         spec_h[:min(n_f, ah.size)] = ah[:n_f]
-    per: dict[str, list[float]] = {k: [] for k in (
-        "rsr", "pi", "po", "hi", "ho", "pw", "eim", "eix", "eom", "eox")}
-    omega = om
-    for k, _b in enumerate(model.inputs.bearings):
+    series = []
+    for k in range(2):
         o = T.C_B0 + T.B_STRIDE * k
-        per["rsr"].append(float(np.mean(rec[:, o + T.B_OMR]) / omega))
-        per["pi"].append(float(rec[:, o + T.B_PI].max()) * 1e-6)
-        per["po"].append(float(rec[:, o + T.B_PO].max()) * 1e-6)
-        per["hi"].append(float(rec[:, o + T.B_HI].min()) * 1e6)
-        per["ho"].append(float(rec[:, o + T.B_HO].min()) * 1e6)
-        per["pw"].append(float(np.mean(rec[:, o + T.B_POWI] + rec[:, o + T.B_POWO])))
-        per["eim"].append(float(rec[:, o + T.B_EPSI].mean()))
-        per["eix"].append(float(rec[:, o + T.B_EPSI].max()))
-        per["eom"].append(float(rec[:, o + T.B_EPSO].mean()))
-        per["eox"].append(float(rec[:, o + T.B_EPSO].max()))
+        series.append({"rsr": rec[:, o + T.B_OMR] / om,
+                       "p_in": rec[:, o + T.B_PI], "p_out": rec[:, o + T.B_PO],
+                       "h_in": rec[:, o + T.B_HI], "h_out": rec[:, o + T.B_HO],
+                       "power": rec[:, o + T.B_POWI] + rec[:, o + T.B_POWO],
+                       "eps_in": rec[:, o + T.B_EPSI], "eps_out": rec[:, o + T.B_EPSO]})
+    per = bearing_statistics(series)
     f1 = om / (2.0 * math.pi)
     locs = [("compressor", spec_c), ("turbine", spec_t)]
     if spec_h is not None:
@@ -320,7 +314,7 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     if base is not None:
         eo = {f"engine_order_{k:g}": float(f) for k, f in zip(base.orders, base.frequencies_Hz(),
                                                                 strict=True)}
-    peaks = spectra.labelled_peaks(freqs, locs, f1, per["rsr"], eo)
+    peaks = spectra.labelled_peaks(freqs, locs, f1, per["ring_speed_ratio"], eo)
     h1x = hsub = None
     if spec_h is not None:
         h1x = spectra.amplitude_near(freqs, spec_h, f1)
@@ -338,11 +332,7 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     oil = model.design.oil
     res = SpeedPointResult(
         speed_rpm=float(speed_rpm),
-        ring_speed_ratio=per["rsr"],
-        peak_pressure_inner_MPa=per["pi"], peak_pressure_outer_MPa=per["po"],
-        h_min_inner_um=per["hi"], h_min_outer_um=per["ho"], power_loss_W=per["pw"],
-        eccentricity_inner_mean=per["eim"], eccentricity_inner_max=per["eix"],
-        eccentricity_outer_mean=per["eom"], eccentricity_outer_max=per["eox"],
+        **per,
         rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
                                 "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
         peaks=peaks,
