@@ -61,7 +61,6 @@ class FilmSet:
                 self.kind.append(kind)
             del k
         self.out = np.zeros((4, N_OUT))
-        self.pressure_outer = [np.zeros(0), np.zeros(0)]
         self.n_solves = 0
         self.t_solve = 0.0
         # housing coordinates held for the bore deformation during a time step's Newton
@@ -152,11 +151,9 @@ class FilmSet:
             o[PMAX], o[HMIN], o[POW], o[ITER] = ro[ld.PMAX], ro[ld.HMIN], r.power_loss, ro[ld.ITERS]
             o[FC] = math.hypot(ro[ld.FCX], ro[ld.FCY])
             o[MX], o[MY] = ro[ld.MX], ro[ld.MY]
-            if outer:
-                self.pressure_outer[k] = r.pressure.ravel().copy()
-                if self.model.housing is not None:
-                    self.housing_load[k] = self.model.housing.deformation[k].T @ (
-                        self.pressure_outer[k] * self.cell_area[k])
+            if outer and self.model.housing is not None:
+                self.housing_load[k] = self.model.housing.deformation[k].T @ (
+                    r.pressure.ravel() * self.cell_area[k])
         self.n_solves += 4
         self.t_solve += time.perf_counter() - t0
         return self.out
@@ -207,8 +204,7 @@ class FilmSet:
         dv = de * max(abs(oi + oo) / 2.0, 1.0)
         hmap = (self.model.housing.deformation[k]
                 if outer and self.model.housing is not None else None)
-        area = s.geometry.radius * (2 * math.pi / s.grid.n_theta) * (
-            s.geometry.length / s.grid.n_z)
+        area = self.cell_area[k]
 
         def outs(x: np.ndarray) -> np.ndarray:
             r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], tilt[f][0], tilt[f][1],

@@ -120,6 +120,8 @@ class Integrator:
         n_d = model.n_d
         self.n_d = n_d
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
+        d = np.asarray(model.design.housing.output_direction, dtype=float)
+        self.output_dir_xy = d[:2] / float(np.linalg.norm(d))  # housing output, x-y part
         self.E_all = np.vstack([E for k in range(2) for E in (model.E_inner[k], model.E_outer[k])])
         self.c_all = np.repeat([c for b in model.inputs.bearings for c in (b.c_i, b.c_o)], 2)
         self.last_out = np.zeros((4, N_OUT))
@@ -395,9 +397,8 @@ def record_row(model: FullModel, itg: Integrator, t: float, phi: float, y: np.nd
         row[c + 2:c + 4] = e @ deta + vb
     if m.housing is not None:
         q, dq = u[m.n_r:m.n_r + m.n_h], v[m.n_r:m.n_r + m.n_h]
-        d = np.asarray(m.design.housing.output_direction, dtype=float)
         row[C_HU] = m.housing.output_row @ q
-        row[C_HV] = m.housing.output_row @ dq + float(vb @ d[:2]) / float(np.linalg.norm(d))
+        row[C_HV] = m.housing.output_row @ dq + float(vb @ itg.output_dir_xy)
     om = float(itg.omega(t))
     # power bookkeeping (energy theorem, for the power-balance check), in the mount's frame
     cph, sph = math.cos(phi), math.sin(phi)
