@@ -55,6 +55,33 @@ def _gauss(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarra
             p[g0 + 3 * ng:g0 + 4 * ng])
 
 
+@njit(cache=True)
+def _bearing_films(y, p, k, om, xg_n, wg_n, cg_n, sg_n, refine):
+    """Bearing k: journal point (x, y, ẋ, ẏ at the bearing's axial position s), ring state
+    (x, y, ẋ, ẏ, Ω_R) and both short-bearing films (inner: journal ↔ ring, outer: ring ↔
+    housing), as ``short_bearing_film`` returns them; returns (s, journal 4, ring 5, inner,
+    outer)."""
+    q = P_B0 + B_STRIDE * k
+    s = p[q + B_S]
+    xj = y[0] + s * y[2]
+    yj = y[1] + s * y[3]
+    vxj = y[4] + s * y[6]
+    vyj = y[5] + s * y[7]
+    r0 = 8 + 5 * k
+    xr = y[r0]
+    yr = y[r0 + 1]
+    vxr = y[r0 + 2]
+    vyr = y[r0 + 3]
+    omr = y[r0 + 4]
+    fi = short_bearing_film(
+        xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
+        p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, cg_n, sg_n, refine)
+    fo = short_bearing_film(
+        xr, yr, vxr, vyr, omr, 0.0,
+        p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, cg_n, sg_n, refine)
+    return s, xj, yj, vxj, vyj, xr, yr, vxr, vyr, omr, fi, fo
+
+
 @njit(RHS_SIG, cache=True)
 def quick_rhs(t, y, dy, p):
     """dy = f(t, y) of the quick model; returns 0 or a film-contact code."""
@@ -89,23 +116,11 @@ def quick_rhs(t, y, dy, p):
     code = 0
     for k in range(2):
         q = P_B0 + B_STRIDE * k
-        s = p[q + B_S]
-        xj = y[0] + s * y[2]
-        yj = y[1] + s * y[3]
-        vxj = y[4] + s * y[6]
-        vyj = y[5] + s * y[7]
         r0 = 8 + 5 * k
-        xr = y[r0]
-        yr = y[r0 + 1]
-        vxr = y[r0 + 2]
-        vyr = y[r0 + 3]
-        omr = y[r0 + 4]
-        fix, fiy, _tij, tir, _pi, epsi = short_bearing_film(
-            xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
-            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, cg_n, sg_n)
-        fox, foy, tor, _tho, _po, epso = short_bearing_film(
-            xr, yr, vxr, vyr, omr, 0.0,
-            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, cg_n, sg_n)
+        s, _xj, _yj, _vxj, _vyj, _xr, _yr, vxr, vyr, _omr, fi, fo = _bearing_films(
+            y, p, k, om, xg_n, wg_n, cg_n, sg_n, False)
+        fix, fiy, _tij, tir, _pi, epsi = fi
+        fox, foy, tor, _tho, _po, epso = fo
         if code == 0:
             if epsi >= EPS_CONTACT:
                 code = 1 + 2 * k
@@ -152,24 +167,10 @@ def quick_obs(t, y, p, row):
     row[O_ENDN + 2] = y[4] + sn * y[6]
     row[O_ENDN + 3] = y[5] + sn * y[7]
     for k in range(2):
-        q = P_B0 + B_STRIDE * k
-        s = p[q + B_S]
-        xj = y[0] + s * y[2]
-        yj = y[1] + s * y[3]
-        vxj = y[4] + s * y[6]
-        vyj = y[5] + s * y[7]
-        r0 = 8 + 5 * k
-        xr = y[r0]
-        yr = y[r0 + 1]
-        vxr = y[r0 + 2]
-        vyr = y[r0 + 3]
-        omr = y[r0 + 4]
-        fix, fiy, tij, tir, pi, epsi = short_bearing_film(
-            xj - xr, yj - yr, vxj - vxr, vyj - vyr, om, omr,
-            p[q + B_RI], p[q + B_LI], p[q + B_CI], p[q + B_MUI], xg_n, wg_n, cg_n, sg_n, True)
-        fox, foy, tor, _tho, po, epso = short_bearing_film(
-            xr, yr, vxr, vyr, omr, 0.0,
-            p[q + B_RO], p[q + B_LO], p[q + B_CO], p[q + B_MUO], xg_n, wg_n, cg_n, sg_n, True)
+        _s, xj, yj, vxj, vyj, xr, yr, vxr, vyr, omr, fi, fo = _bearing_films(
+            y, p, k, om, xg_n, wg_n, cg_n, sg_n, True)
+        fix, fiy, tij, tir, pi, epsi = fi
+        fox, foy, tor, _tho, po, epso = fo
         o = O_B0 + O_STRIDE * k
         row[o + OB_XJ] = xj
         row[o + OB_YJ] = yj
