@@ -461,27 +461,12 @@ class FilmSolver:
         content θh from the accepted level(s) (implicit Euler or BDF2, ``time_scheme``; see
         ``accept``).
         """
-        P = self._P
         if self._fast:
-            # P[1:10] = e, tilt, ė, tilt rate, μ (one NumPy call instead of nine)
-            P[P_EX : P_MU + 1] = (
-                e_x, e_y, tilt[0], tilt[1], de_x, de_y, tilt_rate[0], tilt_rate[1], viscosity
-            )  # fmt: skip
-            R = self._radius
-            P[P_UIN : P_DT + 1] = (omega_in * R, omega_out * R, dt if dt is not None else 0.0)
-            P[P_ROT] = feed_rotation
-            P[P_HASX : P_OMOUT + 1] = (extra_gap is not None, omega_in, omega_out)
-            out = self._out
-            fast_step(
-                P, self._bc, self._trig, self._zz,
-                self._extra0 if extra_gap is None else extra_gap, self._feeds, self._fixed,
-                self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
-                self._cp, self._logf52, out,
-            )  # fmt: skip
-            o = out.copy()
-            if copy_fields:
-                return FilmResult(o, self._p.copy(), self._th.copy(), self._gapv.copy(), o[_POWER])
-            return FilmResult(o, self._p, self._th, self._gapv, o[_POWER])
+            fast_step(*self.kernel_args((e_x, e_y, de_x, de_y), (omega_in, omega_out),
+                                        viscosity, tilt=(tilt, tilt_rate), extra_gap=extra_gap,
+                                        dt=dt, feed_rotation=feed_rotation))
+            return self.kernel_result(copy_fields)
+        P = self._P
         P[P_EX] = e_x
         P[P_EY] = e_y
         P[P_DEX] = de_x
@@ -511,6 +496,50 @@ class FilmSolver:
         if copy_fields:
             return FilmResult(o, self._p.copy(), self._th.copy(), self.gap.copy(), power)
         return FilmResult(o, self._p, self._th, self.gap, power)
+
+    @property
+    def batchable(self) -> bool:
+        """True when ``solve`` runs the fused fast kernel, so ``kernel_args`` applies."""
+        return self._fast
+
+    def kernel_args(
+        self,
+        e: tuple[float, float, float, float],
+        omegas: tuple[float, float],
+        viscosity: float,
+        *,
+        tilt: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0)),
+        extra_gap: np.ndarray | None = None,
+        dt: float | None = None,
+        feed_rotation: float = 0.0,
+    ) -> tuple[np.ndarray, ...]:
+        """Load one state — e = (e_x, e_y, ė_x, ė_y), omegas = (Ω_in, Ω_out), tilt = (a, ȧ),
+        the rest as in ``solve`` — and return the arguments of ``fast.fast_step`` for it, for a caller that runs several films in one compiled call
+        (``batch``); then read the result with ``kernel_result``. Fast path only."""
+        if not self._fast:
+            raise ValueError("kernel_args: this solver uses the reference kernel")
+        P = self._P
+        (a_x, a_y), (da_x, da_y) = tilt
+        omega_in, omega_out = omegas
+        # P[1:10] = e, tilt, ė, tilt rate, μ (one NumPy call instead of nine)
+        P[P_EX : P_MU + 1] = (e[0], e[1], a_x, a_y, e[2], e[3], da_x, da_y, viscosity)
+        R = self._radius
+        P[P_UIN : P_DT + 1] = (omega_in * R, omega_out * R, dt if dt is not None else 0.0)
+        P[P_ROT] = feed_rotation
+        P[P_HASX : P_OMOUT + 1] = (extra_gap is not None, omega_in, omega_out)
+        return (
+            P, self._bc, self._trig, self._zz,
+            self._extra0 if extra_gap is None else extra_gap, self._feeds, self._fixed,
+            self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
+            self._cp, self._logf52, self._out,
+        )  # fmt: skip
+
+    def kernel_result(self, copy_fields: bool = False) -> FilmResult:
+        """The result of the last fast-kernel run on this solver's arguments."""
+        o = self._out.copy()
+        if copy_fields:
+            return FilmResult(o, self._p.copy(), self._th.copy(), self._gapv.copy(), o[_POWER])
+        return FilmResult(o, self._p, self._th, self._gapv, o[_POWER])
 
     def stiffness_damping(
         self,

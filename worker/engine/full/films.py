@@ -9,7 +9,9 @@ Per evaluation the relative kinematics (e, ė) of each film come from the model'
 (``FullModel.E_inner/E_outer``); outputs are forces on the inner surfaces, torques on each
 surface, peak pressure, h_min, power loss and (outer film) the pressure field for the housing.
 The Jacobian ∂F/∂(e, ė) is a forward difference with the same transient step (4 extra solves
-per film); the solver's warm-start state is saved and restored around it.
+per film); the solver's warm-start state is saved and restored around it. Evaluations and
+Jacobians go through ``films.batch`` (one compiled call for the four films, the two bearings on
+two threads when ``engine_threads()`` allows).
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ import numpy as np
 
 from worker.engine.contact import GreenwoodTripp
 from worker.engine.films import loads as ld
+from worker.engine.films.batch import check_four, perturb_four, solve_four, use_engine_threads
+from worker.engine.films.fast import POWER
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
 from worker.engine.full.model import FullModel
 
@@ -28,6 +32,9 @@ from worker.engine.full.model import FullModel
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
 N_OUT = 11
 JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to the clearance
+# FilmSet.out columns ← the solver's output slots
+_DST = np.array([FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, MX, MY])
+_SRC = np.array([ld.FX, ld.FY, ld.TIN, ld.TOUT, ld.PMAX, ld.HMIN, POWER, ld.ITERS, ld.MX, ld.MY])
 
 
 class FilmSet:
@@ -68,6 +75,13 @@ class FilmSet:
         self.frozen_q: np.ndarray | None = None
         self._gap_cache: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
         self.housing_load = [np.zeros(0), np.zeros(0)]  # Dᵀ (p ΔA) per outer film
+        m = model
+        self._E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
+        self._A_all = np.vstack([m.A_inner[0], m.A_inner[1]])
+        self._jac_out = [np.zeros((5, ld.NOUT)) for _ in self.solvers]
+        self._jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
+        check_four(self.solvers)
+        use_engine_threads()
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
 
@@ -78,40 +92,29 @@ class FilmSet:
         (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA)."""
         m = self.model
         out = self.evaluate(u, v, omega, om_r, ring_angle, dt)
-        Q = np.zeros(m.n_d)
-        torque = np.zeros(2)
-        for k in range(2):
-            fi, fo = out[2 * k], out[2 * k + 1]
-            Q += m.E_inner[k].T @ fi[[FX, FY]] + m.E_outer[k].T @ fo[[FX, FY]]
-            Q += m.A_inner[k].T @ fi[[MX, MY]]
-            if m.housing is not None:
-                Q[m.n_r:m.n_r + m.n_h] += self.housing_load[k]
-            torque[k] = fi[T_OUT] + fo[T_IN]
+        Q = self._E_all.T @ out[:, FX:FY + 1].ravel() + self._A_all.T @ out[::2, MX:MY + 1].ravel()
+        if m.housing is not None:
+            Q[m.n_r:m.n_r + m.n_h] += self.housing_load[0] + self.housing_load[1]
+        torque = out[::2, T_OUT] + out[1::2, T_IN]
         return out, Q, torque
 
     # ----------------------------------------------------------------------- kinematics
     def kinematics(self, u: np.ndarray, v: np.ndarray, omega: float,
                    om_r: np.ndarray) -> list[tuple[float, float, float, float, float, float]]:
-        """(e_x, e_y, ė_x, ė_y, Ω_in, Ω_out) per film."""
-        m = self.model
-        ks = []
-        for k in range(2):
-            ei, dei = m.E_inner[k] @ u, m.E_inner[k] @ v
-            eo, deo = m.E_outer[k] @ u, m.E_outer[k] @ v
-            ks.append((ei[0], ei[1], dei[0], dei[1], omega, om_r[k]))
-            ks.append((eo[0], eo[1], deo[0], deo[1], om_r[k], 0.0))
-        return ks
+        """(e_x, e_y, ė_x, ė_y, Ω_in, Ω_out) per film (order of ``solvers``)."""
+        e = (self._E_all @ u).tolist()
+        de = (self._E_all @ v).tolist()
+        o0, o1 = float(om_r[0]), float(om_r[1])
+        speeds = ((omega, o0), (o0, 0.0), (omega, o1), (o1, 0.0))
+        return [(e[2 * f], e[2 * f + 1], de[2 * f], de[2 * f + 1], *speeds[f]) for f in range(4)]
 
     def tilts(self, u: np.ndarray, v: np.ndarray
               ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
         """(tilt a, tilt rate ȧ) per film: the journal's slopes in the inner films, 0 outer."""
-        m = self.model
-        out: list[tuple[tuple[float, float], tuple[float, float]]] = []
-        for k in range(2):
-            a, da = m.A_inner[k] @ u, m.A_inner[k] @ v
-            out.append(((float(a[0]), float(a[1])), (float(da[0]), float(da[1]))))
-            out.append(((0.0, 0.0), (0.0, 0.0)))
-        return out
+        a = (self._A_all @ u).tolist()
+        da = (self._A_all @ v).tolist()
+        z = ((0.0, 0.0), (0.0, 0.0))
+        return [((a[0], a[1]), (da[0], da[1])), z, ((a[2], a[3]), (da[2], da[3])), z]
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
@@ -130,33 +133,38 @@ class FilmSet:
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
-        """Solve the four films; fills and returns ``out`` (4 × N_OUT) and ``housing_load``.
+        """Solve the four films in one compiled call (``films.batch.solve_four``: each bearing's
+        two films on one Numba thread); fills and returns ``out`` (4 × N_OUT) and
+        ``housing_load``.
 
-        (Two things were tried and dropped: reusing a barely moved film with F + J Δx — with
-        the Jacobian refreshed only every 4–16 steps that is a first-order error of ~1 % of
-        J Δx; and solving bearing 0's films on a second thread — the kernel releases the GIL
-        and scales 2× on its own, but a thread hand-off costs ~100 µs here.)"""
+        (Tried and dropped: reusing a barely moved film with F + J Δx — with the Jacobian
+        refreshed only every 4–16 steps that is a first-order error of ~1 % of J Δx; and
+        Python threads for the films — a hand-off costs ~100 µs, the compiled prange ~10 µs.)"""
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
-        for f, s in enumerate(self.solvers):
-            k = f // 2
-            ex, ey, dex, dey, oi, oo = kin[f]
-            outer = f % 2 == 1
-            r = s.solve(ex, ey, dex, dey, oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
-                        extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
-                        feed_rotation=0.0 if outer else float(ring_angle[k]))
-            o, ro = self.out[f], r.out
-            o[FX], o[FY], o[T_IN], o[T_OUT] = ro[ld.FX], ro[ld.FY], ro[ld.TIN], ro[ld.TOUT]
-            o[PMAX], o[HMIN], o[POW], o[ITER] = ro[ld.PMAX], ro[ld.HMIN], r.power_loss, ro[ld.ITERS]
-            o[FC] = math.hypot(ro[ld.FCX], ro[ld.FCY])
-            o[MX], o[MY] = ro[ld.MX], ro[ld.MY]
-            if outer and self.model.housing is not None:
+        args = [self._kernel_args(f, u, kin, tilt, ring_angle, dt) for f in range(4)]
+        solve_four(*args)
+        raw = np.vstack([a[-1] for a in args])  # each solver's out row (the kernel's last arg)
+        self.out[:, _DST] = raw[:, _SRC]
+        self.out[:, FC] = np.hypot(raw[:, ld.FCX], raw[:, ld.FCY])
+        if self.model.housing is not None:
+            for k in range(2):
                 self.housing_load[k] = self.model.housing.deformation[k].T @ (
-                    r.pressure.ravel() * self.cell_area[k])
+                    self.solvers[2 * k + 1].pressure.ravel() * self.cell_area[k])
         self.n_solves += 4
         self.t_solve += time.perf_counter() - t0
         return self.out
+
+    def _kernel_args(self, f: int, u: np.ndarray, kin: list, tilt: list,
+                     ring_angle: np.ndarray, dt: float | None) -> tuple[np.ndarray, ...]:
+        """Film f's state loaded into its solver; the fast kernel's arguments."""
+        k = f // 2
+        outer = f % 2 == 1
+        return self.solvers[f].kernel_args(
+            kin[f][:4], kin[f][4:], self.mu[f], tilt=tilt[f],
+            extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
+            feed_rotation=0.0 if outer else float(ring_angle[k]))
 
     def accept(self) -> None:
         for s in self.solvers:
@@ -183,47 +191,32 @@ class FilmSet:
         t0 = time.perf_counter()
         kin = self.kinematics(u, v, omega, om_r)
         tilt = self.tilts(u, v)
-        jac = [self._film_jacobian(f, u, kin, tilt, ring_angle, dt) for f in range(4)]
+        jobs = []
+        for f, s in enumerate(self.solvers):
+            c = s.geometry.clearance
+            de = JAC_REL_STEP * c
+            dv = de * max(abs(kin[f][4] + kin[f][5]) / 2.0, 1.0)
+            steps = np.array([de, de, dv, dv])
+            n_cells = s.grid.n_theta * s.grid.n_z
+            jobs.append((self._kernel_args(f, u, kin, tilt, ring_angle, dt), steps,
+                         self._jac_out[f], self._jac_fields[f][:, :n_cells]))
+        perturb_four(*jobs)
+        jac = [self._film_jacobian(f, jobs[f][1]) for f in range(4)]
         self.n_solves += 20
         self.t_solve += time.perf_counter() - t0
         return jac
 
-    def _film_jacobian(self, f: int, u: np.ndarray, kin: list, tilt: list,
-                       ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
-        """Film f's forward-difference Jacobian (see ``jacobian``); its state is restored."""
-        s = self.solvers[f]
-        k = f // 2
+    def _film_jacobian(self, f: int, steps: np.ndarray) -> np.ndarray:
+        """Film f's forward differences from the batched solves (see ``jacobian``)."""
+        o = self._jac_out[f]
         outer = f % 2 == 1
-        extra = self.extra_gap(k, u) if outer else None
-        rot = 0.0 if outer else float(ring_angle[k])
-        state = s.get_state()
-        x0 = np.array(kin[f][:4], dtype=float)
-        oi, oo = kin[f][4], kin[f][5]
-        c = s.geometry.clearance
-        de = JAC_REL_STEP * c
-        dv = de * max(abs(oi + oo) / 2.0, 1.0)
-        hmap = (self.model.housing.deformation[k]
-                if outer and self.model.housing is not None else None)
-        area = self.cell_area[k]
-
-        def outs(x: np.ndarray) -> np.ndarray:
-            r = s.solve(x[0], x[1], x[2], x[3], oi, oo, self.mu[f], tilt[f][0], tilt[f][1],
-                        extra_gap=extra, dt=dt, feed_rotation=rot)
-            head = np.array([r.force_x, r.force_y, r.torque_inner] if outer else
-                            [r.force_x, r.force_y, r.torque_outer, r.moment_x, r.moment_y])
-            if outer and hmap is not None:
-                return np.concatenate([head, hmap.T @ (r.pressure.ravel() * area)])
-            return head
-
-        try:
-            f0 = outs(x0)
-            J = np.zeros((f0.size, 4))
-            for j, step in enumerate((de, de, dv, dv)):
-                xp = x0.copy()
-                xp[j] += step
-                J[:, j] = (outs(xp) - f0) / step
-        finally:
-            s.set_state(state)
+        rows = [ld.FX, ld.FY, ld.TIN] if outer else [ld.FX, ld.FY, ld.TOUT, ld.MX, ld.MY]
+        J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
+        if outer and self.model.housing is not None:
+            k = f // 2
+            dp = (self._jac_fields[f][1:] - self._jac_fields[f][0]) / steps[:, None]
+            hj = self.model.housing.deformation[k].T @ (dp.T * self.cell_area[k])
+            J = np.vstack([J, hj])
         return J
 
     def petroff_torque_slope(self) -> np.ndarray:
