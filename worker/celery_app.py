@@ -16,6 +16,9 @@ from backend.settings import get_settings
 # Numba: on-disk cache, and no OpenMP threading layer under the prefork pool.
 os.environ.setdefault("NUMBA_CACHE_DIR", str((get_settings().var_dir / "numba_cache").resolve()))
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
+# one film thread per worker process (the pool already runs one process per core); a node
+# that runs fewer processes than cores can raise it (worker.engine.films.batch)
+os.environ.setdefault("RINGWHIRL_ENGINE_THREADS", "1")
 
 _settings = get_settings()
 

@@ -4,12 +4,14 @@ The service fans a run out over Celery workers (``worker.tasks.run_point``); thi
 on one machine without a broker, for ``ringwhirl run --workers N`` and ``bench/runup.py``:
 each point is ``run_speed_point`` (from the static equilibrium at full fidelity, from the
 centred state at quick), computed in a spawned process (fresh Numba state, no fork of a
-threaded parent). The highest speeds are submitted first, since they take longest.
+threaded parent), with the cores shared out as film threads (``films.batch``). The highest
+speeds are submitted first, since they take longest.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -17,6 +19,15 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from backend.spec.design import Design, SteppedRunup
 from worker.engine.results import RunupResult, SpeedPointResult
 from worker.engine.runup import EngineFailure
+
+
+def _child_init(threads: int) -> None:
+    """A worker process's film threads: its share of the cores (``films.batch``)."""
+    import os
+
+    from worker.engine.films.batch import THREADS_ENV
+
+    os.environ[THREADS_ENV] = str(threads)
 
 
 def _point(design_json: str, index: int) -> SpeedPointResult:
@@ -40,7 +51,10 @@ def run_points_parallel(design: Design, workers: int,
     js = design.model_dump_json()
     done: dict[int, SpeedPointResult] = {}
     failed: dict[int, EngineFailure] = {}
-    with ProcessPoolExecutor(max(1, workers), mp_context=mp.get_context("spawn")) as ex:
+    n_proc = max(1, workers)
+    threads = max(1, (os.cpu_count() or 1) // n_proc)
+    with ProcessPoolExecutor(n_proc, mp_context=mp.get_context("spawn"),
+                             initializer=_child_init, initargs=(threads,)) as ex:
         futs = {ex.submit(_point, js, i): i for i in reversed(range(n))}
         for f in as_completed(futs):
             i = futs[f]
