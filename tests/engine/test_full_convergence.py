@@ -2,7 +2,8 @@
 
 Reference for convergence: the same speed point at half the step (Richardson-style self
 convergence of a second-order scheme): 1X amplitudes and whirl frequencies (Hann peak,
-log-parabolic interpolation between bins, Grandke 1983) change by < 1 %.
+log-parabolic interpolation between bins, Grandke 1983) change by < 1 % — for whirl lines of
+at least ``STATIONARY_SHARE`` of the strongest; weaker, wandering lines within one bin.
 """
 
 from __future__ import annotations
@@ -36,6 +37,14 @@ def _subsync_peaks(freqs: np.ndarray, amp: np.ndarray, f1: float, n: int = 2) ->
     return sorted(idx, key=lambda i: -amp[i])[:n]
 
 
+# Whirl lines weaker than this share of the strongest sub-synchronous peak are not stationary
+# at 60 krpm: the weak outer-whirl line (~110 Hz, ~4 % of the inner whirl) moves by 4 % when the
+# record is doubled at a fixed step, and by 0.2 % (Intel AVX-512) or 1.7 % (AMD AVX2) between
+# 64 and 128 steps/rev, as the rounding of the machine steers the weakly chaotic orbit. Such a
+# line has no frequency to 1 %; the strong inner-whirl line (0.51X) changes by 0.01 %.
+STATIONARY_SHARE = 0.2
+
+
 @pytest.mark.slow
 def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> None:
     rpm = 60000.0
@@ -57,10 +66,14 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
     ka = _subsync_peaks(f, a.spectrum_compressor_mm_s, rpm / 60.0)
     kb = _subsync_peaks(f, b.spectrum_compressor_mm_s, rpm / 60.0)
     assert ka == kb and len(ka) == 2  # the same whirl peaks (bins) at both steps
+    strongest = max(a.spectrum_compressor_mm_s[k] for k in ka)
     for k in ka:
         fa = _peak_frequency(f, a.spectrum_compressor_mm_s, k)
         fb = _peak_frequency(f, b.spectrum_compressor_mm_s, k)
-        assert fb == pytest.approx(fa, rel=0.01)
+        if a.spectrum_compressor_mm_s[k] >= STATIONARY_SHARE * strongest:
+            assert fb == pytest.approx(fa, rel=0.01)
+        else:  # a weak line that wanders over the record: located to within a bin
+            assert abs(fb - fa) <= f[1] - f[0]
 
 
 def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> None:
