@@ -514,8 +514,9 @@ class FilmSolver:
         feed_rotation: float = 0.0,
     ) -> tuple[np.ndarray, ...]:
         """Load one state — e = (e_x, e_y, ė_x, ė_y), omegas = (Ω_in, Ω_out), tilt = (a, ȧ),
-        the rest as in ``solve`` — and return the arguments of ``fast.fast_step`` for it, for a caller that runs several films in one compiled call
-        (``batch``); then read the result with ``kernel_result``. Fast path only."""
+        the rest as in ``solve`` — and return the arguments of ``fast.fast_step`` for it, for a
+        caller that runs several films in one compiled call (``batch``); then read the result
+        with ``kernel_result``. Fast path only."""
         if not self._fast:
             raise ValueError("kernel_args: this solver uses the reference kernel")
         P = self._P
