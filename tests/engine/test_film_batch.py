@@ -17,7 +17,13 @@ import numpy as np
 import pytest
 
 from worker.engine.films import loads as ld
-from worker.engine.films.batch import check_four, engine_threads, perturb_four, solve_four
+from worker.engine.films.batch import (
+    check_four,
+    engine_threads,
+    perturb_four,
+    solve_four,
+    state_row,
+)
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
 
 OJ = 120e3 * 2 * math.pi / 60
@@ -59,9 +65,9 @@ def _rot(f: int, step: int) -> float:
     return FILMS[f][4] + OR * step * DT if f % 2 == 0 else 0.0
 
 
-def _args(s: FilmSolver, f: int, step: int) -> tuple[np.ndarray, ...]:
+def _row(f: int, step: int) -> np.ndarray:
     _g, _eps, oi, oo, _r = FILMS[f]
-    return s.kernel_args(_state(f, step), (oi, oo), MU, dt=DT, feed_rotation=_rot(f, step))
+    return state_row(_state(f, step), (oi, oo), MU, dt=DT, feed_rotation=_rot(f, step))
 
 
 def _solve(s: FilmSolver, f: int, step: int) -> np.ndarray:
@@ -79,7 +85,8 @@ def test_batched_transient_equals_one_by_one(threads: int) -> None:
     check_four(four)
     for step in range(12):
         ref = [_solve(s, f, step) for f, s in enumerate(one)]
-        solve_four(*[_args(s, f, step) for f, s in enumerate(four)])
+        a = [s.kernel_args() for s in four]
+        solve_four(a[0], a[1], a[2], a[3], np.array([_row(f, step) for f in range(4)]))
         for f in range(4):
             got = four[f].kernel_result().out
             scale = max(abs(ref[f][ld.FX]), abs(ref[f][ld.FY]))
@@ -111,7 +118,8 @@ def test_batched_jacobian_equals_single_differences() -> None:
         de = 1e-3 * g.clearance
         steps = np.array([de, de, de * OJ / 2, de * OJ / 2])
         n = s.grid.n_theta * s.grid.n_z
-        jobs.append((_args(s, f, step), steps, np.zeros((5, ld.NOUT)), np.zeros((5, n))))
+        jobs.append((s.kernel_args(), _row(f, step), steps, np.zeros((5, ld.NOUT)),
+                     np.zeros((5, n))))
     perturb_four(*jobs)
     for f, s in enumerate(one):
         _g, _eps, oi, oo, _r = FILMS[f]
@@ -121,12 +129,12 @@ def test_batched_jacobian_equals_single_differences() -> None:
         for j in range(5):
             x = x0.copy()
             if j > 0:
-                x[j - 1] += jobs[f][1][j - 1]
+                x[j - 1] += jobs[f][2][j - 1]
             rows.append(s.solve(x[0], x[1], x[2], x[3], oi, oo, MU, dt=DT,
                                 feed_rotation=_rot(f, step)).out.copy())
         s.set_state(state)
         ref = np.array(rows)
-        got = jobs[f][2]
+        got = jobs[f][3]
         for k in (ld.FX, ld.FY, ld.TIN, ld.TOUT):
             d_ref = ref[1:, k] - ref[0, k]
             d_got = got[1:, k] - got[0, k]

@@ -23,9 +23,59 @@ from numba import njit, prange
 
 from .cache_guard import guard
 from .fast import fast_step
-from .step import P_DEX, P_DEY, P_EX, P_EY, P_NFIX, P_ROTLAST
+from .step import (
+    P_DEX,
+    P_DEY,
+    P_DT,
+    P_EX,
+    P_EY,
+    P_HASX,
+    P_MU,
+    P_NFIX,
+    P_OMIN,
+    P_OMOUT,
+    P_R,
+    P_ROT,
+    P_ROTLAST,
+    P_UIN,
+    P_UOUT,
+)
 
 THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
+
+# One film state per row of ``states`` (SI): e, tilt a, ė, ȧ (x, y each), μ, Ω_in, Ω_out, dt
+# (0: steady), feed rotation, extra gap given (0/1) — the arguments of ``FilmSolver.solve``.
+(S_EX, S_EY, S_AX, S_AY, S_DEX, S_DEY, S_DAX, S_DAY, S_MU, S_OMIN, S_OMOUT, S_DT, S_ROT,
+ S_HASX) = range(14)
+N_STATE = 14
+assert P_MU - P_EX == S_MU  # load_state copies the first nine slots in P's order
+
+
+def state_row(e: tuple[float, float, float, float], omegas: tuple[float, float],
+              viscosity: float,
+              tilt: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0)),
+              extra_gap_given: bool = False, dt: float | None = None,
+              feed_rotation: float = 0.0) -> np.ndarray:
+    """One ``states`` row: e = (e_x, e_y, ė_x, ė_y), omegas = (Ω_in, Ω_out), tilt = (a, ȧ)."""
+    (a_x, a_y), (da_x, da_y) = tilt
+    return np.array([e[0], e[1], a_x, a_y, e[2], e[3], da_x, da_y, viscosity, omegas[0],
+                     omegas[1], 0.0 if dt is None else dt, feed_rotation,
+                     1.0 if extra_gap_given else 0.0])
+
+
+@njit(nogil=True, cache=True, inline="always")
+def load_state(P: np.ndarray, row: np.ndarray) -> None:
+    """Write one state row into a solver's parameter vector P (as ``FilmSolver.solve`` does)."""
+    for k in range(9):  # e, a, ė, ȧ, μ: the same order in P (P_EX … P_MU)
+        P[P_EX + k] = row[k]
+    R = P[P_R]
+    P[P_UIN] = row[S_OMIN] * R
+    P[P_UOUT] = row[S_OMOUT] * R
+    P[P_DT] = row[S_DT]
+    P[P_ROT] = row[S_ROT]
+    P[P_HASX] = row[S_HASX]
+    P[P_OMIN] = row[S_OMIN]
+    P[P_OMOUT] = row[S_OMOUT]
 
 
 def engine_threads() -> int:
@@ -44,36 +94,42 @@ def use_engine_threads() -> int:
 
 
 @njit(parallel=True, nogil=True, cache=True)
-def solve_four(a0: tuple, a1: tuple, a2: tuple, a3: tuple) -> None:
-    """fast_step on four argument tuples (``FilmSolver.kernel_args``): films 0, 1 on one
-    thread, 2, 3 on the other."""
+def solve_four(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
+    """Film f in state ``states[f]`` by fast_step on its arguments (``FilmSolver.kernel_args``):
+    films 0, 1 on one thread, 2, 3 on the other."""
     for k in prange(2):
         if k == 0:
+            load_state(a0[0], states[0])
             fast_step(*a0)
+            load_state(a1[0], states[1])
             fast_step(*a1)
         else:
+            load_state(a2[0], states[2])
             fast_step(*a2)
+            load_state(a3[0], states[3])
             fast_step(*a3)
 
 
 @njit(nogil=True, cache=True)
-def _perturbed(args: tuple, steps: np.ndarray, outs: np.ndarray,
+def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarray,
                fields: np.ndarray) -> None:
-    """Base solve, then (e_x, e_y, ė_x, ė_y) each moved by ``steps`` in turn (each solve
-    warm-started from the previous one); out rows into outs (5, n_out), pressure fields into
-    fields (5, n_θ·n_z); the solver's state (fields and parameters, but the feed-cell cache) is
-    restored afterwards."""
+    """In ``state``: base solve, then (e_x, e_y, ė_x, ė_y) each moved by ``steps`` in turn
+    (each solve warm-started from the previous one); out rows into outs (5, n_out), pressure
+    fields into fields (5, n_θ·n_z); the solver's state (fields and parameters, but the
+    feed-cell cache) is restored afterwards."""
     P, st, out = args[0], args[9][0], args[16]
     nz = st.shape[1] - 2
     P0 = P.copy()
+    load_state(P, state)
+    P1 = P.copy()
     st0 = st.copy()
     slots = (P_EX, P_EY, P_DEX, P_DEY)
     for j in range(5):
         if j > 0:
-            P[slots[j - 1]] = P0[slots[j - 1]] + steps[j - 1]
+            P[slots[j - 1]] = P1[slots[j - 1]] + steps[j - 1]
         fast_step(*args)
         if j > 0:
-            P[slots[j - 1]] = P0[slots[j - 1]]
+            P[slots[j - 1]] = P1[slots[j - 1]]
         outs[j, :] = out
         n = 0
         for i in range(st.shape[0]):
@@ -89,18 +145,19 @@ def _perturbed(args: tuple, steps: np.ndarray, outs: np.ndarray,
 
 @njit(parallel=True, nogil=True, cache=True)
 def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
-    """``_perturbed`` on four (args, steps, outs, fields) tuples, two films per thread."""
-    a0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
-    a1, s1, o1, f1 = j1
-    a2, s2, o2, f2 = j2
-    a3, s3, o3, f3 = j3
+    """``_perturbed`` on four (args, state, steps, outs, fields) tuples, two films per
+    thread."""
+    a0, x0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
+    a1, x1, s1, o1, f1 = j1
+    a2, x2, s2, o2, f2 = j2
+    a3, x3, s3, o3, f3 = j3
     for k in prange(2):
         if k == 0:
-            _perturbed(a0, s0, o0, f0)
-            _perturbed(a1, s1, o1, f1)
+            _perturbed(a0, x0, s0, o0, f0)
+            _perturbed(a1, x1, s1, o1, f1)
         else:
-            _perturbed(a2, s2, o2, f2)
-            _perturbed(a3, s3, o3, f3)
+            _perturbed(a2, x2, s2, o2, f2)
+            _perturbed(a3, x3, s3, o3, f3)
 
 
 def check_four(solvers: Sequence[object]) -> None:
@@ -115,5 +172,5 @@ def _deps() -> list[ModuleType]:
     return [fast, step, *fast._deps()]
 
 
-for _f in (solve_four, perturb_four, _perturbed):
+for _f in (solve_four, perturb_four, _perturbed, load_state):
     guard(_f, _deps())

@@ -33,6 +33,7 @@ import numpy as np
 
 from ..contact import GreenwoodTripp, gt_table
 from . import loads as ld
+from .batch import load_state, state_row
 from .fast import POWER as _POWER
 from .fast import fast_step, packed_shapes
 from .fv import QX, QZ, face_fluxes, new_work
@@ -288,7 +289,6 @@ class FilmSolver:
         self._c8 = np.zeros(cs)
         self._accw = np.zeros(2 * qs[1] * qs[2])
         self._flist = np.zeros(nx * nz, dtype=np.int64)
-        self._radius = R
         self._gapv = self._wk[0, :nx, :nz]
         self._n_accepted = 0
         self._p = self._st[:, 1 : nz + 1, 0]
@@ -462,9 +462,10 @@ class FilmSolver:
         ``accept``).
         """
         if self._fast:
-            fast_step(*self.kernel_args((e_x, e_y, de_x, de_y), (omega_in, omega_out),
-                                        viscosity, tilt=(tilt, tilt_rate), extra_gap=extra_gap,
-                                        dt=dt, feed_rotation=feed_rotation))
+            load_state(self._P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out),
+                                          viscosity, (tilt, tilt_rate), extra_gap is not None,
+                                          dt, feed_rotation))
+            fast_step(*self.kernel_args(extra_gap))
             return self.kernel_result(copy_fields)
         P = self._P
         P[P_EX] = e_x
@@ -502,34 +503,14 @@ class FilmSolver:
         """True when ``solve`` runs the fused fast kernel, so ``kernel_args`` applies."""
         return self._fast
 
-    def kernel_args(
-        self,
-        e: tuple[float, float, float, float],
-        omegas: tuple[float, float],
-        viscosity: float,
-        *,
-        tilt: tuple[tuple[float, float], tuple[float, float]] = ((0.0, 0.0), (0.0, 0.0)),
-        extra_gap: np.ndarray | None = None,
-        dt: float | None = None,
-        feed_rotation: float = 0.0,
-    ) -> tuple[np.ndarray, ...]:
-        """Load one state — e = (e_x, e_y, ė_x, ė_y), omegas = (Ω_in, Ω_out), tilt = (a, ȧ),
-        the rest as in ``solve`` — and return the arguments of ``fast.fast_step`` for it, for a
-        caller that runs several films in one compiled call (``batch``); then read the result
-        with ``kernel_result``. Fast path only."""
+    def kernel_args(self, extra_gap: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
+        """The arguments of ``fast.fast_step`` on this solver's arrays (the state is loaded into
+        the first one, P, by ``batch.load_state``), for a caller that runs several films in one
+        compiled call (``batch``); read the result with ``kernel_result``. Fast path only."""
         if not self._fast:
             raise ValueError("kernel_args: this solver uses the reference kernel")
-        P = self._P
-        (a_x, a_y), (da_x, da_y) = tilt
-        omega_in, omega_out = omegas
-        # P[1:10] = e, tilt, ė, tilt rate, μ (one NumPy call instead of nine)
-        P[P_EX : P_MU + 1] = (e[0], e[1], a_x, a_y, e[2], e[3], da_x, da_y, viscosity)
-        R = self._radius
-        P[P_UIN : P_DT + 1] = (omega_in * R, omega_out * R, dt if dt is not None else 0.0)
-        P[P_ROT] = feed_rotation
-        P[P_HASX : P_OMOUT + 1] = (extra_gap is not None, omega_in, omega_out)
         return (
-            P, self._bc, self._trig, self._zz,
+            self._P, self._bc, self._trig, self._zz,
             self._extra0 if extra_gap is None else extra_gap, self._feeds, self._fixed,
             self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
             self._cp, self._logf52, self._out,

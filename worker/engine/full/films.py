@@ -23,18 +23,36 @@ import numpy as np
 
 from worker.engine.contact import GreenwoodTripp
 from worker.engine.films import loads as ld
-from worker.engine.films.batch import check_four, perturb_four, solve_four, use_engine_threads
-from worker.engine.films.fast import POWER
+from worker.engine.films.batch import (
+    N_STATE,
+    S_HASX,
+    S_MU,
+    S_OMIN,
+    S_OMOUT,
+    check_four,
+    perturb_four,
+    use_engine_threads,
+)
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
+from worker.engine.full.kernels import (  # noqa: F401 - the out columns, re-exported
+    FC,
+    FX,
+    FY,
+    HMIN,
+    ITER,
+    MX,
+    MY,
+    N_OUT,
+    PMAX,
+    POW,
+    T_IN,
+    T_OUT,
+    film_loads,
+    film_states,
+)
 from worker.engine.full.model import FullModel
 
-# outputs per film (row of FilmSet.out)
-FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
-N_OUT = 11
 JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to the clearance
-# FilmSet.out columns ← the solver's output slots
-_DST = np.array([FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, MX, MY])
-_SRC = np.array([ld.FX, ld.FY, ld.TIN, ld.TOUT, ld.PMAX, ld.HMIN, POWER, ld.ITERS, ld.MX, ld.MY])
 
 
 class FilmSet:
@@ -74,47 +92,40 @@ class FilmSet:
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
         self._gap_cache: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
-        self.housing_load = [np.zeros(0), np.zeros(0)]  # Dᵀ (p ΔA) per outer film
         m = model
-        self._E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
-        self._A_all = np.vstack([m.A_inner[0], m.A_inner[1]])
+        # coupling maps stacked in film order (e of film r = rows 2r, 2r + 1), film state rows
+        self.E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
+        self.A_all = np.vstack([m.A_inner[0], m.A_inner[1]])
         self._jac_out = [np.zeros((5, ld.NOUT)) for _ in self.solvers]
         self._jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
         check_four(self.solvers)
         use_engine_threads()
+        self._inner_args = [self.solvers[0].kernel_args(), self.solvers[2].kernel_args()]
+        self.states = np.zeros((4, N_STATE))
+        self.states[:, S_MU] = self.mu
+        self.states[1::2, S_HASX] = 1.0 if model.housing is not None else 0.0
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
+        # ΔA-weighted bore-deformation maps: housing load Σ_c p_c ΔA D[c, :] (outer films)
+        self.projections = ([np.ascontiguousarray(model.housing.deformation[k] * self.cell_area[k])
+                             for k in range(2)] if model.housing is not None
+                            else [np.zeros((1, 0)), np.zeros((1, 0))])
+        self.Q = np.zeros(model.n_d)
+        self.torque = np.zeros(2)
 
     def evaluate_loads(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                        ring_angle: np.ndarray, dt: float | None
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Solve the four films; (out 4 × N_OUT, generalized film load Q (n_d), ring torques
         (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA)."""
-        m = self.model
         out = self.evaluate(u, v, omega, om_r, ring_angle, dt)
-        Q = self._E_all.T @ out[:, FX:FY + 1].ravel() + self._A_all.T @ out[::2, MX:MY + 1].ravel()
-        if m.housing is not None:
-            Q[m.n_r:m.n_r + m.n_h] += self.housing_load[0] + self.housing_load[1]
-        torque = out[::2, T_OUT] + out[1::2, T_IN]
-        return out, Q, torque
+        return out.copy(), self.Q.copy(), self.torque.copy()
 
     # ----------------------------------------------------------------------- kinematics
-    def kinematics(self, u: np.ndarray, v: np.ndarray, omega: float,
-                   om_r: np.ndarray) -> list[tuple[float, float, float, float, float, float]]:
-        """(e_x, e_y, ė_x, ė_y, Ω_in, Ω_out) per film (order of ``solvers``)."""
-        e = (self._E_all @ u).tolist()
-        de = (self._E_all @ v).tolist()
-        o0, o1 = float(om_r[0]), float(om_r[1])
-        speeds = ((omega, o0), (o0, 0.0), (omega, o1), (o1, 0.0))
-        return [(e[2 * f], e[2 * f + 1], de[2 * f], de[2 * f + 1], *speeds[f]) for f in range(4)]
-
-    def tilts(self, u: np.ndarray, v: np.ndarray
-              ) -> list[tuple[tuple[float, float], tuple[float, float]]]:
-        """(tilt a, tilt rate ȧ) per film: the journal's slopes in the inner films, 0 outer."""
-        a = (self._A_all @ u).tolist()
-        da = (self._A_all @ v).tolist()
-        z = ((0.0, 0.0), (0.0, 0.0))
-        return [((a[0], a[1]), (da[0], da[1])), z, ((a[2], a[3]), (da[2], da[3])), z]
+    def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
+        """The four films' kernel arguments (the outer films with the bore deformation)."""
+        return [self._inner_args[0], self.solvers[1].kernel_args(self.extra_gap(0, u)),
+                self._inner_args[1], self.solvers[3].kernel_args(self.extra_gap(1, u))]
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
@@ -134,37 +145,24 @@ class FilmSet:
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
         """Solve the four films in one compiled call (``films.batch.solve_four``: each bearing's
-        two films on one Numba thread); fills and returns ``out`` (4 × N_OUT) and
-        ``housing_load``.
+        two films on one Numba thread, ``kernels.film_loads``); fills and returns ``out``
+        (4 × N_OUT), and ``Q``, ``torque``.
 
         (Tried and dropped: reusing a barely moved film with F + J Δx — with the Jacobian
         refreshed only every 4–16 steps that is a first-order error of ~1 % of J Δx; and
         Python threads for the films — a hand-off costs ~100 µs, the compiled prange ~10 µs.)"""
         t0 = time.perf_counter()
-        kin = self.kinematics(u, v, omega, om_r)
-        tilt = self.tilts(u, v)
-        args = [self._kernel_args(f, u, kin, tilt, ring_angle, dt) for f in range(4)]
-        solve_four(*args)
-        raw = np.vstack([a[-1] for a in args])  # each solver's out row (the kernel's last arg)
-        self.out[:, _DST] = raw[:, _SRC]
-        self.out[:, FC] = np.hypot(raw[:, ld.FCX], raw[:, ld.FCY])
-        if self.model.housing is not None:
-            for k in range(2):
-                self.housing_load[k] = self.model.housing.deformation[k].T @ (
-                    self.solvers[2 * k + 1].pressure.ravel() * self.cell_area[k])
-        self.n_solves += 4
-        self.t_solve += time.perf_counter() - t0
+        a = self.kernel_args(u)
+        film_loads(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
+                   self.A_all, self.states, a[0], a[1], a[2], a[3], self.projections[0],
+                   self.projections[1], self.model.n_r, self.out, self.Q, self.torque)
+        self.count(4, time.perf_counter() - t0)
         return self.out
 
-    def _kernel_args(self, f: int, u: np.ndarray, kin: list, tilt: list,
-                     ring_angle: np.ndarray, dt: float | None) -> tuple[np.ndarray, ...]:
-        """Film f's state loaded into its solver; the fast kernel's arguments."""
-        k = f // 2
-        outer = f % 2 == 1
-        return self.solvers[f].kernel_args(
-            kin[f][:4], kin[f][4:], self.mu[f], tilt=tilt[f],
-            extra_gap=self.extra_gap(k, u) if outer else None, dt=dt,
-            feed_rotation=0.0 if outer else float(ring_angle[k]))
+    def count(self, n: int, seconds: float) -> None:
+        """Book n film solves taking ``seconds`` (stats; also for ``kernels.full_rhs`` calls)."""
+        self.n_solves += n
+        self.t_solve += seconds
 
     def accept(self) -> None:
         for s in self.solvers:
@@ -189,19 +187,20 @@ class FilmSet:
         housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The tilt
         itself is held at the current value (its derivatives are left out of the Jacobian)."""
         t0 = time.perf_counter()
-        kin = self.kinematics(u, v, omega, om_r)
-        tilt = self.tilts(u, v)
+        states = self.states
+        film_states(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
+                    self.A_all, states)
+        args = self.kernel_args(u)
         jobs = []
         for f, s in enumerate(self.solvers):
-            c = s.geometry.clearance
-            de = JAC_REL_STEP * c
-            dv = de * max(abs(kin[f][4] + kin[f][5]) / 2.0, 1.0)
+            de = JAC_REL_STEP * s.geometry.clearance
+            dv = de * max(abs(states[f, S_OMIN] + states[f, S_OMOUT]) / 2.0, 1.0)
             steps = np.array([de, de, dv, dv])
             n_cells = s.grid.n_theta * s.grid.n_z
-            jobs.append((self._kernel_args(f, u, kin, tilt, ring_angle, dt), steps,
-                         self._jac_out[f], self._jac_fields[f][:, :n_cells]))
+            jobs.append((args[f], states[f], steps, self._jac_out[f],
+                         self._jac_fields[f][:, :n_cells]))
         perturb_four(*jobs)
-        jac = [self._film_jacobian(f, jobs[f][1]) for f in range(4)]
+        jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
         self.n_solves += 20
         self.t_solve += time.perf_counter() - t0
         return jac

@@ -33,6 +33,7 @@ import numpy as np
 
 from worker.engine.full.films import FC, FX, FY, HMIN, N_OUT, PMAX, POW, T_IN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
+from worker.engine.full.kernels import full_rhs
 from worker.engine.full.model import FullModel
 from worker.engine.integrate import lu_factor, lu_solve
 
@@ -125,6 +126,8 @@ class Integrator:
         self.E_all = np.vstack([E for k in range(2) for E in (model.E_inner[k], model.E_outer[k])])
         self.c_all = np.repeat([c for b in model.inputs.bearings for c in (b.c_i, b.c_o)], 2)
         self.last_out = np.zeros((4, N_OUT))
+        self._dy = np.zeros(model.n_state)
+        self._no_base = np.zeros(2)
 
     # ------------------------------------------------------------------ f(t, y)
     def omega(self, t: float) -> float:
@@ -152,19 +155,18 @@ class Integrator:
     def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
             dt_film: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
-        m, n_d = self.m, self.n_d
-        u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
-        om = self.omega(t)
-        out, Q, torque = self.films.evaluate_loads(u, v, om, omr, ring_angle, dt_film)
+        m, f = self.m, self.films
+        a = f.kernel_args(y[:self.n_d])
+        base = self._no_base if self.base is None else self.base.acceleration(t)
+        t0 = time.perf_counter()
+        full_rhs(y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
+                 0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
+                 a[2], a[3], f.projections[0], f.projections[1], m.n_r, m.rotor.n, self.J_R,
+                 m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy, f.out,
+                 f.Q, f.torque, self._dy)
+        f.count(4, time.perf_counter() - t0)
         self.stats.n_f += 1
-        dom = torque / self.J_R
-        a = m.structural_accel(u, v, om, phi, Q,
-                               None if self.base is None else self.base.acceleration(t),
-                               self.unbalance_scale(t))
-        if self.alpha != 0.0:  # angular-acceleration part of the unbalance force
-            c, s = math.cos(phi), math.sin(phi)
-            a[:m.rotor.n] += self.alpha * (s * m.unb_cos - c * m.unb_sin)[:m.rotor.n]
-        return np.concatenate([v, a, dom]), out, Q
+        return self._dy.copy(), f.out.copy(), f.Q.copy()
 
     def jacobian(self, t: float, y: np.ndarray, ring_angle: np.ndarray,
                  dt_film: float) -> np.ndarray:

@@ -1,0 +1,91 @@
+"""The compiled right-hand side (``full.kernels.full_rhs``, used by the transient) against the
+NumPy statement of the same equations: ``FullModel.structural_accel`` on the loads of the four
+films solved one by one with ``FilmSolver.solve`` (Q = Σ Eᵀ F + Aᵀ M + deformationᵀ (p ΔA)).
+
+Both solve the same films from the same warm start, so they agree to rounding; a wrong map,
+sign, index or a missing term (gravity, unbalance, ramp, foundation, housing load, tilt
+moments, ring torques) shows up far above it. The coarse built-in housing, journal tilt on and a
+moving mount exercise every term.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.engine.test_full_linear import design
+from worker.engine.films import loads as ld
+from worker.engine.full.films import FilmSet
+from worker.engine.full.model import FullModel
+from worker.engine.full.transient import Integrator
+
+
+def _numpy_rhs(m: FullModel, films: FilmSet, y: np.ndarray, om: float, phi: float,
+               ring_angle: np.ndarray, dt: float, scale: float, alpha: float,
+               base: np.ndarray) -> np.ndarray:
+    n_d = m.n_d
+    u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
+    Q = np.zeros(n_d)
+    torque = np.zeros(2)
+    for k in range(2):
+        ei, dei = m.E_inner[k] @ u, m.E_inner[k] @ v
+        a, da = m.A_inner[k] @ u, m.A_inner[k] @ v
+        ri = films.solvers[2 * k].solve(ei[0], ei[1], dei[0], dei[1], om, omr[k], films.mu[2 * k],
+                                        (a[0], a[1]), (da[0], da[1]), dt=dt,
+                                        feed_rotation=float(ring_angle[k]))
+        Q += m.E_inner[k].T @ np.array([ri.force_x, ri.force_y])
+        Q += m.A_inner[k].T @ np.array([ri.moment_x, ri.moment_y])
+        eo, deo = m.E_outer[k] @ u, m.E_outer[k] @ v
+        assert m.housing is not None
+        gap = (m.housing.deformation[k] @ u[m.n_r:m.n_r + m.n_h]).reshape(
+            films.solvers[2 * k + 1].grid.n_theta, -1)
+        ro = films.solvers[2 * k + 1].solve(eo[0], eo[1], deo[0], deo[1], omr[k], 0.0,
+                                            films.mu[2 * k + 1], extra_gap=gap, dt=dt)
+        Q += m.E_outer[k].T @ np.array([ro.force_x, ro.force_y])
+        Q[m.n_r:m.n_r + m.n_h] += m.housing.deformation[k].T @ (
+            ro.pressure.ravel() * films.cell_area[k])
+        torque[k] = ri.out[ld.TOUT] + ro.out[ld.TIN]
+    acc = m.structural_accel(u, v, om, phi, Q, base, scale)
+    c, s = math.cos(phi), math.sin(phi)
+    acc[:m.rotor.n] += alpha * (s * m.unb_cos - c * m.unb_sin)[:m.rotor.n]
+    return np.concatenate([v, acc, torque / np.array([b.ring_J_kgm2 for b in m.inputs.bearings])])
+
+
+@pytest.mark.slow
+def test_compiled_rhs_equals_numpy_statement() -> None:
+    des = design(0.5, housing="builtin", journal_tilt=True)
+    m = FullModel.build(des)
+    rpm = 90000.0
+    om = rpm * math.pi / 30.0
+    dt = 1e-5
+    rng = np.random.default_rng(7)
+    n_d = m.n_d
+    y = np.zeros(m.n_state)
+    # journals and rings off centre, moving; a small housing deflection; rings at ~0.3 Ω
+    typ = m.scales(rpm)
+    y[:n_d] = 0.3 * typ[:n_d] * rng.standard_normal(n_d)
+    y[n_d:2 * n_d] = 0.05 * typ[n_d:2 * n_d] * rng.standard_normal(n_d)
+    y[2 * n_d:] = (0.28 * om, 0.31 * om)
+    ring_angle = np.array([0.7, 2.1])
+    phi, alpha = 1.3, 2.0e4
+    fade, t = 1e-3, 5e-4  # half-way through the unbalance fade-in: scale ½(1 − cos π/2) = ½
+    base_acc = np.array([3.0, -1.5])
+
+    class Mount:  # a moving mount with a fixed acceleration (the rhs reads only this)
+        def acceleration(self, t: float) -> np.ndarray:
+            return base_acc
+
+    compiled, reference = FilmSet(m), FilmSet(m)
+    itg = Integrator(m, compiled, rpm, dt, 1e-3, accel_rad_s2=alpha, unbalance_fade_s=fade)
+    itg.base = Mount()  # type: ignore[assignment]
+    dy, out, Q = itg.rhs(t, y, phi, ring_angle, dt)
+    ref = _numpy_rhs(m, reference, y, om + alpha * t, phi, ring_angle, dt, 0.5, alpha,
+                     base_acc)
+    typ_all = np.concatenate([typ[:n_d] * om, typ[n_d:2 * n_d] * om, [om * om, om * om]])
+    err = np.abs(dy - ref) / (np.abs(ref) + typ_all)  # rounding of the largest terms
+    assert float(err.max()) < 1e-10, int(err.argmax())
+    # every term is present: the film load moves the accelerations by far more than rounding
+    assert float(np.abs(Q).max()) > 0.0
+    assert np.all(np.abs(out[:, 0]) > 0.0)

@@ -1,0 +1,191 @@
+"""Compiled right-hand side of the full model: the work of one Newton iteration in one call.
+
+``film_loads``: the four films' state rows from the coupling maps (``film_states``: e = E u,
+ė = E u̇, the journal's slopes a = A u as inner-film tilt, surface speeds, the ring angle as
+the inner films' feed rotation), the films (``films.batch.solve_four``: each bearing on a
+Numba thread), their outputs (columns below), the generalized film load
+
+    Q = E_allᵀ F + A_allᵀ M_inner + [0, Σ_c p_c ΔA_c D_k[c, :], 0]   (outer films, housing rows)
+
+and the ring torques T_k = T_ring,inner + T_ring,outer. ``full_rhs`` adds the structure
+(``FullModel.structural_accel``):
+
+    ü = M⁻¹ (s Ω² (cos ϑ u_c + sin ϑ u_s) + f_grav − a_bᵀ W + Q − (D + Ω G) u̇ − K u)
+        + Ω̇ (sin ϑ u_c − cos ϑ u_s) on the rotor rows (ramp),   Ω̇_R = T / J_R,
+
+and returns dy = [u̇, ü, Ω̇_R]. Film order: bearing 0 inner, outer, bearing 1 inner, outer.
+"""
+
+from __future__ import annotations
+
+import math
+from types import ModuleType
+
+import numpy as np
+from numba import njit
+
+from worker.engine.films import loads as ld
+from worker.engine.films.batch import (
+    S_AX,
+    S_AY,
+    S_DAX,
+    S_DAY,
+    S_DEX,
+    S_DEY,
+    S_DT,
+    S_EX,
+    S_EY,
+    S_OMIN,
+    S_OMOUT,
+    S_ROT,
+    solve_four,
+)
+from worker.engine.films.cache_guard import guard
+from worker.engine.films.fast import POWER
+
+# outputs per film (row of FilmSet.out)
+FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
+N_OUT = 11
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _copy_out(raw: np.ndarray, o: np.ndarray) -> None:
+    """One film's solver outputs into its FilmSet.out row."""
+    o[FX] = raw[ld.FX]
+    o[FY] = raw[ld.FY]
+    o[T_IN] = raw[ld.TIN]
+    o[T_OUT] = raw[ld.TOUT]
+    o[PMAX] = raw[ld.PMAX]
+    o[HMIN] = raw[ld.HMIN]
+    o[POW] = raw[POWER]
+    o[ITER] = raw[ld.ITERS]
+    o[FC] = math.hypot(raw[ld.FCX], raw[ld.FCY])
+    o[MX] = raw[ld.MX]
+    o[MY] = raw[ld.MY]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _project(st: np.ndarray, proj: np.ndarray, q: np.ndarray, q0: int) -> None:
+    """q[q0 + m] += Σ_c p_c proj[c, m] over the pressurised cells (c = i n_z + j)."""
+    nx, nz = st.shape[0], st.shape[1] - 2
+    m_n = proj.shape[1]
+    for i in range(nx):
+        for j in range(nz):
+            p = st[i, j + 1, 0]
+            if p != 0.0:
+                c = i * nz + j
+                for m in range(m_n):
+                    q[q0 + m] += p * proj[c, m]
+
+
+@njit(nogil=True, cache=True)
+def film_states(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+                ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
+                states: np.ndarray) -> None:
+    """The four films' state rows (``films.batch`` layout; μ and the extra-gap flag preset)
+    from the coupling maps: e, ė of film r from rows 2r, 2r + 1 of E_all, the inner films'
+    tilt from A_all, surface speeds, the ring angle as the inner films' feed rotation."""
+    for r in range(4):
+        ex, ey, dex, dey = _pair_dot(E_all, r, u, v)
+        states[r, S_EX] = ex
+        states[r, S_EY] = ey
+        states[r, S_DEX] = dex
+        states[r, S_DEY] = dey
+        states[r, S_DT] = dt
+    for k in range(2):
+        fi = 2 * k
+        states[fi, S_AX], states[fi, S_AY], states[fi, S_DAX], states[fi, S_DAY] = _pair_dot(
+            A_all, k, u, v)
+        states[fi, S_OMIN] = omega
+        states[fi, S_OMOUT] = om_r[k]
+        states[fi, S_ROT] = ring_angle[k]
+        states[fi + 1, S_OMIN] = om_r[k]
+        states[fi + 1, S_OMOUT] = 0.0
+        states[fi + 1, S_ROT] = 0.0
+
+
+@njit(nogil=True, cache=True, inline="always")
+def _pair_dot(M: np.ndarray, r: int, u: np.ndarray, v: np.ndarray
+              ) -> tuple[float, float, float, float]:
+    """(M[2r] u, M[2r + 1] u, M[2r] v, M[2r + 1] v)."""
+    x = y = dx = dy = 0.0
+    for i in range(u.shape[0]):
+        x += M[2 * r, i] * u[i]
+        y += M[2 * r + 1, i] * u[i]
+        dx += M[2 * r, i] * v[i]
+        dy += M[2 * r + 1, i] * v[i]
+    return x, y, dx, dy
+
+
+@njit(nogil=True, cache=True)
+def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+               ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
+               states: np.ndarray, a0: tuple, a1: tuple, a2: tuple, a3: tuple,
+               proj0: np.ndarray, proj1: np.ndarray, q_housing: int,
+               out: np.ndarray, Q: np.ndarray, torque: np.ndarray) -> None:
+    """Solve the four films at (u, u̇, Ω, Ω_R); fill out (4 × N_OUT), Q (n_d), torque (2).
+    states: (4, N_STATE), see ``film_states``; a0…a3: the solvers' kernel arguments;
+    proj0/1: ΔA-weighted bore-deformation maps (n_cells × n_h) of the outer films, added to Q
+    from index q_housing (n_h = 0: no housing)."""
+    n_d = u.shape[0]
+    film_states(u, v, omega, om_r, ring_angle, dt, E_all, A_all, states)
+    solve_four(a0, a1, a2, a3, states)
+    _copy_out(a0[16], out[0])
+    _copy_out(a1[16], out[1])
+    _copy_out(a2[16], out[2])
+    _copy_out(a3[16], out[3])
+    for i in range(n_d):
+        acc = 0.0
+        for r in range(4):
+            acc += E_all[2 * r, i] * out[r, FX] + E_all[2 * r + 1, i] * out[r, FY]
+        for k in range(2):
+            acc += A_all[2 * k, i] * out[2 * k, MX] + A_all[2 * k + 1, i] * out[2 * k, MY]
+        Q[i] = acc
+    if proj0.shape[1] > 0:
+        _project(a1[9][0], proj0, Q, q_housing)
+        _project(a3[9][0], proj1, Q, q_housing)
+    for k in range(2):
+        torque[k] = out[2 * k, T_OUT] + out[2 * k + 1, T_IN]
+
+
+@njit(nogil=True, cache=True)
+def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, alpha: float,
+             base_acc: np.ndarray, ring_angle: np.ndarray, dt: float,
+             E_all: np.ndarray, A_all: np.ndarray, states: np.ndarray,
+             a0: tuple, a1: tuple, a2: tuple, a3: tuple,
+             proj0: np.ndarray, proj1: np.ndarray, q_housing: int, n_rotor: int,
+             J_R: np.ndarray, K: np.ndarray, D: np.ndarray, G: np.ndarray, mass: np.ndarray,
+             unb_cos: np.ndarray, unb_sin: np.ndarray, f_grav: np.ndarray,
+             weight_xy: np.ndarray, out: np.ndarray, Q: np.ndarray, torque: np.ndarray,
+             dy: np.ndarray) -> None:
+    """dy = f(t, y) of the full model (module doc); base_acc = the mount's acceleration
+    (x, y) [m/s²] (zeros: none); out, Q, torque as in ``film_loads``."""
+    n_d = mass.shape[0]
+    u = y[:n_d]
+    v = y[n_d:2 * n_d]
+    film_loads(u, v, omega, y[2 * n_d:2 * n_d + 2], ring_angle, dt, E_all, A_all, states,
+               a0, a1, a2, a3, proj0, proj1, q_housing, out, Q, torque)
+    c, s = math.cos(phi), math.sin(phi)
+    w2 = unbalance_scale * omega * omega
+    for i in range(n_d):
+        f = w2 * (c * unb_cos[i] + s * unb_sin[i]) + f_grav[i] + Q[i]
+        f -= base_acc[0] * weight_xy[0, i] + base_acc[1] * weight_xy[1, i]
+        for j in range(n_d):
+            f -= (D[i, j] + omega * G[i, j]) * v[j] + K[i, j] * u[j]
+        a = f / mass[i]
+        if i < n_rotor and alpha != 0.0:
+            a += alpha * (s * unb_cos[i] - c * unb_sin[i])
+        dy[i] = v[i]
+        dy[n_d + i] = a
+    for k in range(2):
+        dy[2 * n_d + k] = torque[k] / J_R[k]
+
+
+def _deps() -> list[ModuleType]:
+    from worker.engine.films import batch, fast, loads
+
+    return [batch, fast, loads, *fast._deps()]
+
+
+for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot):
+    guard(_f, _deps())
