@@ -42,6 +42,7 @@ from worker.engine.films.batch import (
 )
 from worker.engine.films.cache_guard import guard
 from worker.engine.films.fast import POWER
+from worker.engine.integrate import lu_solve
 
 # outputs per film (row of FilmSet.out)
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
@@ -181,11 +182,38 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
         dy[2 * n_d + k] = torque[k] / J_R[k]
 
 
+@njit(nogil=True, cache=True)
+def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray,
+                  lu: np.ndarray, piv: np.ndarray, scale: np.ndarray, E_all: np.ndarray,
+                  c_all: np.ndarray, delta: np.ndarray) -> tuple[float, float]:
+    """One modified-Newton update of y − ψ − γh f(y) = 0 (f(y) = dy given): δ = (LU)⁻¹ r into
+    ``delta``; returns (‖δ‖ = max_i |δ_i| / scale_i, the largest film-eccentricity change
+    max_r |(E_all δ_u)_r| / c_r, in clearances) for the caller's convergence test and damping."""
+    n = y.shape[0]
+    for i in range(n):
+        delta[i] = y[i] - psi[i] - gamma_h * dy[i]
+    lu_solve(lu, piv, delta)
+    nrm = 0.0
+    for i in range(n):
+        w = abs(delta[i]) / scale[i]
+        if w > nrm or w != w:  # (a NaN stays: the caller reports a non-finite state)
+            nrm = w
+    de = 0.0
+    n_d = E_all.shape[1]
+    for r in range(E_all.shape[0]):
+        acc = 0.0
+        for i in range(n_d):
+            acc += E_all[r, i] * delta[i]
+        de = max(de, abs(acc) / c_all[r])
+    return nrm, de
+
+
 def _deps() -> list[ModuleType]:
+    from worker.engine import integrate
     from worker.engine.films import batch, fast, loads
 
-    return [batch, fast, loads, *fast._deps()]
+    return [batch, fast, loads, integrate, *fast._deps()]
 
 
-for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot):
+for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update):
     guard(_f, _deps())

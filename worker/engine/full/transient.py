@@ -33,9 +33,9 @@ import numpy as np
 
 from worker.engine.full.films import FC, FX, FY, HMIN, N_OUT, PMAX, POW, T_IN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import full_rhs
+from worker.engine.full.kernels import full_rhs, newton_update
 from worker.engine.full.model import FullModel
-from worker.engine.integrate import lu_factor, lu_solve
+from worker.engine.integrate import lu_factor
 
 MAX_ITERS = 12
 STALL_ACCEPT = 10.0  # a fresh-Jacobian Newton stalled below this × tol is accepted
@@ -233,19 +233,16 @@ class Integrator:
         best: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
         while True:
             dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
-            r = y - psi - gh * dy
             t0 = time.perf_counter()
             assert self.lu is not None
-            delta = np.ascontiguousarray(r)
-            lu_solve(self.lu[0], self.lu[1], delta)
-            self.stats.t_linalg += time.perf_counter() - t0
+            delta = np.empty_like(y)
             # convergence is judged on the undamped update; damping (no film eccentricity may
             # move by more than MAX_DE of its clearance in one iteration: a stale Jacobian's
             # overshoot into a near-contact film diverged) then shortens the step, and a
             # damped iteration neither stops nor counts towards the contraction rate
-            wz = np.abs(delta) / scale
-            nrm = float(np.max(wz))
-            de = float(np.max(np.abs(self.E_all @ delta[:self.n_d]) / self.c_all))
+            nrm, de = newton_update(y, psi, gh, dy, self.lu[0], self.lu[1], scale,
+                                    self.E_all, self.c_all, delta)
+            self.stats.t_linalg += time.perf_counter() - t0
             damped = de > MAX_DE
             if damped:
                 delta *= MAX_DE / de
@@ -254,7 +251,8 @@ class Integrator:
             it += 1
             self.stats.n_newton += 1
             if DEBUG is not None:
-                DEBUG.append((it, int(np.argmax(wz)), nrm, self.age, refreshed, t1))
+                DEBUG.append((it, int(np.argmax(np.abs(delta) / scale)), nrm, self.age,
+                              refreshed, t1))
             if not math.isfinite(nrm):
                 raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
             if damped:
