@@ -21,7 +21,9 @@ from worker.engine.films.batch import (
     check_four,
     engine_threads,
     perturb_four,
+    perturb_four_serial,
     solve_four,
+    solve_four_serial,
     state_row,
 )
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
@@ -76,17 +78,19 @@ def _solve(s: FilmSolver, f: int, step: int) -> np.ndarray:
     return s.solve(ex, ey, dex, dey, oi, oo, MU, dt=DT, feed_rotation=_rot(f, step)).out.copy()
 
 
-@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("threads", [0, 1, 2])
 def test_batched_transient_equals_one_by_one(threads: int) -> None:
     """12 transient steps (BDF2 content, accepted each step): forces, torques, p_max and the
-    pressure fields of the batch equal the one-by-one solves (rel. 1e-9 of the film's scale)."""
-    numba.set_num_threads(min(threads, POOL))
+    pressure fields of the batch equal the one-by-one solves (rel. 1e-9 of the film's scale).
+    threads 0: the serial twin (no threading layer)."""
+    numba.set_num_threads(max(1, min(threads, POOL)))
+    solve = solve_four_serial if threads == 0 else solve_four
     one, four = _solvers(), _solvers()
     check_four(four)
     for step in range(12):
         ref = [_solve(s, f, step) for f, s in enumerate(one)]
         a = [s.kernel_args() for s in four]
-        solve_four(a[0], a[1], a[2], a[3], np.array([_row(f, step) for f in range(4)]))
+        solve(a[0], a[1], a[2], a[3], np.array([_row(f, step) for f in range(4)]))
         for f in range(4):
             got = four[f].kernel_result().out
             scale = max(abs(ref[f][ld.FX]), abs(ref[f][ld.FY]))
@@ -100,7 +104,8 @@ def test_batched_transient_equals_one_by_one(threads: int) -> None:
             s.accept()
 
 
-def test_batched_jacobian_equals_single_differences() -> None:
+@pytest.mark.parametrize("threaded", [False, True])
+def test_batched_jacobian_equals_single_differences(threaded: bool) -> None:
     """``perturb_four`` gives the forward differences of single solves (base, then e_x, e_y,
     ė_x, ė_y moved in turn, each warm-started from the previous solve) and leaves every
     solver's state as it was: the next step's solve equals that of an untouched solver."""
@@ -120,7 +125,7 @@ def test_batched_jacobian_equals_single_differences() -> None:
         n = s.grid.n_theta * s.grid.n_z
         jobs.append((s.kernel_args(), _row(f, step), steps, np.zeros((5, ld.NOUT)),
                      np.zeros((5, n))))
-    perturb_four(*jobs)
+    (perturb_four if threaded else perturb_four_serial)(*jobs)
     for f, s in enumerate(one):
         _g, _eps, oi, oo, _r = FILMS[f]
         x0 = np.array(_state(f, step))

@@ -8,7 +8,9 @@ four perturbed solves per film). Each film is the same ``fast.fast_step`` call o
 state as ``FilmSolver.solve``, so results do not depend on the thread count.
 
 Threads: ``engine_threads()`` — $RINGWHIRL_ENGINE_THREADS, else min(2, cores); Celery workers
-set 1 (one worker process per core already uses the machine). More than two never helps.
+set 1 (one worker process per core already uses the machine). More than two never helps. With
+one thread the ``*_serial`` twins run, so no threading layer is started (Numba's workqueue
+layer costs ~18 % even on one thread, and OpenMP is not used under a prefork pool).
 """
 
 from __future__ import annotations
@@ -42,6 +44,11 @@ from .step import (
 )
 
 THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
+# Numba's OpenMP layer spin-waits between parallel regions. With more runnable threads than
+# cores (another job on the machine) a ~250 µs region then waits for a descheduled thread:
+# a 120 krpm point took 31 s instead of 4 s beside a second 2-thread run. Passive waiting
+# (libgomp reads this when Numba first loads it) keeps it at the one-thread time (5.3 s).
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 # One film state per row of ``states`` (SI): e, tilt a, ė, ȧ (x, y each), μ, Ω_in, Ω_out, dt
 # (0: steady), feed rotation, extra gap given (0/1) — the arguments of ``FilmSolver.solve``.
@@ -93,21 +100,31 @@ def use_engine_threads() -> int:
     return n
 
 
+@njit(nogil=True, cache=True, inline="always")
+def _solve_pair(a: tuple, b: tuple, states: np.ndarray, f: int) -> None:
+    """Films f, f + 1 (one bearing) in states[f], states[f + 1]."""
+    load_state(a[0], states[f])
+    fast_step(*a)
+    load_state(b[0], states[f + 1])
+    fast_step(*b)
+
+
 @njit(parallel=True, nogil=True, cache=True)
 def solve_four(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
     """Film f in state ``states[f]`` by fast_step on its arguments (``FilmSolver.kernel_args``):
     films 0, 1 on one thread, 2, 3 on the other."""
     for k in prange(2):
         if k == 0:
-            load_state(a0[0], states[0])
-            fast_step(*a0)
-            load_state(a1[0], states[1])
-            fast_step(*a1)
+            _solve_pair(a0, a1, states, 0)
         else:
-            load_state(a2[0], states[2])
-            fast_step(*a2)
-            load_state(a3[0], states[3])
-            fast_step(*a3)
+            _solve_pair(a2, a3, states, 2)
+
+
+@njit(nogil=True, cache=True)
+def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
+    """``solve_four`` on the calling thread only (no threading layer: one engine thread)."""
+    _solve_pair(a0, a1, states, 0)
+    _solve_pair(a2, a3, states, 2)
 
 
 @njit(nogil=True, cache=True)
@@ -160,6 +177,15 @@ def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
             _perturbed(a3, x3, s3, o3, f3)
 
 
+@njit(nogil=True, cache=True)
+def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
+    """``perturb_four`` on the calling thread only."""
+    _perturbed(*j0)
+    _perturbed(*j1)
+    _perturbed(*j2)
+    _perturbed(*j3)
+
+
 def check_four(solvers: Sequence[object]) -> None:
     """ValueError unless there are four solvers, all on the fast kernel."""
     if len(solvers) != 4 or not all(getattr(s, "batchable", False) for s in solvers):
@@ -172,5 +198,6 @@ def _deps() -> list[ModuleType]:
     return [fast, step, *fast._deps()]
 
 
-for _f in (solve_four, perturb_four, _perturbed, load_state):
+for _f in (solve_four, solve_four_serial, perturb_four, perturb_four_serial, _perturbed,
+           _solve_pair, load_state):
     guard(_f, _deps())

@@ -31,6 +31,7 @@ from worker.engine.films.batch import (
     S_OMOUT,
     check_four,
     perturb_four,
+    perturb_four_serial,
     use_engine_threads,
 )
 from worker.engine.films.solver import Feed, FilmGeometry, FilmGrid, FilmSolver, Supply
@@ -99,7 +100,7 @@ class FilmSet:
         self._jac_out = [np.zeros((5, ld.NOUT)) for _ in self.solvers]
         self._jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
         check_four(self.solvers)
-        use_engine_threads()
+        self.threaded = use_engine_threads() > 1
         self._inner_args = [self.solvers[0].kernel_args(), self.solvers[2].kernel_args()]
         self.states = np.zeros((4, N_STATE))
         self.states[:, S_MU] = self.mu
@@ -155,7 +156,8 @@ class FilmSet:
         a = self.kernel_args(u)
         film_loads(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
                    self.A_all, self.states, a[0], a[1], a[2], a[3], self.projections[0],
-                   self.projections[1], self.model.n_r, self.out, self.Q, self.torque)
+                   self.projections[1], self.model.n_r, self.threaded, self.out, self.Q,
+                   self.torque)
         self.count(4, time.perf_counter() - t0)
         return self.out
 
@@ -199,7 +201,7 @@ class FilmSet:
             n_cells = s.grid.n_theta * s.grid.n_z
             jobs.append((args[f], states[f], steps, self._jac_out[f],
                          self._jac_fields[f][:, :n_cells]))
-        perturb_four(*jobs)
+        (perturb_four if self.threaded else perturb_four_serial)(*jobs)
         jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
         self.n_solves += 20
         self.t_solve += time.perf_counter() - t0

@@ -161,9 +161,9 @@ class Integrator:
         t0 = time.perf_counter()
         full_rhs(y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
                  0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
-                 a[2], a[3], f.projections[0], f.projections[1], m.n_r, m.rotor.n, self.J_R,
-                 m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy, f.out,
-                 f.Q, f.torque, self._dy)
+                 a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, m.rotor.n,
+                 self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
+                 f.out, f.Q, f.torque, self._dy)
         f.count(4, time.perf_counter() - t0)
         self.stats.n_f += 1
         return self._dy.copy(), f.out.copy(), f.Q.copy()
