@@ -114,14 +114,6 @@ class FilmSet:
         self.Q = np.zeros(model.n_d)
         self.torque = np.zeros(2)
 
-    def evaluate_loads(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                       ring_angle: np.ndarray, dt: float | None
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Solve the four films; (out 4 × N_OUT, generalized film load Q (n_d), ring torques
-        (2)): Q = Σ Eᵀ F + Aᵀ M (tilt moments) + the housing rows Dᵀ (p ΔA)."""
-        out = self.evaluate(u, v, omega, om_r, ring_angle, dt)
-        return out.copy(), self.Q.copy(), self.torque.copy()
-
     # ----------------------------------------------------------------------- kinematics
     def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """The four films' kernel arguments (the outer films with the bore deformation)."""

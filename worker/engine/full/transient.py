@@ -4,7 +4,8 @@
 
 y = [u, u̇, Ω_R] (``FullModel``). f evaluates the four transient JFO films (their content θh
 over the same step h by BDF2 or implicit Euler, ``analysis.full.film_time_scheme``; accepted
-once per converged step) and the linear structure. Newton matrix A = I − γ h J with
+once per converged step) and the linear structure, in one compiled call (``kernels.full_rhs``;
+the Newton update likewise, ``kernels.newton_update``). Newton matrix A = I − γ h J with
 
     J = [[0, I, 0], [−M⁻¹(K + Σ (E + A)ᵀ K_f E + H_e), −M⁻¹(D + ΩG + Σ (E + A)ᵀ C_f E + H_ė), 0],
          [J_R⁻¹ Σ ∂T/∂e E, J_R⁻¹ Σ ∂T/∂ė E, J_R⁻¹ ∂T/∂Ω_R]]
