@@ -48,6 +48,9 @@ def test_summary_contract(result: RunupResult) -> None:
         assert any(q["location"] == "housing" for q in p["peaks"])
         assert any(q["label"] == "1X" for q in p["peaks"])
         assert p["viscosity_inner_mPas"][0] > 0 and len(p["contact_share_outer"]) == 2
+        for film in ("inner", "outer"):  # the spike-free peak lies between 0 and the maximum
+            p99, top = p[f"peak_pressure_{film}_p99_MPa"], p[f"peak_pressure_{film}_MPa"]
+            assert len(p99) == 2 and all(0.0 < a <= b for a, b in zip(p99, top, strict=True))
 
 
 def test_arrays_have_housing_waterfall_and_round_trip(result: RunupResult) -> None:
