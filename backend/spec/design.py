@@ -128,6 +128,7 @@ class Oil(_Strict):
     vogel_b_C: PositiveFloat = 1047.66
     vogel_c_C: PositiveFloat = 119.19
     density_kg_m3: PositiveFloat = 830.0
+    specific_heat_J_kgK: PositiveFloat = 2000.0
 
     def viscosity_mPas(self, temperature_C: float) -> float:
         return self.vogel_a_mPas * math.exp(self.vogel_b_C / (temperature_C + self.vogel_c_C))
@@ -144,7 +145,8 @@ class FeedHole(_Strict):
 class FloatingRingBearing(_Strict):
     """A floating ring bearing: inner film (journal ↔ ring bore), outer film (ring ↔ housing).
 
-    Film temperatures are the isothermal assumption used until thermal models exist.
+    Film temperatures are the isothermal assumption (fidelity "full" can instead find them by a
+    heat balance at each speed: ``analysis.full.thermal``).
     """
 
     name: str = "bearing"
@@ -233,7 +235,10 @@ class FullOptions(_Strict):
     ``journal_tilt``: the journal's slopes tilt the inner films (misalignment) and their
     moments load the rotor (off by default: the rings have no tilt DOF, so a tilting journal
     in an untilted ring overstates the edge loading); ``film_time_scheme``: the films' content
-    θh in time (BDF2 like the structure, or implicit Euler).
+    θh in time (BDF2 like the structure, or implicit Euler); ``thermal``: film temperatures
+    as given per bearing (``isothermal``) or by the effective-temperature heat balance of each
+    film at each speed point (``effective_temperature``, ``worker/engine/full/thermal.py``;
+    stepped run-ups only).
     """
 
     inner_grid: Grid = Grid(n_theta=64, n_z=16)
@@ -247,6 +252,7 @@ class FullOptions(_Strict):
     roughness_um: Annotated[float, Field(gt=0, le=5)] = 0.3
     journal_tilt: bool = False
     film_time_scheme: Literal["bdf2", "euler"] = "bdf2"
+    thermal: Literal["isothermal", "effective_temperature"] = "isothermal"
 
 
 class Housing(_Strict):
@@ -356,6 +362,11 @@ class Design(_Strict):
         if self.foundation is not None and self.analysis.fidelity != "full":
             raise SpecRuleError("foundation", "(set)", 'foundation excitation is modelled at '
                                 'analysis.fidelity "full" only')
+        if (self.analysis.full.thermal != "isothermal"
+                and not isinstance(self.operating, SteppedRunup)):
+            raise SpecRuleError("analysis.full.thermal", self.analysis.full.thermal,
+                                'film temperatures by heat balance need operating.mode '
+                                '"stepped" (they are found at each held speed)')
         if self.foundation is not None:
             e_max = max(p.engine_rpm for p in self.foundation.engine_speed_map)
             f_lim = self.analysis.max_frequency_Hz

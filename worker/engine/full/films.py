@@ -212,12 +212,22 @@ class FilmSet:
             J = np.vstack([J, hj])
         return J
 
+    def set_viscosities(self, mu: np.ndarray) -> None:
+        """Film viscosities [Pa·s] in film order (a thermal model's result)."""
+        self.mu = [float(x) for x in mu]
+        self.states[:, S_MU] = self.mu
+
+    def side_flows(self) -> np.ndarray:
+        """Net outflow at the film ends of the last evaluation, per film [m³/s]."""
+        return np.array([s.kernel_result().out[ld.QSIDE] for s in self.solvers])
+
     def petroff_torque_slope(self) -> np.ndarray:
         """∂T_ring/∂Ω_R per bearing (N·m·s, negative): −2π R³ L (μ_i/c_i + μ_o/c_o · R_o³L_o
         / (R_i³L_i)) in the concentric Petroff limit (analytic.md), used in the Newton matrix."""
         out = np.zeros(2)
         for k, b in enumerate(self.model.inputs.bearings):
-            out[k] = -2.0 * math.pi * (b.mu_i * b.R_i ** 3 * b.L_i / b.c_i
-                                       + b.mu_o * b.R_o ** 3 * b.L_o / b.c_o)
+            mu_i, mu_o = self.mu[2 * k], self.mu[2 * k + 1]
+            out[k] = -2.0 * math.pi * (mu_i * b.R_i ** 3 * b.L_i / b.c_i
+                                       + mu_o * b.R_o ** 3 * b.L_o / b.c_o)
         return out
 

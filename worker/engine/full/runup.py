@@ -22,6 +22,7 @@ from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
+from worker.engine.full.thermal import ThermalFailure, effective_temperatures
 from worker.engine.full.transient import FullState, Integrator, TransientFailure, record_row
 from worker.engine.results import SpeedPointResult, bearing_statistics
 
@@ -238,6 +239,14 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     :class:`FullFailure`)."""
     t_wall = time.perf_counter()
     films = films if films is not None else FilmSet(model)
+    temps = None
+    if model.design.analysis.full.thermal == "effective_temperature":
+        try:  # on a FilmSet of its own: the run's films keep their warm start
+            temps = effective_temperatures(
+                model, FilmSet(model), lambda f: static_equilibrium(model, f, speed_rpm))
+        except ThermalFailure as exc:
+            raise FullFailure(f"heat balance at {speed_rpm:.0f} rpm: {exc}") from None
+        films.set_viscosities(temps.viscosity_Pas)
     st = _start(model, films, speed_rpm, state0)
     n0, t0s = films.n_solves, films.t_solve
     t_eq = time.perf_counter() - t_wall
@@ -256,6 +265,13 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     t_red = time.perf_counter()
     om = speed_rpm * math.pi / 30.0
     res = reduce_record(model, speed_rpm, om, dt, rec, base)
+    if temps is not None:
+        t, mu = temps.temperature_C, temps.viscosity_Pas * 1e3
+        res.extra_per_bearing.update(
+            film_temperature_inner_C=[float(t[0]), float(t[2])],
+            film_temperature_outer_C=[float(t[1]), float(t[3])],
+            viscosity_inner_mPas=[float(mu[0]), float(mu[2])],
+            viscosity_outer_mPas=[float(mu[1]), float(mu[3])])
     s = itg.stats
     n_rev = om / (2 * math.pi) * dt * (n_settle + n_record)
     t_films = films.t_solve - t0s
