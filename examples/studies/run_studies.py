@@ -3,6 +3,10 @@ Plotly figure JSON under docs/figures/ (kaleido/matplotlib are not available off
 
     .venv/bin/python examples/studies/run_studies.py [--grid 32x8] [--settle 0.01]
                                                      [--record 0.02] [--study-rpm 100000]
+                                                     [--skip-demo] [--thermal]
+
+``--thermal``: film temperatures by heat balance (``analysis.full.thermal =
+"effective_temperature"``) in every case; figures and tables get the suffix ``_thermal``.
 """
 
 from __future__ import annotations
@@ -26,6 +30,8 @@ def _load(path: Path, a: argparse.Namespace, speeds: list[float] | None = None) 
                                  outer_grid={"n_theta": nt, "n_z": nz})
     if speeds is not None:
         d["operating"] = {"mode": "stepped", "speeds_rpm": speeds}
+    if a.thermal:
+        d["analysis"]["full"]["thermal"] = "effective_temperature"
     return d
 
 
@@ -40,12 +46,15 @@ def main() -> None:
     ap.add_argument("--record", type=float, default=0.02)
     ap.add_argument("--study-rpm", type=float, default=100000.0)
     ap.add_argument("--skip-demo", action="store_true")
+    ap.add_argument("--thermal", action="store_true")
     a = ap.parse_args()
+    sfx = "_thermal" if a.thermal else ""
     from backend.spec.design import Design
     from worker.engine.runup import EngineFailure, run_runup, run_speed_point
 
     FIG.mkdir(parents=True, exist_ok=True)
-    lines: list[str] = [f"settings: grid {a.grid}, settle {a.settle} s, record {a.record} s\n"]
+    lines: list[str] = [f"settings: grid {a.grid}, settle {a.settle} s, record {a.record} s"
+                        + (", film temperatures by heat balance" if a.thermal else "") + "\n"]
     if not a.skip_demo:
         t0 = time.perf_counter()
         d = Design.model_validate(_load(ROOT / "examples/demo_turbocharger_full.json", a))
@@ -81,7 +90,7 @@ def main() -> None:
                    "layout": {"title": "Housing velocity waterfall (demo, full)",
                               "xaxis": {"title": "frequency (Hz)"},
                               "yaxis": {"title": "speed (rpm)"}}}
-            (FIG / "demo_housing_waterfall.json").write_text(json.dumps(fig))
+            (FIG / f"demo_housing_waterfall{sfx}.json").write_text(json.dumps(fig))
             fig = {"data": [{"type": "scatter", "x": [p.speed_rpm for p in pts],
                              "y": [p.peak_pressure_inner_MPa[k] for p in pts],
                              "name": f"inner, bearing {k}"} for k in range(2)]
@@ -91,7 +100,7 @@ def main() -> None:
                    "layout": {"title": "Peak film pressure vs speed",
                               "xaxis": {"title": "speed (rpm)"},
                               "yaxis": {"title": "MPa"}}}
-            (FIG / "demo_peak_pressure.json").write_text(json.dumps(fig))
+            (FIG / f"demo_peak_pressure{sfx}.json").write_text(json.dumps(fig))
     for title, files in (
         ("Unbalance study", [f"unbalance_{u}gmm.json" for u in (0.05, 0.1, 0.2, 0.4)]),
         ("Outer clearance study", [f"outer_clearance_{c}um.json" for c in (30, 25, 20, 15)]),
@@ -126,8 +135,8 @@ def main() -> None:
                                            "xaxis": {"title": "Hz"},
                                            "yaxis": {"title": "mm/s"}}}
         slug = title.split()[0].lower() if "Unbalance" in title else "outer_clearance"
-        (FIG / f"study_{slug}_housing_spectra.json").write_text(json.dumps(fig))
-    (FIG / "results_tables.md").write_text("\n".join(lines) + "\n")
+        (FIG / f"study_{slug}_housing_spectra{sfx}.json").write_text(json.dumps(fig))
+    (FIG / f"results_tables{sfx}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
 
