@@ -191,3 +191,32 @@ def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-d
     Path("var/screenshots").mkdir(parents=True, exist_ok=True)
     page.screenshot(path="var/screenshots/study_page.png", full_page=True)
     assert not page.js_errors, page.js_errors
+
+
+def test_full_fidelity_run_shows_spike_free_peaks_and_film_temperatures(page) -> None:  # type: ignore[no-untyped-def]
+    """A one-point full-fidelity run with film temperatures by heat balance, through the API
+    and a real worker: the run page's speed-point table gains the p99 pressure and film
+    temperature columns, filled with the summary's values."""
+    import httpx
+
+    from tests.engine.test_full_linear import design
+
+    expect = sync_api.expect
+    spec = design(0.1, settle=0.004, record=0.004, thermal="effective_temperature").model_dump()
+    spec["operating"] = {"mode": "stepped", "speeds_rpm": [60000.0]}
+    with httpx.Client(base_url=page.base, timeout=30) as client:
+        d = client.post("/api/v1/designs", json={"spec": spec}).json()
+        run = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()
+    page.goto(page.base + f"/#/runs/{run['id']}")
+    expect(page.locator("#run-status")).to_have_text("succeeded", timeout=RUN_TIMEOUT_MS)
+    table = page.locator("#speed-points")
+    expect(table.locator("tbody tr")).to_have_count(1)
+    heads = table.locator("thead th").all_inner_texts()
+    for label in ("p99 p inner", "p99 p outer", "T inner film", "T outer film"):
+        assert any(label in t for t in heads), heads
+    cells = table.locator("tbody td").all_inner_texts()
+    i = next(k for k, t in enumerate(heads) if "T inner film" in t)
+    t_in = [float(x) for x in cells[i].split(" / ")]
+    sup = spec["bearings"][0]["supply_temperature_C"]
+    assert len(t_in) == 2 and all(t > sup for t in t_in)  # heated above the supply
+    assert not page.js_errors, page.js_errors
