@@ -68,12 +68,11 @@ class FilmSet:
             sg = fo.roughness_um * 1e-6
             contact = GreenwoodTripp(sigma=sg, beta=100 * sg, eta=0.04 / (sg * 100 * sg))
         self.mu: list[float] = []
-        self.kind: list[str] = []
         for k, (b, bs) in enumerate(zip(model.inputs.bearings, model.design.bearings,
                                         strict=True)):
             p_sup = bs.supply_pressure_bar * 1e5
-            for kind, R, c, L, mu, gr in (("inner", b.R_i, b.c_i, b.L_i, b.mu_i, fo.inner_grid),
-                                          ("outer", b.R_o, b.c_o, b.L_o, b.mu_o, fo.outer_grid)):
+            for R, c, L, mu, gr in ((b.R_i, b.c_i, b.L_i, b.mu_i, fo.inner_grid),
+                                    (b.R_o, b.c_o, b.L_o, b.mu_o, fo.outer_grid)):
                 feeds = tuple(
                     Feed(angle=math.radians(fh.angle_deg), pressure=p_sup,
                          width=fh.diameter_mm * 1e-3 / R, z=0.0,
@@ -84,7 +83,6 @@ class FilmSet:
                                time_scheme=fo.film_time_scheme)
                 self.solvers.append(s)
                 self.mu.append(mu)
-                self.kind.append(kind)
             del k
         self.out = np.zeros((4, N_OUT))
         self.n_solves = 0
@@ -114,7 +112,7 @@ class FilmSet:
         self.Q = np.zeros(model.n_d)
         self.torque = np.zeros(2)
 
-    # ----------------------------------------------------------------------- kinematics
+    # ----------------------------------------------------------------------- evaluation
     def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """The four films' kernel arguments (the outer films with the bore deformation)."""
         return [self._inner_args[0], self.solvers[1].kernel_args(self.extra_gap(0, u)),
@@ -190,13 +188,10 @@ class FilmSet:
             de = JAC_REL_STEP * s.geometry.clearance
             dv = de * max(abs(states[f, S_OMIN] + states[f, S_OMOUT]) / 2.0, 1.0)
             steps = np.array([de, de, dv, dv])
-            n_cells = s.grid.n_theta * s.grid.n_z
-            jobs.append((args[f], states[f], steps, self._jac_out[f],
-                         self._jac_fields[f][:, :n_cells]))
+            jobs.append((args[f], states[f], steps, self._jac_out[f], self._jac_fields[f]))
         (perturb_four if self.threaded else perturb_four_serial)(*jobs)
         jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
-        self.n_solves += 20
-        self.t_solve += time.perf_counter() - t0
+        self.count(20, time.perf_counter() - t0)
         return jac
 
     def _film_jacobian(self, f: int, steps: np.ndarray) -> np.ndarray:
@@ -206,10 +201,8 @@ class FilmSet:
         rows = [ld.FX, ld.FY, ld.TIN] if outer else [ld.FX, ld.FY, ld.TOUT, ld.MX, ld.MY]
         J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
         if outer and self.model.housing is not None:
-            k = f // 2
             dp = (self._jac_fields[f][1:] - self._jac_fields[f][0]) / steps[:, None]
-            hj = self.model.housing.deformation[k].T @ (dp.T * self.cell_area[k])
-            J = np.vstack([J, hj])
+            J = np.vstack([J, self.projections[f // 2].T @ dp.T])
         return J
 
     def set_viscosities(self, mu: np.ndarray) -> None:

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from worker.engine.full.films import FC, FX, FY, HMIN, N_OUT, PMAX, POW, T_IN, FilmSet
+from worker.engine.full.films import FC, FX, FY, HMIN, PMAX, POW, T_IN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.kernels import full_rhs, newton_update
 from worker.engine.full.model import FullModel
@@ -124,9 +124,8 @@ class Integrator:
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
         d = np.asarray(model.design.housing.output_direction, dtype=float)
         self.output_dir_xy = d[:2] / float(np.linalg.norm(d))  # housing output, x-y part
-        self.E_all = np.vstack([E for k in range(2) for E in (model.E_inner[k], model.E_outer[k])])
-        self.c_all = np.repeat([c for b in model.inputs.bearings for c in (b.c_i, b.c_o)], 2)
-        self.last_out = np.zeros((4, N_OUT))
+        # film clearances per row of films.E_all (x, y of each film), for the Newton damping
+        self.c_all = np.repeat([s.geometry.clearance for s in films.solvers], 2)
         self._dy = np.zeros(model.n_state)
         self._no_base = np.zeros(2)
 
@@ -242,7 +241,7 @@ class Integrator:
             # overshoot into a near-contact film diverged) then shortens the step, and a
             # damped iteration neither stops nor counts towards the contraction rate
             nrm, de = newton_update(y, psi, gh, dy, self.lu[0], self.lu[1], scale,
-                                    self.E_all, self.c_all, delta)
+                                    self.films.E_all, self.c_all, delta)
             self.stats.t_linalg += time.perf_counter() - t0
             damped = de > MAX_DE
             if damped:
@@ -366,7 +365,6 @@ class Integrator:
         if len(hist) >= 3:
             lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
             self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
-        self.last_out = out
         assert y is not None
         return y, out, Q
 
