@@ -373,8 +373,8 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
                                                   > 0.0)) for k in range(2)],
             "contact_share_outer": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_FCO]
                                                   > 0.0)) for k in range(2)],
-            # the 99th percentile of the per-step film maximum: the peak without single-step
-            # spikes (near contact a poorly converged step can read 100× its neighbours)
+            # the 99th percentile of the per-step film maximum: the peak without the ~10 µs
+            # near-contact squeeze spikes, whose height is not converged in the time step
             "peak_pressure_inner_p99_MPa": [float(np.percentile(s["p_in"], 99)) * 1e-6
                                             for s in series],
             "peak_pressure_outer_p99_MPa": [float(np.percentile(s["p_out"], 99)) * 1e-6
