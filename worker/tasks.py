@@ -97,24 +97,18 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
     completed: list[Any] = []  # owned here, so nothing computed is lost on any failure
-    n_points = run.n_points
-    lost = False
 
     def on_point(index: int, n: int, point: Any) -> None:
-        nonlocal n_points
         completed.append(point)
-        n_points = n  # a ramp reports its segments as points
-        repo.heartbeat(session, lease, index + 1, n_points, None)  # Superseded stops the run
+        # n: a ramp reports its segments as points; Superseded stops the run
+        repo.heartbeat(session, lease, index + 1, n, None)
 
-    def should_cancel() -> bool:
-        nonlocal lost
-        if beat.lost.is_set() or not repo.still_holds(session, lease):
-            lost = True
-            return True
-        session.refresh(run)
-        return bool(run.cancel_requested)
+    def should_cancel() -> bool:  # raises Superseded (through the engine) once the lease is lost
+        if beat.lost.is_set():
+            raise repo.Superseded(f"run {run.id}: {lease} lost while computing")
+        return repo.cancel_requested(session, lease)
 
-    repo.heartbeat(session, lease, 0, n_points, design.speed_points_rpm()[0])
+    repo.heartbeat(session, lease, 0, run.n_points, design.speed_points_rpm()[0])
     t0 = time.perf_counter()
     try:
         result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
@@ -125,8 +119,6 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     except EngineFailure as exc:
         return _end(session, run, lease, design, completed, t0, "failed", exc.reason)
     except RunCancelled:
-        if lost:
-            raise repo.Superseded(f"run {run.id}: {lease} lost while computing") from None
         return _end(session, run, lease, design, completed, t0, "cancelled", "cancelled by user")
     except NotImplementedError as exc:
         return _end(session, run, lease, design, completed, t0, "failed", f"not available: {exc}")

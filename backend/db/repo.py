@@ -74,13 +74,30 @@ class PointLease:
                 & (RunPointRow.status == "running") & (RunPointRow.attempts == self.number))
 
 
-def _fenced(session: Session, lease: Lease, **values: Any) -> None:
-    """One UPDATE of the run row under ``lease`` (not committed); Superseded if it lost it."""
-    res = session.execute(update(RunRow).where(lease.holds()).values(**values)
+def _update_held(session: Session, lease: Lease | PointLease, **values: Any) -> bool:
+    """One UPDATE of the row ``lease`` holds (the run's, or the point's; not committed);
+    whether it still held it."""
+    table = RunPointRow if isinstance(lease, PointLease) else RunRow
+    res = session.execute(update(table).where(lease.holds()).values(**values)
                           .execution_options(**_FETCH))
-    if res.rowcount != 1:  # type: ignore[attr-defined]
+    return res.rowcount == 1  # type: ignore[attr-defined]
+
+
+def _fenced(session: Session, lease: Lease | PointLease, **values: Any) -> None:
+    """``_update_held`` (not committed); Superseded, rolled back, if the lease lost its row."""
+    if not _update_held(session, lease, **values):
         session.rollback()
         raise Superseded(f"run {lease.run_id}: lease {lease} is no longer current")
+
+
+def _wall_time(session: Session, started_col: Any, *where: Any, now: dt.datetime
+               ) -> dict[str, float]:
+    """{"wall_time_s": now − started} from the row's start time ({} before it started)."""
+    started = session.scalar(select(started_col).where(*where))
+    if started is None:
+        return {}
+    start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
+    return {"wall_time_s": (now - start).total_seconds()}
 
 
 def spec_sha256(spec: dict[str, Any]) -> str:
@@ -154,16 +171,25 @@ def _end_if(session: Session, run_id: int, condition: Any, status: str, error: s
 
 
 def heartbeat(session: Session, lease: Lease, points_done: int, n_points: int,
-              current_speed_rpm: float | None) -> bool:
-    """Write progress under ``lease``; return True when a cancel has been requested.
+              current_speed_rpm: float | None) -> None:
+    """Write progress under ``lease``.
 
     Raises :class:`Superseded` (nothing written) when the lease is no longer the run's."""
     _fenced(session, lease, points_done=points_done, n_points=n_points,
             progress_fraction=points_done / max(n_points, 1),
             current_speed_rpm=current_speed_rpm, heartbeat_at=utcnow())
     session.commit()
-    cancel = session.scalar(select(RunRow.cancel_requested).where(RunRow.id == lease.run_id))
-    return bool(cancel)
+
+
+def cancel_requested(session: Session, lease: Lease) -> bool:
+    """Whether a cancel has been requested for the run ``lease`` holds (one fresh read).
+
+    Raises :class:`Superseded` when the lease is no longer the run's."""
+    session.commit()  # a fresh snapshot, not the one of the last read
+    flag = session.scalar(select(RunRow.cancel_requested).where(lease.holds()))
+    if flag is None:
+        raise Superseded(f"run {lease.run_id}: {lease} lost while computing")
+    return bool(flag)
 
 
 def still_holds(session: Session, lease: Lease) -> bool:
@@ -232,10 +258,7 @@ def finish(session: Session, lease: Lease, status: str, error: str | None = None
     """End the run under ``lease``; :class:`Superseded` (nothing written) if it lost it."""
     now = utcnow()
     values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
-    started = session.scalar(select(RunRow.started_at).where(RunRow.id == lease.run_id))
-    if started is not None:
-        start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
-        values["wall_time_s"] = (now - start).total_seconds()
+    values.update(_wall_time(session, RunRow.started_at, RunRow.id == lease.run_id, now=now))
     if status == "succeeded":
         values["progress_fraction"] = 1.0
     _fenced(session, lease, **values)
@@ -257,18 +280,11 @@ def touch(session: Session, lease: Lease | PointLease) -> bool:
     """Heartbeat while a long speed point computes (called from a side thread); False (nothing
     written) once the lease has been superseded. A point's beat also keeps its run fresh."""
     now = utcnow()
-    if isinstance(lease, PointLease):
-        res = session.execute(update(RunPointRow).where(lease.holds())
-                              .values(heartbeat_at=now).execution_options(**_FETCH))
-        held = res.rowcount == 1  # type: ignore[attr-defined]
-        if held:
-            session.execute(update(RunRow)
-                            .where(RunRow.id == lease.run_id, RunRow.status == "running")
-                            .values(heartbeat_at=now).execution_options(**_FETCH))
-    else:
-        res = session.execute(update(RunRow).where(lease.holds()).values(heartbeat_at=now)
-                              .execution_options(**_FETCH))
-        held = res.rowcount == 1  # type: ignore[attr-defined]
+    held = _update_held(session, lease, heartbeat_at=now)
+    if held and isinstance(lease, PointLease):
+        session.execute(update(RunRow)
+                        .where(RunRow.id == lease.run_id, RunRow.status == "running")
+                        .values(heartbeat_at=now).execution_options(**_FETCH))
     session.commit()
     return held
 
@@ -336,19 +352,11 @@ def end_point(session: Session, lease: PointLease, status: str, error: str | Non
     Raises :class:`Superseded` (nothing written) when a later attempt holds the point."""
     now = utcnow()
     values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
-    started = session.scalar(select(RunPointRow.started_at)
-                             .where(RunPointRow.run_id == lease.run_id,
-                                    RunPointRow.idx == lease.idx))
-    if started is not None:
-        start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
-        values["wall_time_s"] = (now - start).total_seconds()
+    values.update(_wall_time(session, RunPointRow.started_at, RunPointRow.run_id == lease.run_id,
+                             RunPointRow.idx == lease.idx, now=now))
     if summary is not None and arrays is not None:
         values["summary"], values["arrays_npz"] = summary, pack_arrays(arrays)
-    res = session.execute(update(RunPointRow).where(lease.holds()).values(**values)
-                          .execution_options(**_FETCH))
-    if res.rowcount != 1:  # type: ignore[attr-defined]
-        session.rollback()
-        raise Superseded(f"run {lease.run_id} point {lease.idx}: lease {lease} is not current")
+    _fenced(session, lease, **values)
     session.commit()
     points = session.execute(select(RunPointRow.status, RunPointRow.speed_rpm)
                              .where(RunPointRow.run_id == lease.run_id)
