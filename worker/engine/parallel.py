@@ -23,8 +23,6 @@ from worker.engine.runup import EngineFailure
 
 def _child_init(threads: int) -> None:
     """A worker process's film threads: its share of the cores (``films.batch``)."""
-    import os
-
     from worker.engine.films.batch import THREADS_ENV
 
     os.environ[THREADS_ENV] = str(threads)

@@ -7,7 +7,7 @@ worker and CLI; see docs/engine_quick.md. Units are in the names.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import Any, TypedDict, cast
 
 import numpy as np
 
@@ -229,6 +229,9 @@ class BearingStatistics(TypedDict):
     eccentricity_outer_max: list[float]
 
 
+assert set(BearingStatistics.__annotations__) == set(PER_BEARING)  # one list of the fields
+
+
 def bearing_statistics(series: list[dict[str, np.ndarray]]) -> BearingStatistics:
     """Per-bearing results of a recorded speed point, keyed by the ``SpeedPointResult`` fields.
 
@@ -236,10 +239,7 @@ def bearing_statistics(series: list[dict[str, np.ndarray]]) -> BearingStatistics
     pressure, Pa), ``h_in``, ``h_out`` (minimum film thickness, m), ``power`` (film power loss,
     W), ``eps_in``, ``eps_out`` (eccentricity ratios). Ring speed ratio and power: means; peak
     pressures: maxima (MPa); film thickness: minima (µm); eccentricities: mean and maximum."""
-    out = BearingStatistics(
-        ring_speed_ratio=[], peak_pressure_inner_MPa=[], peak_pressure_outer_MPa=[],
-        h_min_inner_um=[], h_min_outer_um=[], power_loss_W=[], eccentricity_inner_mean=[],
-        eccentricity_inner_max=[], eccentricity_outer_mean=[], eccentricity_outer_max=[])
+    out = cast(BearingStatistics, {k: [] for k in PER_BEARING})
     for b in series:
         out["ring_speed_ratio"].append(float(np.mean(b["rsr"])))
         out["peak_pressure_inner_MPa"].append(float(np.max(b["p_in"])) * 1e-6)

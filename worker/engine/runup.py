@@ -253,7 +253,7 @@ def _chain(jobs: list[tuple[float, float]],
         try:
             res, state = advance(job, state)
         except failure as exc:
-            raise EngineFailure(getattr(exc, "reason", str(exc)), done) from None
+            raise EngineFailure(exc.reason, done) from None  # type: ignore[attr-defined]
         done.append(res)
         if on_point is not None:
             on_point(i, len(jobs), res)
