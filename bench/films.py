@@ -152,7 +152,8 @@ def run_coupled(
 ) -> dict[str, object]:
     """The film as the coupled run-up uses it (``full/films.py``): tol 1e-7, per step one
     transient solve plus the four forward-difference Jacobian solves (e_x, e_y by 1e-3 c;
-    ė_x, ė_y by 1e-3 c·(Ω_J + Ω_R)/2) between ``get_state``/``set_state``, then ``accept``.
+    ė_x, ė_y by 1e-3 c·(Ω_J + Ω_R)/2; the run-up does them in ``films.batch.perturb_four``,
+    here one by one between ``get_state``/``set_state``), then ``accept``.
     Rotating feeds, JFO, ε = eps0 ± eps_amp."""
     dt = 2 * math.pi / OMEGA_J / STEPS_PER_REV
     seq = orbit(n_steps, eps0, eps_amp)

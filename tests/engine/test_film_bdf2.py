@@ -74,8 +74,13 @@ def _rms(a: np.ndarray, b: np.ndarray) -> float:
 NS = (100, 200, 400)
 
 
-def test_bdf2_film_content_is_second_order_euler_first() -> None:
-    ref = _theta_end(_uniform(8 * NS[-1]), "bdf2")
+@pytest.fixture(scope="module")
+def ref() -> np.ndarray:
+    """The fine uniform-step BDF2 solution both convergence tests compare with."""
+    return _theta_end(_uniform(8 * NS[-1]), "bdf2")
+
+
+def test_bdf2_film_content_is_second_order_euler_first(ref: np.ndarray) -> None:
     e_bdf = [_rms(_theta_end(_uniform(n), "bdf2"), ref) for n in NS]
     e_eul = [_rms(_theta_end(_uniform(n), "euler"), ref) for n in NS]
     r_bdf, r_eul = _rates(e_bdf), _rates(e_eul)
@@ -85,8 +90,7 @@ def test_bdf2_film_content_is_second_order_euler_first() -> None:
     assert e_bdf[-1] < 0.1 * e_eul[-1]
 
 
-def test_bdf2_variable_step_is_second_order() -> None:
-    ref = _theta_end(_uniform(8 * NS[-1]), "bdf2")
+def test_bdf2_variable_step_is_second_order(ref: np.ndarray) -> None:
     e = [_rms(_theta_end(_alternating(n), "bdf2"), ref) for n in NS]
     r = _rates(e)
     assert 1.7 < r[-1] < 2.3, (e, r)

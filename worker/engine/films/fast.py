@@ -91,7 +91,8 @@ from .step import (
 # coefficient planes of the fast sweep, c8[k, (parity·nx + column)·W + slot]
 C_B, C_WW, C_WE, C_VU, C_SN, C_WS, C_WN, C_R = 0, 1, 2, 3, 4, 5, 6, 7
 NC = 8
-CHECK_EVERY = 2  # convergence test on every 2nd sweep (tracking |Δ| costs ~1/4 of a sweep)
+CHECK_EVERY = 2  # at least this many sweeps between convergence tests (tracking |Δ| costs ~1/4
+# of a sweep; ``_sweeps_to_next_test`` places them by the observed decrease)
 STALL_SWEEPS = 200  # ω safeguard interval of ``relax_rb``
 MAX_SKIP = 16  # at most this many sweeps between two convergence tests
 # |Δp| test floor relative to max |p|: ~450 ulp, the rounding noise of a sweep. It matters only
@@ -102,7 +103,7 @@ POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 _U = tuple(np.uint64(k) for k in range(NC))
 U_B, U_WW, U_WE, U_VU, U_SN, U_WS, U_WN, U_R = _U
-U1, U2, U3, U4, U5, U6, U7 = (np.uint64(k) for k in range(1, 8))
+U1 = _U[1]  # the next slot (parity offset)
 
 
 @njit(cache=True, fastmath=True)
@@ -352,14 +353,14 @@ def _store8(
 ) -> None:
     """cf8[u + k·cs] = a[k] for the NC coefficient planes (explicit: no inner loop, so the
     calling loop stays innermost for the vectoriser)."""
-    cf8[u] = a[0]
-    cf8[u + ucs] = a[1]
-    cf8[u + U2 * ucs] = a[2]
-    cf8[u + U3 * ucs] = a[3]
-    cf8[u + U4 * ucs] = a[4]
-    cf8[u + U5 * ucs] = a[5]
-    cf8[u + U6 * ucs] = a[6]
-    cf8[u + U7 * ucs] = a[7]
+    cf8[u] = a[C_B]
+    cf8[u + ucs] = a[C_WW]
+    cf8[u + U_WE * ucs] = a[C_WE]
+    cf8[u + U_VU * ucs] = a[C_VU]
+    cf8[u + U_SN * ucs] = a[C_SN]
+    cf8[u + U_WS * ucs] = a[C_WS]
+    cf8[u + U_WN * ucs] = a[C_WN]
+    cf8[u + U_R * ucs] = a[C_R]
 
 
 def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, int]]:
@@ -470,7 +471,7 @@ def _phase(
             po = q[ubp + x]
             q[ubp + x] = max(po + omega * (ps - po), 0.0)
             q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
-    elif jfo:  # the θ_P term always (0 in a transient): θ_P is loaded for |Δθ| anyway
+    elif jfo:  # the θ_P term always (0 unless some s1 < 0): θ_P is loaded for |Δθ| anyway
         for xi in range(n):
             x = np.uint64(xi)
             to = q[ubt + x]

@@ -40,48 +40,28 @@ from .fv import QX, QZ, face_fluxes, new_work
 from .step import (
     NP,
     P_ACM,
-    P_AX,
-    P_AY,
     P_BDF,
     P_C,
-    P_DAX,
-    P_DAY,
-    P_DEX,
-    P_DEY,
-    P_DT,
     P_DTLAST,
     P_DTPREV,
     P_DX,
     P_DZ,
-    P_EX,
     P_EXTRAP,
-    P_EY,
     P_FULLSHEAR,
-    P_HASX,
     P_HFLOOR,
     P_KX,
     P_KZ,
     P_LEN,
     P_MAXIT,
     P_MODE,
-    P_MU,
     P_OMEGA,
-    P_OMIN,
-    P_OMOUT,
     P_R,
-    P_ROT,
     P_ROTLAST,
     P_TOL,
-    P_UIN,
-    P_UOUT,
     journal_step,
 )
 
 MODES = {"jfo": 0, "reynolds": 1, "half_sommerfeld": 2, "full_film": 3}
-# the fast path of ``FilmSolver.solve`` fills these P ranges by slice assignment
-assert tuple(range(P_EX, P_MU + 1)) == (P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU)
-assert tuple(range(P_UIN, P_DT + 1)) == (P_UIN, P_UOUT, P_DT)
-assert tuple(range(P_HASX, P_OMOUT + 1)) == (P_HASX, P_OMIN, P_OMOUT)
 
 
 @dataclass(frozen=True)
@@ -348,6 +328,12 @@ class FilmSolver:
         P[P_HFLOOR] = h_floor if h_floor is not None else 1e-4 * c
         P[P_ROTLAST] = 1e300  # no feed cells yet (not NaN: the kernels use fastmath)
         self._P = P
+        # fast_step's arguments (the extra gap, slot 4, is swapped in per call)
+        self._kargs = (
+            P, self._bc, self._trig, self._zz, self._extra0, self._feeds, self._fixed,
+            self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
+            self._cp, self._logf52, self._out,
+        )  # fmt: skip
 
     # -- state -------------------------------------------------------------------------
     @property
@@ -461,27 +447,12 @@ class FilmSolver:
         content θh from the accepted level(s) (implicit Euler or BDF2, ``time_scheme``; see
         ``accept``).
         """
+        P = self._P
+        load_state(P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out), viscosity,
+                                (tilt, tilt_rate), extra_gap is not None, dt, feed_rotation))
         if self._fast:
-            load_state(self._P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out),
-                                          viscosity, (tilt, tilt_rate), extra_gap is not None,
-                                          dt, feed_rotation))
             fast_step(*self.kernel_args(extra_gap))
             return self.kernel_result(copy_fields)
-        P = self._P
-        P[P_EX] = e_x
-        P[P_EY] = e_y
-        P[P_DEX] = de_x
-        P[P_DEY] = de_y
-        P[P_AX] = tilt[0]
-        P[P_AY] = tilt[1]
-        P[P_DAX] = tilt_rate[0]
-        P[P_DAY] = tilt_rate[1]
-        R = P[P_R]
-        P[P_UIN] = omega_in * R
-        P[P_UOUT] = omega_out * R
-        P[P_MU] = viscosity
-        P[P_DT] = dt if dt is not None else 0.0
-        P[P_ROT] = feed_rotation
         out = self._out
         extra = self._extra0 if extra_gap is None else extra_gap
         journal_step(
@@ -509,12 +480,9 @@ class FilmSolver:
         compiled call (``batch``); read the result with ``kernel_result``. Fast path only."""
         if not self._fast:
             raise ValueError("kernel_args: this solver uses the reference kernel")
-        return (
-            self._P, self._bc, self._trig, self._zz,
-            self._extra0 if extra_gap is None else extra_gap, self._feeds, self._fixed,
-            self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
-            self._cp, self._logf52, self._out,
-        )  # fmt: skip
+        if extra_gap is None:
+            return self._kargs
+        return (*self._kargs[:4], extra_gap, *self._kargs[5:])
 
     def kernel_result(self, copy_fields: bool = False) -> FilmResult:
         """The result of the last fast-kernel run on this solver's arguments."""

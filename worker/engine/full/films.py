@@ -99,7 +99,6 @@ class FilmSet:
         self._jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
         check_four(self.solvers)
         self.threaded = use_engine_threads() > 1
-        self._inner_args = [self.solvers[0].kernel_args(), self.solvers[2].kernel_args()]
         self.states = np.zeros((4, N_STATE))
         self.states[:, S_MU] = self.mu
         self.states[1::2, S_HASX] = 1.0 if model.housing is not None else 0.0
@@ -115,8 +114,8 @@ class FilmSet:
     # ----------------------------------------------------------------------- evaluation
     def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """The four films' kernel arguments (the outer films with the bore deformation)."""
-        return [self._inner_args[0], self.solvers[1].kernel_args(self.extra_gap(0, u)),
-                self._inner_args[1], self.solvers[3].kernel_args(self.extra_gap(1, u))]
+        return [self.solvers[0].kernel_args(), self.solvers[1].kernel_args(self.extra_gap(0, u)),
+                self.solvers[2].kernel_args(), self.solvers[3].kernel_args(self.extra_gap(1, u))]
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
