@@ -83,6 +83,7 @@ from .step import (
     P_ROT,
     P_ROTLAST,
     P_TOL,
+    P_TOL32,
     P_UIN,
     P_UOUT,
     feed_cells,
@@ -99,7 +100,15 @@ MAX_SKIP = 16  # at most this many sweeps between two convergence tests
 # where max |p| ≫ p_scale (overlapping surfaces, face gaps at h_floor, p ~ 1e15 Pa), where
 # tol·p_scale can lie below what double precision resolves and the test could never be met.
 ROUNDING = 1e-13
+# The same floor for the single-precision sweeps (~2 ulp of float32 at max |p|).
+ROUNDING32 = 2.5e-7
+MAX_SWEEPS32 = 100  # a float32 stage not converged by then is discarded (float64 from the start)
+EXP32 = 0x7F800000  # float32 exponent mask (inf/NaN when all set)
+R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (``_single``)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
+ITERS32 = 20  # out[ITERS32]: of the sweeps out[ITERS], those in single precision
+
+Real = float | np.float32  # scalars of the sweeps (float32 in ``single_precision_sweeps``)
 
 _U = tuple(np.uint64(k) for k in range(NC))
 U_B, U_WW, U_WE, U_VU, U_SN, U_WS, U_WN, U_R = _U
@@ -134,11 +143,14 @@ def gap_and_coefficients(
     c8: np.ndarray,
     nx: int,
     nz: int,
+    c8f: np.ndarray,
+    single: bool,
 ) -> bool:
     """``thickness.journal_thickness`` + ``fv.assemble`` (periodic x): fills wk (H, HX, GX,
     CX, GZ, S1, S0; not HZ, which only feeds GZ; HAVG and HDOT are used as scratch) and the
     sweep coefficients c8 (packed layout, see
-    ``relax_rb``; slots never written stay 0). Branch-free inner loops over z (vectorised);
+    ``relax_rb``; slots never written stay 0), and when ``single`` their float32 copy c8f
+    (same shape). Branch-free inner loops over z (vectorised);
     the film-end terms by selects on j, the feed cells (flist[:nfix]) patched afterwards.
     theta_prev, theta_prev2: the last two accepted states (nx, nz + 2, 2), θ at [..., 1]; the
     storage terms from ``fv.storage_coefficients`` (implicit Euler or BDF2, P[P_BDF]).
@@ -265,6 +277,7 @@ def gap_and_coefficients(
     nb = nx // 2
     wf = wk.reshape(-1)
     cf8 = c8.reshape(-1)
+    cf8f = c8f.reshape(-1)
     w8 = (nz + 1) // 2
     cs = c8.shape[1]  # stride of a coefficient plane (padded, see ``packed_shapes``)
     sp = wk.shape[1] * wk.shape[2]  # stride of a wk plane
@@ -283,11 +296,16 @@ def gap_and_coefficients(
             b = _cell_coefficients(wf, uo + m + m + U1, sp, sr, j + 1, nz, forward, pz0, pz1)
             _store8(cf8, ua + m, ucs, a)
             _store8(cf8, ub + m, ucs, b)
+            if single:
+                _store8(cf8f, ua + m, ucs, _single(a))
+                _store8(cf8f, ub + m, ucs, _single(b))
         if nz % 2 == 1:  # the last cell (parity 0, slot npair) alone
             a = _cell_coefficients(
                 wf, uo + np.uint64(nz - 1), sp, sr, nz - 1, nz, forward, pz0, pz1
             )
             _store8(cf8, ua + np.uint64(npair), ucs, a)
+            if single:
+                _store8(cf8f, ua + np.uint64(npair), ucs, _single(a))
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
@@ -297,6 +315,10 @@ def gap_and_coefficients(
         for k in range(NC):
             cf8[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
         cf8[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
+        if single:
+            for k in range(NC):
+                cf8f[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
+            cf8f[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
     return s1min < 0.0
 
 
@@ -342,6 +364,16 @@ def _cell_coefficients(
         (0.0 if j == nz - 1 else gn) * ig,
         gg * gg * r_ if cc * 1e30 > g else 1e30,
     )
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _single(
+    a: tuple[float, float, float, float, float, float, float, float],
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """The coefficients for the float32 sweeps: C_R (1e30 where a cell has no outflow) capped
+    at R32_CAP, so that C_R·p* stays finite in float32 (|p*| up to 1e15 Pa where surfaces
+    overlap); the θ it gives is the same after clamping to [0, 1] unless |p*| < 1/R32_CAP."""
+    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], min(a[7], R32_CAP))
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -431,15 +463,19 @@ def _phase(
     bn: int,
     cb: int,
     cs: int,
-    omega: float,
+    omega: Real,
     jfo: bool,
     clamp: bool,
     track: bool,
     sn: bool,
+    zero: Real,
+    one: Real,
 ) -> None:
     """Update n independent cells (one colour block, one z-parity) as a vector loop;
     track: keep the per-slot maxima of |Δp|, |Δθ| in acc (only on convergence-test sweeps);
-    sn: read the θ_P coefficient (zero where s1 ≥ 0: a transient with positive gaps)."""
+    sn: read the θ_P coefficient (zero where s1 ≥ 0: a transient with positive gaps);
+    zero, one: 0 and 1 in the arrays' precision (a float64 literal would widen a float32
+    loop)."""
     ubp = np.uint64(bp)
     ubt = np.uint64(bt)
     ubw = np.uint64(bw)
@@ -461,16 +497,16 @@ def _phase(
             x = np.uint64(xi)
             ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
             po = q[ubp + x]
-            q[ubp + x] = max(po + omega * (ps - po), 0.0)
-            q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+            q[ubp + x] = max(po + omega * (ps - po), zero)
+            q[ubt + x] = min(max(one + cf[c_r + x] * ps, zero), one)
     elif jfo and not track:
         for xi in range(n):
             x = np.uint64(xi)
             ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
             ps += cf[c_sn + x] * q[ubt + x]
             po = q[ubp + x]
-            q[ubp + x] = max(po + omega * (ps - po), 0.0)
-            q[ubt + x] = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+            q[ubp + x] = max(po + omega * (ps - po), zero)
+            q[ubt + x] = min(max(one + cf[c_r + x] * ps, zero), one)
     elif jfo:  # the θ_P term always (0 unless some s1 < 0): θ_P is loaded for |Δθ| anyway
         for xi in range(n):
             x = np.uint64(xi)
@@ -478,21 +514,22 @@ def _phase(
             ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
             ps += cf[c_sn + x] * to
             po = q[ubp + x]
-            pn = max(po + omega * (ps - po), 0.0)
+            pn = max(po + omega * (ps - po), zero)
             acc[x] = max(acc[x], abs(pn - po))
             q[ubp + x] = pn
-            tn = min(max(1.0 + cf[c_r + x] * ps, 0.0), 1.0)
+            tn = min(max(one + cf[c_r + x] * ps, zero), one)
             acc[x + un] = max(acc[x + un], abs(tn - to))
             q[ubt + x] = tn
     else:
         for xi in range(n):
             x = np.uint64(xi)
             ps = _pstar(cf, q, x, c_b, c_ww, c_we, c_vu, c_ws, c_wn, ubw, ube, ubu, ubs, ubn)
-            ps += cf[c_sn + x] * q[ubt + x] if sn else 0.0
+            if sn:
+                ps += cf[c_sn + x] * q[ubt + x]
             po = q[ubp + x]
             pn = po + omega * (ps - po)
             if clamp:
-                pn = max(pn, 0.0)
+                pn = max(pn, zero)
             if track:
                 acc[x] = max(acc[x], abs(pn - po))
             q[ubp + x] = pn
@@ -530,12 +567,15 @@ def relax_rb(
     nx: int,
     nz: int,
     mode: int,
-    omega: float,
+    omega: Real,
     tol: float,
     p_scale: float,
     max_sweeps: int,
     reverse: bool,
     sn: bool,
+    zero: Real = 0.0,
+    one: Real = 1.0,
+    rounding: float = ROUNDING,
 ) -> int:
     """Elrod–Adams / projected SOR sweeps, red-black in θ × two-colour in z (nx even).
 
@@ -561,7 +601,8 @@ def relax_rb(
     the fixed point does not depend on ω.
     sn: the θ_P coefficient is used (it is 0 unless some s1 < 0: steady squeeze, or a
     transient with a negative cell gap).
-    acc: work array ≥ 2·(nx/2)·W. Returns the sweeps used (negative: not converged)."""
+    acc: work array ≥ 2·(nx/2)·W. The arrays may be float32 (then ω, zero and one too, and
+    ``rounding`` = ROUNDING32). Returns the sweeps used (negative: not converged)."""
     tol_p = tol * p_scale
     jfo = mode == 0
     clamp = mode < 2
@@ -596,7 +637,7 @@ def relax_rb(
                 _phase(
                     q, cf, acc, n, bp, bt, bp + offw * w, bp + offe * w, bt + offu * w,
                     bo - 1 + par, bo + par, (par * nx + p0 - 1) * w, cs, omega, jfo, clamp,
-                    track, sn,
+                    track, sn, zero, one,
                 )  # fmt: skip
             # refresh the ghost column that mirrors this block's periodic neighbour
             src = nb if blk == 0 else nb + 1
@@ -623,11 +664,11 @@ def relax_rb(
             t0 = max(t0, acc[n + x])
         dpm = max(max(m0, m1), max(m2, m3))
         dtm = max(max(t0, t1), max(t2, t3))
-        if dtm <= tol and (dpm <= tol_p or dpm <= ROUNDING * _pmax(q3, nx)):
+        if dtm <= tol and (dpm <= tol_p or dpm <= rounding * _pmax(q3, nx)):
             return it
         if it - it_mark >= STALL_SWEEPS:
             if dpm > 0.5 * dp_mark:
-                omega = 1.0 + 0.5 * (omega - 1.0)
+                omega = one + (omega - one) / (one + one)
             dp_mark = dpm
             it_mark = it
         next_check = it + _sweeps_to_next_test(
@@ -637,6 +678,53 @@ def relax_rb(
         dp_last = dpm
         dt_last = dtm
     return -max_sweeps
+
+
+@njit(cache=True, fastmath=True)
+def single_precision_sweeps(
+    c8f: np.ndarray,
+    qp: np.ndarray,
+    acc_w: np.ndarray,
+    w32: np.ndarray,
+    nx: int,
+    nz: int,
+    mode: int,
+    omega: float,
+    tol32: float,
+    p_scale: float,
+    max_sweeps: int,
+    reverse: bool,
+    sn: bool,
+) -> int:
+    """``relax_rb`` in float32 on c8f (the coefficients' float32 copy, the head of w32) and a
+    float32 copy of qp (in w32) down to tol32, then the result back into qp: the
+    double-precision sweeps that follow start there. A float32 sweep costs ~0.6 of a float64
+    one (twice the vector lanes; coefficients and state fit L1d); the float64 sweeps then
+    remove the float32 rounding (~1e-7 relative) down to tol, so the converged solution and
+    its test are those of the float64 sweeps alone. Returns the float32 sweeps used."""
+    n8 = c8f.size
+    nq = qp.size
+    qpf = w32[n8:n8 + nq].reshape(qp.shape)
+    accf = w32[n8 + nq:n8 + nq + acc_w.size]
+    qpl = qp.reshape(-1)
+    for k in range(nq):
+        w32[n8 + k] = qpl[k]
+    one = np.float32(1.0)
+    its = relax_rb(
+        c8f, qpf, accf, nx, nz, mode, np.float32(omega), tol32, p_scale, max_sweeps, reverse,
+        sn, np.float32(0.0), one, ROUNDING32,
+    )  # fmt: skip
+    # a float32 stage that did not converge, or a non-finite float32 value (exponent bits all
+    # set; fastmath folds isfinite away), leaves qp at its start: the float64 sweeps then do
+    # all the work
+    bits = qpf.reshape(-1).view(np.int32)
+    bad = its < 0
+    for k in range(nq):
+        bad |= (bits[k] & EXP32) == EXP32
+    if not bad:
+        for k in range(nq):
+            qpl[k] = w32[n8 + k]
+    return abs(its)
 
 
 @njit(cache=True, fastmath=True)
@@ -862,9 +950,11 @@ def fast_step(
     cp: np.ndarray,
     logf52: np.ndarray,
     out: np.ndarray,
+    w32: np.ndarray,
 ) -> int:
     """One film evaluation (see the module doc); stall = (st, acc, acc2) stacked, (3, nx,
-    nz + 2, 2); flist (nx·nz,) int64 work array. Clears P[P_EXTRAP], sets P[P_DTLAST] and the
+    nz + 2, 2); flist (nx·nz,) int64 work array; w32 float32 work array of c8.size + qp.size +
+    acc_w.size (``single_precision_sweeps``). Clears P[P_EXTRAP], sets P[P_DTLAST] and the
     feed-cell cache P[P_ROTLAST], P[P_NFIX]. Returns the sweeps used (negative: limit hit)."""
     st = stall[0]
     acc = stall[1]
@@ -879,8 +969,10 @@ def fast_step(
             P[P_NFIX] = feed_list(fixed, nx, nz, flist)
             P[P_ROTLAST] = P[P_ROT]
         nfix = int(P[P_NFIX])
+    single = P[P_TOL32] > P[P_TOL]
+    c8f = w32[:c8.size].reshape(c8.shape)
     sn = gap_and_coefficients(
-        P, bc, trig, zz, extra, pfix, flist, nfix, acc, acc2, wk, c8, nx, nz
+        P, bc, trig, zz, extra, pfix, flist, nfix, acc, acc2, wk, c8, nx, nz, c8f, single
     )  # fmt: skip
     P[P_DTLAST] = P[P_DT]
     if P[P_EXTRAP] != 0.0:
@@ -907,13 +999,23 @@ def fast_step(
                 st[i, j, 1] = 1.0
     p_scale = reference_pressure(P[P_MU], P[P_R], P[P_C], u_mean, vdot, pbc)
     pack(st, qp, nx, nz)
+    its32 = 0
+    # not where the surfaces overlap in a transient (s1 < 0 there): the per-sweep change is no
+    # error measure in cells at h_floor, so the float64 sweeps start where they always did
+    if single and not (sn and P[P_DT] > 0.0):
+        its32 = single_precision_sweeps(
+            c8f, qp, acc_w, w32, nx, nz, mode, P[P_OMEGA], P[P_TOL32], p_scale,
+            min(int(P[P_MAXIT]), MAX_SWEEPS32), u_mean < 0.0, sn,
+        )  # fmt: skip
     its = relax_rb(
         c8, qp, acc_w, nx, nz, mode, P[P_OMEGA], P[P_TOL], p_scale, int(P[P_MAXIT]),
         u_mean < 0.0, sn,
     )  # fmt: skip
+    its = its + its32 if its > 0 else its - its32
     unpack(qp, st, nx, nz)
     outputs(P, wk, nx, nz, bc, st, flist, nfix, trig, zz, cp, logf52, out)
     out[ITERS] = its
+    out[ITERS32] = its32
     return its
 
 
@@ -932,6 +1034,7 @@ for _f in (
     _sweeps_to_next_test,
     _pmax,
     relax_rb,
+    single_precision_sweeps,
     outputs,
     pack,
     unpack,

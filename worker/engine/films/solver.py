@@ -58,6 +58,7 @@ from .step import (
     P_R,
     P_ROTLAST,
     P_TOL,
+    P_TOL32,
     journal_step,
 )
 
@@ -184,6 +185,12 @@ def default_omega(n_theta: int, n_z: int) -> float:
     return min(1.6 + 0.047 * math.log2(n / 256.0), 1.85)
 
 
+# float32 sweeps down to this per-sweep change (float32 resolves ~2.5e-7 of max |p|, a few
+# times p_scale in the films in use)
+SINGLE_PRECISION_TOL = 3e-6
+SINGLE_MIN_CELLS = 512  # below (32×8: 256 cells) the float32 copies cost what the sweeps save
+
+
 class FilmSolver:
     """Keeps work arrays and the last p, θ for warm starts; see the module docstring.
 
@@ -205,6 +212,10 @@ class FilmSolver:
     the last accepted level, default) or 'bdf2' (second order, variable step, from the last
     two accepted levels; the first step after ``reset`` and any step after a steady accepted
     solve use implicit Euler).
+    single_precision_tol: the fast kernel sweeps in float32 first, down to this per-sweep change
+    (same measure as tol), then in float64 down to tol (only when tol is smaller and the grid
+    has at least SINGLE_MIN_CELLS cells; 0: float64 only). The float32 sweeps cost ~0.6 of a float64 sweep and do not slow convergence; the
+    converged solution is the float64 sweeps' (docs/films.md, "Fast path").
     """
 
     def __init__(
@@ -225,6 +236,7 @@ class FilmSolver:
         coarse_every: int = 0,
         kernel: str = "fast",
         time_scheme: str = "euler",
+        single_precision_tol: float = SINGLE_PRECISION_TOL,
     ) -> None:
         if cavitation not in MODES:
             raise ValueError(f"cavitation = {cavitation!r}: must be one of {sorted(MODES)}")
@@ -268,6 +280,7 @@ class FilmSolver:
         self._qp = np.zeros(qs)
         self._c8 = np.zeros(cs)
         self._accw = np.zeros(2 * qs[1] * qs[2])
+        self._w32 = np.zeros(self._c8.size + self._qp.size + self._accw.size, dtype=np.float32)
         self._flist = np.zeros(nx * nz, dtype=np.int64)
         self._gapv = self._wk[0, :nx, :nz]
         self._n_accepted = 0
@@ -319,6 +332,8 @@ class FilmSolver:
         self.omega = omega
         P[P_OMEGA] = omega
         P[P_TOL] = tol
+        # single-precision sweeps first down to this per-sweep change (docs/films.md)
+        P[P_TOL32] = single_precision_tol if self._fast and nx * nz >= SINGLE_MIN_CELLS else 0.0
         P[P_MAXIT] = max_sweeps
         P[P_ACM] = coarse_every
         P[P_MODE] = MODES[cavitation]
@@ -332,10 +347,20 @@ class FilmSolver:
         self._kargs = (
             P, self._bc, self._trig, self._zz, self._extra0, self._feeds, self._fixed,
             self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
-            self._cp, self._logf52, self._out,
+            self._cp, self._logf52, self._out, self._w32,
         )  # fmt: skip
 
     # -- state -------------------------------------------------------------------------
+    @property
+    def tol(self) -> float:
+        """Convergence tolerance of the sweeps (per-sweep change relative to the pressure scale
+        6μU_mR/c², and of θ); settable between solves."""
+        return float(self._P[P_TOL])
+
+    @tol.setter
+    def tol(self, value: float) -> None:
+        self._P[P_TOL] = value
+
     @property
     def pressure(self) -> np.ndarray:
         """Current pressure field p[θ_i, z_j] [Pa] (view)."""

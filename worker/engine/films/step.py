@@ -30,13 +30,15 @@ from .thickness import journal_thickness
     P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
     P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
     P_ROT, P_EXTRAP, P_ACM, P_HASX, P_OMIN, P_OMOUT, P_BDF, P_DTPREV, P_DTLAST, P_ROTLAST,
-    P_NFIX,
-) = range(36)  # fmt: skip
-NP = 36  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
+    P_NFIX, P_TOL32,
+) = range(37)  # fmt: skip
+NP = 37  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
 # P_BDF: BDF2 film content for the next transient solve (set by ``FilmSolver.accept``);
 # P_DTPREV: the step of the last accepted level; P_DTLAST: dt of the last solve (written by
 # the kernels); P_ROTLAST, P_NFIX: feed rotation and fixed-cell count of the last solve
-# (``fast`` skips the feed-cell search when the rotation is unchanged; NaN: unknown)
+# (``fast`` skips the feed-cell search when the rotation is unchanged; NaN: unknown);
+# P_TOL32: tolerance of ``fast``'s single-precision sweeps before the double-precision ones
+# (0: none)
 
 
 @njit(cache=True, fastmath=True)
