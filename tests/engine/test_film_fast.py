@@ -156,3 +156,40 @@ def test_fast_state_round_trip() -> None:
 def test_kernel_argument_checked() -> None:
     with pytest.raises(ValueError, match="kernel"):
         FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(32, 8), kernel="gpu")
+
+
+@pytest.mark.parametrize("model", ["jfo", "reynolds"])
+def test_single_precision_sweeps_reach_the_float64_solution(model: str) -> None:
+    """64×16 (large enough for the float32 stage): the fast kernel's float32 sweeps followed
+    by float64 sweeps end at the reference kernel's solution (tol 1e-10) on a transient orbit
+    with rotating feeds, and the float32 stage did run; with it switched off the sweeps are
+    float64 only."""
+    sa, sb = _pair(model, nx=64, nz=16)
+    sc = FilmSolver(
+        FilmGeometry(R, C, LEN), FilmGrid(64, 16), model, Supply(feeds=FEEDS), tol=1e-10,
+        single_precision_tol=0.0,
+    )  # fmt: skip
+    dt = 2 * math.pi / OJ / 50
+    w = 0.25 * (OJ + OR)  # whirl at half the half-sum speed: a loaded film (at the half-sum
+    # speed itself the force vanishes, analytic.md)
+    for k in range(12):
+        t = k * dt
+        eps = 0.5 + 0.2 * math.sin(w * t / 1.3)
+        ex, ey = eps * C * math.cos(w * t), eps * C * math.sin(w * t)
+        args = (ex, ey, -w * ey, w * ex, OJ, OR, MU)
+        ra = sa.solve(*args, dt=dt, feed_rotation=OR * t)
+        rb = sb.solve(*args, dt=dt, feed_rotation=OR * t)
+        rc = sc.solve(*args, dt=dt, feed_rotation=OR * t)
+        _close(ra, rb)
+        assert 0 < rb.single_precision_sweeps < rb.iterations
+        assert rc.single_precision_sweeps == 0
+        for s in (sa, sb, sc):
+            s.accept()
+
+
+def test_single_precision_stage_skipped_where_surfaces_overlap() -> None:
+    """ε = 1.05 in a transient (cells at h_floor): no float32 sweeps (the per-sweep change is
+    no error measure there), the float64 sweeps alone as before."""
+    s = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(64, 16), "jfo", Supply(feeds=FEEDS))
+    r = s.solve(1.05 * C, 0.0, 0.0, 0.3 * C * OJ, OJ, OR, MU, dt=2 * math.pi / OJ / 50)
+    assert r.converged and r.single_precision_sweeps == 0

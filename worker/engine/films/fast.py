@@ -35,6 +35,7 @@ from .loads import (
     FY,
     HMIN,
     ITERS,
+    ITERS32,
     MX,
     MY,
     PCMAX,
@@ -106,7 +107,6 @@ MAX_SWEEPS32 = 100  # a float32 stage not converged by then is discarded (float6
 EXP32 = 0x7F800000  # float32 exponent mask (inf/NaN when all set)
 R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (``_single``)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
-ITERS32 = 20  # out[ITERS32]: of the sweeps out[ITERS], those in single precision
 
 Real = float | np.float32  # scalars of the sweeps (float32 in ``single_precision_sweeps``)
 

@@ -157,6 +157,8 @@ class FilmResult:
     storage = property(lambda s: float(s.out[ld.STORE]), doc="d/dt ∫θh dA [m³/s]")
     cavitated_fraction = property(lambda s: float(s.out[ld.CAVF]), doc="cavitated cell share")
     iterations = property(lambda s: int(s.out[ld.ITERS]), doc="sweeps (<0: not converged)")
+    single_precision_sweeps = property(lambda s: int(s.out[ld.ITERS32]),
+                                       doc="of the sweeps, those in float32 (fast path)")
 
     @property
     def converged(self) -> bool:
@@ -214,8 +216,9 @@ class FilmSolver:
     solve use implicit Euler).
     single_precision_tol: the fast kernel sweeps in float32 first, down to this per-sweep change
     (same measure as tol), then in float64 down to tol (only when tol is smaller and the grid
-    has at least SINGLE_MIN_CELLS cells; 0: float64 only). The float32 sweeps cost ~0.6 of a float64 sweep and do not slow convergence; the
-    converged solution is the float64 sweeps' (docs/films.md, "Fast path").
+    has at least SINGLE_MIN_CELLS cells; 0: float64 only). The float32 sweeps cost ~0.6 of a
+    float64 sweep and do not slow convergence; the converged solution is the float64 sweeps'
+    (docs/films.md, "Fast path").
     """
 
     def __init__(
