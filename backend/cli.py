@@ -71,6 +71,10 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     print(f"ringwhirl: running {design.name!r} ({n} speed points, "
           f"fidelity {design.analysis.fidelity})", flush=True)
+    from worker.engine.warmup import warm_up
+
+    # kernels from the disk cache (filled in a child process): the same result on a cold cache
+    warm_up(full=design.analysis.fidelity == "full")
     t0 = time.perf_counter()
     code = 0
     try:

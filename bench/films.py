@@ -15,6 +15,7 @@ first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in sub
     .venv/bin/python bench/films.py            # table
     .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
     .venv/bin/python bench/films.py --kernel reference   # the original per-stage kernels
+    .venv/bin/python bench/films.py --float64-only       # fast kernel without float32 sweeps
 
 Three more rows mimic the coupled run-up (``run_coupled``): tol 1e-7 and, per step, the four
 forward-difference Jacobian solves, at ε = 0.45 ± 0.15, at high eccentricity ε = 0.9 ± 0.05
@@ -59,6 +60,7 @@ def cpu_model() -> str:
 
 
 KERNEL = "fast"
+SINGLE: dict[str, float] = {}  # {"single_precision_tol": 0.0} with --float64-only
 
 
 def make_solver(nx: int, nz: int, model: str, tol: float = 1e-6) -> FilmSolver:
@@ -68,7 +70,7 @@ def make_solver(nx: int, nz: int, model: str, tol: float = 1e-6) -> FilmSolver:
     )
     return FilmSolver(
         FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds), kernel=KERNEL,
-        tol=tol,
+        tol=tol, **SINGLE,
     )  # fmt: skip
 
 
@@ -239,9 +241,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=600)
     ap.add_argument("--no-compile", action="store_true", help="skip the compile-time runs")
     ap.add_argument("--kernel", choices=("fast", "reference"), default="fast")
+    ap.add_argument("--float64-only", action="store_true",
+                    help="fast kernel without its float32 sweeps (single_precision_tol 0)")
     a = ap.parse_args()
     global KERNEL
     KERNEL = a.kernel
+    if a.float64_only:
+        SINGLE["single_precision_tol"] = 0.0
     load0 = os.getloadavg()
     run_grid(32, 8, "jfo", 60)  # load/compile outside the timings
     rows = [
@@ -265,7 +271,8 @@ def main() -> None:
                 r["cached_first_call_s"] = round(comp[1], 2)
         print(json.dumps(rows + coupled))
         return
-    print(f"machine: {cpu_model()} ({os.cpu_count()} cpus); kernel {KERNEL}")
+    print(f"machine: {cpu_model()} ({os.cpu_count()} cpus); kernel {KERNEL}"
+          f"{' (float64 sweeps only)' if SINGLE else ''}")
     print(f"load average (1 min) at start / end: {load0[0]:.2f} / {load1[0]:.2f}")
     print(
         f"{'feeds':>9} {'grid':>8} {'model':>9} {'warm µs':>9} {'cpu µs':>8} {'p90 µs':>8}"

@@ -65,6 +65,10 @@ def main() -> None:
         else:
             h.update(model="builtin", mesh=args.housing)
     design = Design.model_validate(d)
+    from worker.engine.warmup import warm_up
+
+    print(f"kernels loaded (compiled in a child process if the cache was cold): "
+          f"{warm_up():.1f} s, not in the figures below")
     t0 = time.perf_counter()
 
     def on_point(i: int, n: int, r) -> None:  # type: ignore[no-untyped-def]

@@ -1,7 +1,9 @@
 """The Celery application: Redis broker, one long CPU task at a time per process, late acks.
 
-The database holds run state; Celery results are not used. Numba kernels are warmed once per
-worker process (``worker_process_init``) from the on-disk cache.
+The database holds run state; Celery results are not used. The main worker process fills the
+on-disk Numba cache in a child process (``worker_init``, ``warmup.fill_cache``); each pool
+process then loads every kernel from it (``worker_process_init``), so a job runs the same code,
+and gives the same result, whether the cache was cold or warm.
 """
 
 from __future__ import annotations
@@ -9,7 +11,7 @@ from __future__ import annotations
 import os
 
 from celery import Celery
-from celery.signals import worker_process_init
+from celery.signals import worker_init, worker_process_init
 
 from backend.settings import get_settings
 
@@ -37,9 +39,17 @@ celery_app.conf.update(
 )
 
 
+@worker_init.connect
+def _fill_jit_cache(**_kwargs: object) -> None:
+    """Compile the engine's kernels into the disk cache once, before the pool starts."""
+    from worker.engine.warmup import fill_cache
+
+    fill_cache()
+
+
 @worker_process_init.connect
 def _warm_jit(**_kwargs: object) -> None:
-    """Load (or compile once) the engine's kernels before the first task arrives."""
+    """Load the engine's kernels from the disk cache before the first task arrives."""
     from worker.engine.warmup import warm_up
 
     warm_up()

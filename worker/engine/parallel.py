@@ -40,11 +40,13 @@ def run_points_parallel(design: Design, workers: int,
     """All speed points of a stepped run-up on ``workers`` processes; the result lists them in
     speed order. A failing point raises :class:`EngineFailure` with the reason of the lowest
     failing speed and the points that completed (in order, the failed ones left out)."""
+    from worker.engine.warmup import fill_cache
     from worker.partial import housing_modes, result_of_points
 
     if not isinstance(design.operating, SteppedRunup):
         raise ValueError("run_points_parallel needs a stepped run-up")
     t0 = time.perf_counter()
+    fill_cache(full=design.analysis.fidelity == "full")  # the children load every kernel
     n = len(design.speed_points_rpm())
     js = design.model_dump_json()
     done: dict[int, SpeedPointResult] = {}

@@ -1,14 +1,31 @@
-"""Compile (or load from the Numba cache) every quick-engine kernel on a tiny problem.
+"""Load every engine kernel from the Numba disk cache, filling the cache in a child process.
 
 The Celery worker calls :func:`warm_up` at process start so that the first job does not pay
-the JIT cost (~15 s CPU cold, ~1–3 s from the on-disk ``__pycache__`` Numba cache).
+the JIT cost (~15 s CPU cold for the quick kernels, ~50 s with the full-fidelity ones; ~1–3 s
+from the disk cache ``NUMBA_CACHE_DIR``); ``ringwhirl run`` and the benches call it too.
+
+Why a child process: a kernel compiled in this process runs different machine code from the
+same kernel loaded from the disk cache (measured with Numba 0.68: the film solve of a fresh
+compile and of a cache load differ in the last bits; in the chaotic whirl of a run-up that grows
+to ~2 % in 1X at 180–200 krpm), and which code a fresh compile gives depends on what the
+process compiled before. Code loaded from the cache is the same whichever process wrote it. So
+:func:`fill_cache` compiles in a child (``python -m worker.engine.warmup --fill``) and this
+process only loads: a run gives the same result on a cold or a warm cache, in the CLI, a fan-out
+child or a worker. If the child fails (no writable cache), this process compiles as before.
 """
 
 from __future__ import annotations
 
+import copy
+import os
+import subprocess
+import sys
 import time
+from typing import Any
 
-_TINY = {
+FILLED_ENV = "RINGWHIRL_JIT_CACHE_FILLED"  # set once a child has filled the cache (inherited)
+
+_TINY: dict[str, Any] = {
     "name": "warm-up",
     "rotor": {
         "shaft_elements": [{"length_mm": 20.0, "outer_diameter_mm": 8.0},
@@ -31,15 +48,64 @@ _TINY = {
 }
 
 
-def warm_up() -> float:
-    """Run a 1.5 ms one-point quick run-up; returns the wall time (s) incl. imports/JIT."""
-    t0 = time.perf_counter()
+# the same rotor on the full model: rigid housing (the kernels' argument types are those of a
+# modal housing), a few steps of one point
+_TINY_FULL = copy.deepcopy(_TINY)
+_TINY_FULL["name"] = "warm-up (full)"
+_TINY_FULL["housing"] = {"model": "rigid"}
+_TINY_FULL["analysis"].update(fidelity="full", settle_time_s=0.0002, record_time_s=0.0004)
+
+
+def run_tiny(full: bool = True) -> None:
+    """The tiny quick run-up (and full, if ``full``, on one film thread and on the default
+    threads: the Jacobian's serial and threaded variants are separate kernels): compiles or
+    loads every kernel."""
     from backend.spec.design import Design
+    from worker.engine.films.batch import THREADS_ENV
     from worker.engine.runup import run_runup
 
     run_runup(Design.model_validate(_TINY))
+    if not full:
+        return
+    before = os.environ.get(THREADS_ENV)
+    os.environ[THREADS_ENV] = "1"
+    try:
+        run_runup(Design.model_validate(_TINY_FULL))
+    finally:
+        if before is None:
+            del os.environ[THREADS_ENV]
+        else:
+            os.environ[THREADS_ENV] = before
+    run_runup(Design.model_validate(_TINY_FULL))
+
+
+def fill_cache(full: bool = True) -> bool:
+    """Compile every kernel into the disk cache in a child process (a no-op, ~3 s, when the
+    cache is filled already); False if the child failed. Skipped (True) once done in this
+    process or a parent (``FILLED_ENV``)."""
+    if os.environ.get(FILLED_ENV) in (("full",) if full else ("full", "quick")):
+        return True
+    cmd = [sys.executable, "-m", "worker.engine.warmup", "--fill"] + ([] if full else ["--quick"])
+    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        print(f"warm_up: filling the kernel cache in a child process failed "
+              f"({done.stderr.strip()[-300:]}); compiling in this process", file=sys.stderr)
+        return False
+    os.environ[FILLED_ENV] = "full" if full else "quick"
+    return True
+
+
+def warm_up(full: bool = True) -> float:
+    """Fill the disk cache in a child process (:func:`fill_cache`), then load every kernel
+    here by the tiny run-ups; returns the wall time (s) incl. imports."""
+    t0 = time.perf_counter()
+    fill_cache(full)
+    run_tiny(full)
     return time.perf_counter() - t0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    print(f"warm_up: {warm_up():.2f} s")
+if __name__ == "__main__":  # pragma: no cover - the child of ``fill_cache``, or by hand
+    if "--fill" in sys.argv:
+        run_tiny(full="--quick" not in sys.argv)
+    else:
+        print(f"warm_up: {warm_up():.2f} s")

@@ -1,0 +1,49 @@
+"""Reproducibility across cache states (``worker.engine.warmup``).
+
+A Numba kernel compiled in-process runs different machine code from the same kernel loaded
+from the disk cache (the results differ in the last bits, which the run-up's chaotic whirl
+amplifies to per cent). ``warm_up`` therefore compiles in a child process and loads here; a
+run must then give bitwise the same result on a cold cache as on a warm one.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+
+_RUN = """
+import hashlib, json
+import numpy as np
+from backend.spec.design import Design
+from worker.engine.runup import run_runup
+from worker.engine.warmup import _TINY_FULL, warm_up
+warm_up()
+d = json.loads(json.dumps(_TINY_FULL))
+d["analysis"]["record_time_s"] = 0.002
+arrays = run_runup(Design.model_validate(d)).arrays()
+h = hashlib.sha256()
+for k in sorted(arrays):
+    h.update(k.encode()); h.update(np.ascontiguousarray(arrays[k]).tobytes())
+print("HASH", h.hexdigest())
+"""
+
+
+def _run(cache: Path) -> str:
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache))
+    env.pop("RINGWHIRL_JIT_CACHE_FILLED", None)
+    out = subprocess.run([sys.executable, "-c", _RUN], cwd=ROOT, env=env, capture_output=True,
+                         text=True, check=True, timeout=900).stdout
+    return next(line for line in out.splitlines() if line.startswith("HASH"))
+
+
+def test_a_run_on_a_cold_cache_equals_a_run_on_the_warm_cache(tmp_path: Path) -> None:
+    """First run: empty cache (its child compiles everything); second run: the filled cache.
+    Both run the tiny full-fidelity run-up (four 64×16 JFO films, 2.4 ms) and hash every
+    result array."""
+    cold = _run(tmp_path / "numba")
+    warm = _run(tmp_path / "numba")
+    assert cold == warm
