@@ -103,8 +103,12 @@ MAX_SKIP = 16  # at most this many sweeps between two convergence tests
 ROUNDING = 1e-13
 # The same floor for the single-precision sweeps (~2 ulp of float32 at max |p|).
 ROUNDING32 = 2.5e-7
-MAX_SWEEPS32 = 100  # a float32 stage not converged by then is discarded (float64 from the start)
+MAX_SWEEPS32 = 60  # a float32 stage not converged by then is discarded (float64 from the start)
 EXP32 = 0x7F800000  # float32 exponent mask (inf/NaN when all set)
+# float32 sweeps only where their rounding floor at the start's max |p| lies below this share of
+# the hand-over change (near contact, max |p| ≫ p_scale, they stop at the floor far from the
+# solution: ε 0.98 bench orbit, median sweeps 54 with them against 46 without; 47 with the rule)
+F32_REACH = 0.3
 R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (``_single``)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
@@ -1001,8 +1005,10 @@ def fast_step(
     pack(st, qp, nx, nz)
     its32 = 0
     # not where the surfaces overlap in a transient (s1 < 0 there): the per-sweep change is no
-    # error measure in cells at h_floor, so the float64 sweeps start where they always did
-    if single and not (sn and P[P_DT] > 0.0):
+    # error measure in cells at h_floor, so the float64 sweeps start where they always did; nor
+    # where float32 cannot resolve tol32 at the start's peak pressure (near contact)
+    if single and not (sn and P[P_DT] > 0.0) and (
+            ROUNDING32 * _pmax(qp, nx) < F32_REACH * P[P_TOL32] * p_scale):
         its32 = single_precision_sweeps(
             c8f, qp, acc_w, w32, nx, nz, mode, P[P_OMEGA], P[P_TOL32], p_scale,
             min(int(P[P_MAXIT]), MAX_SWEEPS32), u_mean < 0.0, sn,
