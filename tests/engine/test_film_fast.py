@@ -164,11 +164,15 @@ def test_single_precision_sweeps_reach_the_float64_solution(model: str) -> None:
     by float64 sweeps end at the reference kernel's solution (tol 1e-10) on a transient orbit
     with rotating feeds, and the float32 stage did run; with it switched off the sweeps are
     float64 only."""
-    sa, sb = _pair(model, nx=64, nz=16)
-    sc = FilmSolver(
-        FilmGeometry(R, C, LEN), FilmGrid(64, 16), model, Supply(feeds=FEEDS), tol=1e-10,
-        single_precision_tol=0.0,
+    # a supply pressure that float32 does not represent: the feed cells must still hold it
+    p_feed = 1e6 / 3
+    feeds = tuple(Feed(angle=f.angle, pressure=p_feed, width=f.width,
+                       axial_length=f.axial_length) for f in FEEDS)
+    mk = lambda k, **kw: FilmSolver(  # noqa: E731
+        FilmGeometry(R, C, LEN), FilmGrid(64, 16), model, Supply(feeds=feeds), kernel=k,
+        tol=1e-10, **kw,
     )  # fmt: skip
+    sa, sb, sc = mk("reference"), mk("fast"), mk("fast", single_precision_tol=0.0)
     dt = 2 * math.pi / OJ / 50
     w = 0.25 * (OJ + OR)  # whirl at half the half-sum speed: a loaded film (at the half-sum
     # speed itself the force vanishes, analytic.md)
@@ -183,6 +187,7 @@ def test_single_precision_sweeps_reach_the_float64_solution(model: str) -> None:
         _close(ra, rb)
         assert 0 < rb.single_precision_sweeps < rb.iterations
         assert rc.single_precision_sweeps == 0
+        assert np.all(rb.pressure[sb.feed_mask.astype(bool)] == p_feed)
         for s in (sa, sb, sc):
             s.accept()
 

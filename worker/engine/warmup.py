@@ -21,9 +21,12 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
-FILLED_ENV = "RINGWHIRL_JIT_CACHE_FILLED"  # set once a child has filled the cache (inherited)
+FILLED_ENV = "RINGWHIRL_JIT_CACHE_FILLED"  # "<kind>:<cache dir>" once filled (inherited)
+FILL_TIMEOUT_S = 1800.0  # a cold fill takes ~1–2 min on 2 cores
+ROOT = Path(__file__).resolve().parents[2]
 
 _TINY: dict[str, Any] = {
     "name": "warm-up",
@@ -79,28 +82,66 @@ def run_tiny(full: bool = True) -> None:
     run_runup(Design.model_validate(_TINY_FULL))
 
 
+def cache_dir() -> str:
+    """The Numba disk cache in use (``NUMBA_CACHE_DIR``; Numba's default beside the sources)."""
+    import numba
+
+    return str(getattr(numba.config, "CACHE_DIR", "") or "")
+
+
 def fill_cache(full: bool = True) -> bool:
     """Compile every kernel into the disk cache in a child process (a no-op, ~3 s, when the
-    cache is filled already); False if the child failed. Skipped (True) once done in this
-    process or a parent (``FILLED_ENV``)."""
-    if os.environ.get(FILLED_ENV) in (("full",) if full else ("full", "quick")):
+    cache is filled already); False if the child failed or timed out. Done once per cache
+    directory: ``FILLED_ENV`` (inherited by child processes) records the kind and directory
+    filled — or that filling it failed, so that pool processes do not all retry."""
+    cache = cache_dir()
+    mark = os.environ.get(FILLED_ENV, "")
+    if mark in {f"{k}:{cache}" for k in (("full",) if full else ("full", "quick"))}:
         return True
-    cmd = [sys.executable, "-m", "worker.engine.warmup", "--fill"] + ([] if full else ["--quick"])
-    done = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if done.returncode != 0:
-        print(f"warm_up: filling the kernel cache in a child process failed "
-              f"({done.stderr.strip()[-300:]}); compiling in this process", file=sys.stderr)
+    if mark == f"failed:{cache}":
         return False
-    os.environ[FILLED_ENV] = "full" if full else "quick"
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache) if cache else dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
+    cmd = [sys.executable, "-m", "worker.engine.warmup", "--fill"] + ([] if full else ["--quick"])
+    try:
+        done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
+                              check=False, timeout=FILL_TIMEOUT_S)
+        ok, why = done.returncode == 0, done.stderr.strip()[-300:]
+    except subprocess.TimeoutExpired:
+        ok, why = False, f"no result within {FILL_TIMEOUT_S:.0f} s"
+    if not ok:
+        print(f"warm_up: filling the kernel cache {cache!r} in a child process failed ({why}); "
+              "kernels compile in this process", file=sys.stderr)
+        os.environ[FILLED_ENV] = f"failed:{cache}"
+        return False
+    os.environ[FILLED_ENV] = f"{'full' if full else 'quick'}:{cache}"
     return True
+
+
+def compiled_here() -> int:
+    """How many engine kernels this process compiled itself instead of loading them from the
+    disk cache (Numba's per-dispatcher cache misses)."""
+    import gc
+
+    from numba.core.registry import CPUDispatcher
+
+    return sum(sum(o.stats.cache_misses.values()) for o in gc.get_objects()
+               if isinstance(o, CPUDispatcher)
+               and getattr(o.py_func, "__module__", "").startswith("worker.engine"))
 
 
 def warm_up(full: bool = True) -> float:
     """Fill the disk cache in a child process (:func:`fill_cache`), then load every kernel
-    here by the tiny run-ups; returns the wall time (s) incl. imports."""
+    here by the tiny run-ups; warns when kernels had to be compiled here after all (cache not
+    writable); returns the wall time (s) incl. imports."""
     t0 = time.perf_counter()
     fill_cache(full)
     run_tiny(full)
+    n = compiled_here()
+    if n:
+        print(f"warm_up: {n} kernels were compiled in this process, not loaded from the cache "
+              f"{cache_dir()!r}: results may differ in the last bits from cache-loaded runs",
+              file=sys.stderr)
     return time.perf_counter() - t0
 
 

@@ -705,7 +705,8 @@ def single_precision_sweeps(
     double-precision sweeps that follow start there. A float32 sweep costs ~0.6 of a float64
     one (twice the vector lanes; coefficients and state fit L1d); the float64 sweeps then
     remove the float32 rounding (~1e-7 relative) down to tol, so the converged solution and
-    its test are those of the float64 sweeps alone. Returns the float32 sweeps used."""
+    its test are those of the float64 sweeps alone. Returns the float32 sweeps used, negative
+    when the stage was discarded (qp left at its start)."""
     n8 = c8f.size
     nq = qp.size
     qpf = w32[n8:n8 + nq].reshape(qp.shape)
@@ -725,10 +726,30 @@ def single_precision_sweeps(
     bad = its < 0
     for k in range(nq):
         bad |= (bits[k] & EXP32) == EXP32
-    if not bad:
-        for k in range(nq):
-            qpl[k] = w32[n8 + k]
+    if bad:
+        return -abs(its)
+    for k in range(nq):
+        qpl[k] = w32[n8 + k]
     return abs(its)
+
+
+@njit(cache=True, fastmath=True)
+def _hold_fixed_cells(qp: np.ndarray, flist: np.ndarray, nfix: int, pfix: np.ndarray,
+                      nx: int, nz: int) -> None:
+    """Feed cells back to their exact supply pressure (θ = 1) after the float32 stage (the
+    float64 sweeps keep a fixed cell's start value), and the ghost columns refreshed."""
+    nb = nx // 2
+    for f in range(nfix):
+        i = flist[f] // nz
+        j = flist[f] - i * nz
+        c = column_position(i, nb)
+        par = j & 1
+        qp[2 * par, c, j >> 1] = pfix[i, j]
+        qp[2 * par + 1, c, j >> 1] = 1.0
+    for r in range(4):
+        for m in range(qp.shape[2]):
+            qp[r, 0, m] = qp[r, nb, m]
+            qp[r, 2 * nb + 1, m] = qp[r, nb + 1, m]
 
 
 @njit(cache=True, fastmath=True)
@@ -1013,11 +1034,13 @@ def fast_step(
             c8f, qp, acc_w, w32, nx, nz, mode, P[P_OMEGA], P[P_TOL32], p_scale,
             min(int(P[P_MAXIT]), MAX_SWEEPS32), u_mean < 0.0, sn,
         )  # fmt: skip
+        if its32 > 0 and nfix > 0:
+            _hold_fixed_cells(qp, flist, nfix, pfix, nx, nz)
     its = relax_rb(
         c8, qp, acc_w, nx, nz, mode, P[P_OMEGA], P[P_TOL], p_scale, int(P[P_MAXIT]),
         u_mean < 0.0, sn,
     )  # fmt: skip
-    its = its + its32 if its > 0 else its - its32
+    its = its + abs(its32) if its > 0 else its - abs(its32)
     unpack(qp, st, nx, nz)
     outputs(P, wk, nx, nz, bc, st, flist, nfix, trig, zz, cp, logf52, out)
     out[ITERS] = its
@@ -1041,6 +1064,7 @@ for _f in (
     _pmax,
     relax_rb,
     single_precision_sweeps,
+    _hold_fixed_cells,
     outputs,
     pack,
     unpack,

@@ -31,7 +31,7 @@ from .fv import CX, GX, GZ, HX, S0, S1, H
 # indices into the output vector
 FX, FY, MX, MY, FCX, FCY, TIN, TOUT, PMAX, HMIN = 0, 1, 2, 3, 4, 5, 6, 7, 8, 9
 QSIDE, QFEED, STORE, CAVF, QX0, QXN, PCMAX, ITERS, QEND_IN = 10, 11, 12, 13, 14, 15, 16, 17, 18
-ITERS32 = 20  # of the sweeps ITERS, those in single precision (fast path)
+ITERS32 = 20  # of the sweeps ITERS, those in single precision (fast path; < 0: discarded)
 NOUT = 21
 
 

@@ -157,8 +157,10 @@ class FilmResult:
     storage = property(lambda s: float(s.out[ld.STORE]), doc="d/dt ∫θh dA [m³/s]")
     cavitated_fraction = property(lambda s: float(s.out[ld.CAVF]), doc="cavitated cell share")
     iterations = property(lambda s: int(s.out[ld.ITERS]), doc="sweeps (<0: not converged)")
-    single_precision_sweeps = property(lambda s: int(s.out[ld.ITERS32]),
-                                       doc="of the sweeps, those in float32 (fast path)")
+    single_precision_sweeps = property(
+        lambda s: int(s.out[ld.ITERS32]),
+        doc="of the sweeps, those in float32 (fast path; negative: a float32 stage that was "
+            "discarded, not converged in 60 sweeps or non-finite)")
 
     @property
     def converged(self) -> bool:
