@@ -1,14 +1,58 @@
 """Ringwhirl engine. Kept import-light: heavy Numba modules load on first use.
 
 Quick fidelity entry points: ``worker.engine.runup.run_runup`` / ``simulate_speed_point``;
-``warm_up()`` compiles/loads all quick kernels (call once per worker process).
+``warm_up()`` fills the kernel cache in a child process and loads every kernel (call once per
+worker process).
+
+Importing this package points Numba's disk cache at a folder per engine version:
+``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>``. Numba validates a cached kernel
+by its own source file only; with kernels calling kernels in other files, a cache that had
+seen earlier versions of the sources gave kernels that crashed when loaded (2026-12-13: a
+segmentation fault in ``full_rhs`` after an edit of ``full/kernels.py``, every time it was
+loaded; the same sources compiled into an empty folder ran fine). A changed engine therefore starts an empty folder
+(compiled once by ``warm_up``'s child process); older ``engine-*`` folders can be deleted.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import sys
+from pathlib import Path
+
+CACHE_PREFIX = "engine-"
+
+
+def _source_tag() -> str:
+    """sha256 (12 hex) over the engine's Python sources, in path order."""
+    root = Path(__file__).resolve().parent
+    h = hashlib.sha256()
+    for f in sorted(root.rglob("*.py")):
+        h.update(str(f.relative_to(root)).encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:12]
+
+
+def _version_the_cache() -> None:
+    base = os.environ.get("NUMBA_CACHE_DIR", "")
+    if not base:
+        return  # Numba's default: __pycache__ beside each source
+    p = Path(base)
+    if p.name.startswith(CACHE_PREFIX):  # inherited from a parent process: its base
+        p = p.parent
+    d = str(p / f"{CACHE_PREFIX}{_source_tag()}")
+    os.environ["NUMBA_CACHE_DIR"] = d
+    if "numba" in sys.modules:  # read at decoration time, so this still applies
+        import numba
+
+        numba.config.CACHE_DIR = d  # type: ignore[attr-defined]
+
+
+_version_the_cache()
+
 
 def warm_up() -> float:
-    """Compile/load all quick-engine kernels on a tiny problem; returns the wall time (s)."""
+    """Fill the kernel cache in a child process, then load every kernel; wall time (s)."""
     from worker.engine.warmup import warm_up as _warm_up
 
     return _warm_up()
