@@ -47,3 +47,25 @@ def test_a_run_on_a_cold_cache_equals_a_run_on_the_warm_cache(tmp_path: Path) ->
     cold = _run(tmp_path / "numba")
     warm = _run(tmp_path / "numba")
     assert cold == warm
+
+
+def test_prune_versions_keeps_the_current_and_the_most_recent(tmp_path: Path) -> None:
+    """Of five engine-version folders the current one and the two most recent others stay;
+    folders that are not engine versions are not touched."""
+    import time
+
+    from worker.engine.warmup import prune_versions
+
+    folders = []
+    for k in range(5):
+        d = tmp_path / f"engine-{k:012d}"
+        (d / "films").mkdir(parents=True)
+        t = time.time() - 100 * (5 - k)  # engine-…4 the newest
+        os.utime(d, (t, t))
+        folders.append(d)
+    (tmp_path / "other").mkdir()
+    current = folders[0]  # the oldest by date, but in use: kept
+    removed = prune_versions(str(current), keep=3)
+    assert sorted(removed) == folders[1:3]
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [current.name, folders[3].name, folders[4].name, "other"])

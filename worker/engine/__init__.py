@@ -9,8 +9,9 @@ Importing this package points Numba's disk cache at a folder per engine version:
 by its own source file only; with kernels calling kernels in other files, a cache that had
 seen earlier versions of the sources gave kernels that crashed when loaded (2026-12-13: a
 segmentation fault in ``full_rhs`` after an edit of ``full/kernels.py``, every time it was
-loaded; the same sources compiled into an empty folder ran fine). A changed engine therefore starts an empty folder
-(compiled once by ``warm_up``'s child process); older ``engine-*`` folders can be deleted.
+loaded; the same sources compiled into an empty folder ran fine). A changed engine therefore
+starts an empty folder (compiled once by ``warm_up``'s child process, which then removes all
+but the most recent ``warmup.KEEP_VERSIONS`` version folders).
 """
 
 from __future__ import annotations

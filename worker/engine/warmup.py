@@ -1,8 +1,10 @@
 """Load every engine kernel from the Numba disk cache, filling the cache in a child process.
 
 The Celery worker calls :func:`warm_up` at process start so that the first job does not pay
-the JIT cost (~15 s CPU cold for the quick kernels, ~50 s with the full-fidelity ones; ~1–3 s
-from the disk cache ``NUMBA_CACHE_DIR``); ``ringwhirl run`` and the benches call it too.
+the JIT cost (~15 s CPU cold for the quick kernels, ~60–80 s with the full-fidelity ones; ~1–3
+s from the disk cache ``NUMBA_CACHE_DIR``); ``ringwhirl run`` and the benches call it too. The
+cache folder is per engine version (``worker/engine/__init__.py``); after a fill, all but the
+KEEP_VERSIONS most recent version folders are removed.
 
 Why a child process: a kernel compiled in this process runs different machine code from the
 same kernel loaded from the disk cache (measured with Numba 0.68: the film solve of a fresh
@@ -27,6 +29,7 @@ from typing import Any
 FILLED_ENV = "RINGWHIRL_JIT_CACHE_FILLED"  # "<kind>:<cache dir>" once filled (inherited)
 FILL_TIMEOUT_S = 1800.0  # a cold fill takes ~1–2 min on 2 cores
 ROOT = Path(__file__).resolve().parents[2]
+KEEP_VERSIONS = 3  # engine-version cache folders kept (the current one included)
 
 _TINY: dict[str, Any] = {
     "name": "warm-up",
@@ -115,7 +118,28 @@ def fill_cache(full: bool = True) -> bool:
         os.environ[FILLED_ENV] = f"failed:{cache}"
         return False
     os.environ[FILLED_ENV] = f"{'full' if full else 'quick'}:{cache}"
+    prune_versions(cache)
     return True
+
+
+def prune_versions(cache: str, keep: int | None = None) -> list[Path]:
+    """Remove the older engine-version folders beside ``cache`` (all but the ``keep`` most
+    recently modified, ``cache`` itself always kept); returns the removed folders. A process of
+    an older engine that still runs only recompiles what it had not loaded yet."""
+    import shutil
+
+    from worker.engine import CACHE_PREFIX
+
+    here = Path(cache)
+    if not cache or not here.name.startswith(CACHE_PREFIX):
+        return []
+    keep = KEEP_VERSIONS if keep is None else keep
+    others = sorted((p for p in here.parent.glob(CACHE_PREFIX + "*") if p.is_dir() and p != here),
+                    key=lambda p: p.stat().st_mtime, reverse=True)
+    removed = others[max(keep - 1, 0):]
+    for p in removed:
+        shutil.rmtree(p, ignore_errors=True)
+    return removed
 
 
 def compiled_here() -> int:
