@@ -95,6 +95,7 @@ class FilmSet:
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
         self._gap_cache: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
+        self._args_cache: tuple[np.ndarray, list[tuple[np.ndarray, ...]]] | None = None
         m = model
         # coupling maps stacked in film order (e of film r = rows 2r, 2r + 1), film state rows
         self.E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
@@ -117,9 +118,16 @@ class FilmSet:
 
     # ----------------------------------------------------------------------- evaluation
     def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
-        """The four films' kernel arguments (the outer films with the bore deformation)."""
-        return [self.solvers[0].kernel_args(), self.solvers[1].kernel_args(self.extra_gap(0, u)),
+        """The four films' kernel arguments (the outer films with the bore deformation); the
+        same list again while ``frozen_q`` is the same array (a time step's Newton iterations
+        and Jacobian: the arguments are the solvers' arrays, updated in place)."""
+        q = self.frozen_q
+        if q is not None and self._args_cache is not None and self._args_cache[0] is q:
+            return self._args_cache[1]
+        args = [self.solvers[0].kernel_args(), self.solvers[1].kernel_args(self.extra_gap(0, u)),
                 self.solvers[2].kernel_args(), self.solvers[3].kernel_args(self.extra_gap(1, u))]
+        self._args_cache = (q, args) if q is not None else None
+        return args
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
