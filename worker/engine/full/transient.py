@@ -13,9 +13,7 @@ the Newton update likewise, ``kernels.newton_update``). Newton matrix A = I − 
 (K_f, C_f = −∂(F, M)/∂(e, ė) of each film by forward differences in the transient film, the
 tilt-moment rows through A for inner films, H the outer films' elastic housing loads
 ∂(Dᵀ p ΔA)/∂(e, ė); ∂T/∂Ω_R from Petroff; tilt and bore-deformation derivatives are left
-out), reduced to the velocity and ring-speed unknowns (u̇ = v eliminates δu:
-``kernels.reduced_newton_matrix``, n_d + 2 instead of 2 n_d + 2 unknowns), factorized once
-and reused over steps (modified Newton) until Newton needs more than
+out), factorized once and reused over steps (modified Newton) until Newton needs more than
 ``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older than
 ``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Stop when
 ‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8), ‖Δ‖ = max_i |Δy_i| / (tol · typ_i)
@@ -40,7 +38,7 @@ import numpy as np
 
 from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import full_rhs, newton_update, reduced_newton_matrix
+from worker.engine.full.kernels import full_rhs, newton_update
 from worker.engine.full.model import FullModel
 from worker.engine.full.record import (  # noqa: F401 - the columns, re-exported
     B_EPSI,
@@ -156,7 +154,7 @@ class Integrator:
         self.typ[n_d0:2 * n_d0] = np.maximum(self.typ[n_d0:2 * n_d0], self.typ[:n_d0] / dt)
         self.tol = tol
         self.stats = Stats()
-        self.lu: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.lu: tuple[np.ndarray, np.ndarray] | None = None
         self.gamma_lu = 0.0
         self.age = 0
         self.eta = 1.0  # η = θ/(1 − θ) of the last Newton contraction (stopping criterion)
@@ -270,13 +268,11 @@ class Integrator:
         """Film Jacobian at y with the films' (sub-)step h, Newton matrix I − γh J, its LU."""
         J = self.jacobian(t, y, ring_angle, h)
         t0 = time.perf_counter()
-        n_d = self.n_d
-        assert not J[:n_d, :n_d].any() and not J[:n_d, 2 * n_d:].any()  # u̇ = v rows
-        S, C = reduced_newton_matrix(J, n_d, gamma_h)
-        piv = np.zeros(S.shape[0], dtype=np.int64)
-        if lu_factor(S, piv) != 0:
+        A = np.ascontiguousarray(np.eye(J.shape[0]) - gamma_h * J)
+        piv = np.zeros(A.shape[0], dtype=np.int64)
+        if lu_factor(A, piv) != 0:
             raise TransientFailure("singular Newton matrix", t, y)
-        self.lu = (S, piv, C)  # Numba LU: no BLAS threads (LAPACK via OpenBLAS thrashed here)
+        self.lu = (A, piv)  # Numba LU: no BLAS threads (LAPACK via OpenBLAS thrashed here)
         self.gamma_lu = gamma_h
         self.stats.t_linalg += time.perf_counter() - t0
         self.age = 0
@@ -304,7 +300,7 @@ class Integrator:
             # move by more than MAX_DE of its clearance in one iteration: a stale Jacobian's
             # overshoot into a near-contact film diverged) then shortens the step, and a
             # damped iteration neither stops nor counts towards the contraction rate
-            nrm, de = newton_update(y, psi, gh, dy, self.lu[0], self.lu[1], self.lu[2], scale,
+            nrm, de = newton_update(y, psi, gh, dy, self.lu[0], self.lu[1], scale,
                                     self.films.E_all, self.c_all, delta)
             self.stats.t_linalg += time.perf_counter() - t0
             damped = de > MAX_DE
