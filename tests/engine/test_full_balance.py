@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from tests.engine.test_full_linear import design
-from worker.engine.full import transient as T  # noqa: N812
+from worker.engine.full import record as R  # noqa: N812
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
 from worker.engine.full.runup import simulate_speed_point_full
@@ -32,14 +32,14 @@ def point():  # type: ignore[no-untyped-def]
 def test_power_into_films_equals_friction_power(point) -> None:  # type: ignore[no-untyped-def]
     _, res = point
     r = res.record
-    t = r[:, T.C_T]
+    t = r[:, R.C_T]
 
     def integral(c: int) -> float:
         return float(np.trapezoid(r[:, c], t))
 
-    d_energy = r[-1, T.C_ENERGY] - r[0, T.C_ENERGY]
-    mech = integral(T.C_PDRIVE) + integral(T.C_PEXT) - integral(T.C_PDAMP) - d_energy
-    friction = integral(T.C_PFILM)
+    d_energy = r[-1, R.C_ENERGY] - r[0, R.C_ENERGY]
+    mech = integral(R.C_PDRIVE) + integral(R.C_PEXT) - integral(R.C_PDAMP) - d_energy
+    friction = integral(R.C_PFILM)
     assert mech == pytest.approx(friction, rel=0.01)
     # and the reported per-bearing power loss is that friction power
     assert sum(res.power_loss_W) == pytest.approx(friction / (t[-1] - t[0]), rel=0.01)

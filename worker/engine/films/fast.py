@@ -316,13 +316,9 @@ def gap_and_coefficients(
         g_i = column_position(i, nb) - 1
         par = j & 1
         sl = j >> 1
-        for k in range(NC):
-            cf8[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
-        cf8[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
+        _fix_cell(cf8, (par * nx + g_i) * w8 + sl, cs, pfix[i, j])
         if single:
-            for k in range(NC):
-                cf8f[k * cs + (par * nx + g_i) * w8 + sl] = 0.0
-            cf8f[C_B * cs + (par * nx + g_i) * w8 + sl] = pfix[i, j]
+            _fix_cell(cf8f, (par * nx + g_i) * w8 + sl, cs, pfix[i, j])
     return s1min < 0.0
 
 
@@ -368,6 +364,14 @@ def _cell_coefficients(
         (0.0 if j == nz - 1 else gn) * ig,
         gg * gg * r_ if cc * 1e30 > g else 1e30,
     )
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _fix_cell(cf: np.ndarray, u: int, cs: int, p: float) -> None:
+    """A cell held at pressure p: p* = C_B = p, every other coefficient 0."""
+    for k in range(NC):
+        cf[k * cs + u] = 0.0
+    cf[C_B * cs + u] = p
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -433,8 +437,14 @@ def pack(st: np.ndarray, q: np.ndarray, nx: int, nz: int) -> None:
             sl = j >> 1
             q[2 * par, c, sl] = st[i, j + 1, 0]
             q[2 * par + 1, c, sl] = st[i, j + 1, 1]
+    _refresh_ghosts(q, nb)
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _refresh_ghosts(q: np.ndarray, nb: int) -> None:
+    """Ghost columns 0 and 2·nb + 1 of the packed state ← their θ-periodic neighbours."""
     for r in range(4):
-        for m in range(w):
+        for m in range(q.shape[2]):
             q[r, 0, m] = q[r, nb, m]
             q[r, 2 * nb + 1, m] = q[r, nb + 1, m]
 
@@ -746,10 +756,7 @@ def _hold_fixed_cells(qp: np.ndarray, flist: np.ndarray, nfix: int, pfix: np.nda
         par = j & 1
         qp[2 * par, c, j >> 1] = pfix[i, j]
         qp[2 * par + 1, c, j >> 1] = 1.0
-    for r in range(4):
-        for m in range(qp.shape[2]):
-            qp[r, 0, m] = qp[r, nb, m]
-            qp[r, 2 * nb + 1, m] = qp[r, nb + 1, m]
+    _refresh_ghosts(qp, nb)
 
 
 @njit(cache=True, fastmath=True)
@@ -1065,6 +1072,8 @@ for _f in (
     relax_rb,
     single_precision_sweeps,
     _hold_fixed_cells,
+    _refresh_ghosts,
+    _fix_cell,
     outputs,
     pack,
     unpack,

@@ -539,8 +539,8 @@ class FilmSolver:
         δe = rel_step·c, δė = rel_step·c·max(|Ω_in + Ω_out|/2, 1 rad/s). The solver's warm
         start state is restored afterwards."""
         state = self.get_state()
-        tol0 = self._P[P_TOL]
-        self._P[P_TOL] = tol
+        tol0 = self.tol
+        self.tol = tol
         c = self.geometry.clearance
         de = rel_step * c
         dv = de * max(abs(omega_in + omega_out) / 2.0, 1.0)
@@ -560,6 +560,6 @@ class FilmSolver:
                 xm[k] -= step
                 J[:, k] = (force(xp) - force(xm)) / (2.0 * step)
         finally:
-            self._P[P_TOL] = tol0
+            self.tol = tol0
             self.set_state(state)
         return StiffnessDamping(K=-J[:, :2], C=-J[:, 2:], force=(float(f0[0]), float(f0[1])))

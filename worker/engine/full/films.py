@@ -94,7 +94,6 @@ class FilmSet:
         # housing coordinates held for the bore deformation during a time step's Newton
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
-        self._gap_cache: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
         self._args_cache: tuple[np.ndarray, list[tuple[np.ndarray, ...]]] | None = None
         m = model
         # coupling maps stacked in film order (e of film r = rows 2r, 2r + 1), film state rows
@@ -136,13 +135,8 @@ class FilmSet:
         if m.housing is None:
             return None
         q = u[m.n_r:m.n_r + m.n_h] if self.frozen_q is None else self.frozen_q
-        cached = self._gap_cache[k]
-        if cached is not None and cached[0] is q:  # the same frozen q: same field
-            return cached[1]
         s = self.solvers[2 * k + 1]
-        gap = (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
-        self._gap_cache[k] = (q, gap) if self.frozen_q is not None else None
-        return gap
+        return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:

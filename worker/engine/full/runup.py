@@ -18,6 +18,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from worker.engine import spectra
+from worker.engine.full import record as R  # noqa: N812
 from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
@@ -185,7 +186,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
                      unbalance_fade_s=unbalance_fade_s,
                      lte_tol=model.design.analysis.full.step_error_tol)
     n_d = model.n_d
-    rec = np.zeros((n_rec, T.N_COLS))
+    rec = np.zeros((n_rec, R.N_COLS))
     hist = [st.y.copy()]
     phi0 = st.angle_rad
     ring_angle = st.ring_angle.copy()
@@ -195,7 +196,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     eps_fail = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
                 else T.EPS_FAIL)
     # per step: eccentricity ratios from the stacked film maps (rows 2f, 2f + 1 of film f)
-    c_film = itg.c_all[::2]
+    c_film = itg.c_film
     for i in range(total):
         t1 = (i + 1) * dt
         om0 = itg.om0
@@ -344,9 +345,9 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
     freqs = np.arange(n_f) / t_rec
     df = 1.0 / t_rec
-    v0 = rec[:, T.C_VX0:T.C_VY0 + 1] * 1e3
-    vn = rec[:, T.C_VXN:T.C_VYN + 1] * 1e3
-    vh = rec[:, T.C_HV] * 1e3
+    v0 = rec[:, R.C_VX0:R.C_VY0 + 1] * 1e3
+    vn = rec[:, R.C_VXN:R.C_VYN + 1] * 1e3
+    vh = rec[:, R.C_HV] * 1e3
     spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
     spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
     spec_h = None
@@ -356,12 +357,12 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         spec_h[:min(n_f, ah.size)] = ah[:n_f]
     series = []
     for k in range(2):
-        o = T.C_B0 + T.B_STRIDE * k
-        series.append({"rsr": rec[:, o + T.B_OMR] / om,
-                       "p_in": rec[:, o + T.B_PI], "p_out": rec[:, o + T.B_PO],
-                       "h_in": rec[:, o + T.B_HI], "h_out": rec[:, o + T.B_HO],
-                       "power": rec[:, o + T.B_POWI] + rec[:, o + T.B_POWO],
-                       "eps_in": rec[:, o + T.B_EPSI], "eps_out": rec[:, o + T.B_EPSO]})
+        o = R.C_B0 + R.B_STRIDE * k
+        series.append({"rsr": rec[:, o + R.B_OMR] / om,
+                       "p_in": rec[:, o + R.B_PI], "p_out": rec[:, o + R.B_PO],
+                       "h_in": rec[:, o + R.B_HI], "h_out": rec[:, o + R.B_HO],
+                       "power": rec[:, o + R.B_POWI] + rec[:, o + R.B_POWO],
+                       "eps_in": rec[:, o + R.B_EPSI], "eps_out": rec[:, o + R.B_EPSO]})
     per = bearing_statistics(series)
     f1 = om / (2.0 * math.pi)
     locs = [("compressor", spec_c), ("turbine", spec_t)]
@@ -381,10 +382,10 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     sl = slice(None, None, k_dec)
     no = min(N_ORBIT, n)
     tail = slice(n - no, n)
-    oj = np.stack([rec[tail, T.C_B0 + T.B_STRIDE * k + T.B_XJ:
-                       T.C_B0 + T.B_STRIDE * k + T.B_YJ + 1] for k in range(2)]) * 1e6
-    orr = np.stack([rec[tail, T.C_B0 + T.B_STRIDE * k + T.B_XR:
-                        T.C_B0 + T.B_STRIDE * k + T.B_YR + 1] for k in range(2)]) * 1e6
+    oj = np.stack([rec[tail, R.C_B0 + R.B_STRIDE * k + R.B_XJ:
+                       R.C_B0 + R.B_STRIDE * k + R.B_YJ + 1] for k in range(2)]) * 1e6
+    orr = np.stack([rec[tail, R.C_B0 + R.B_STRIDE * k + R.B_XR:
+                        R.C_B0 + R.B_STRIDE * k + R.B_YR + 1] for k in range(2)]) * 1e6
     bs = model.design.bearings
     oil = model.design.oil
     res = SpeedPointResult(
@@ -398,8 +399,8 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         time_s=(np.arange(n) * dt)[sl],
         velocity_compressor_mm_s=np.ascontiguousarray(v0[sl]),
         velocity_turbine_mm_s=np.ascontiguousarray(vn[sl]),
-        orbit_compressor_um=rec[tail, T.C_X0:T.C_Y0 + 1] * 1e6,
-        orbit_turbine_um=rec[tail, T.C_XN:T.C_YN + 1] * 1e6,
+        orbit_compressor_um=rec[tail, R.C_X0:R.C_Y0 + 1] * 1e6,
+        orbit_turbine_um=rec[tail, R.C_XN:R.C_YN + 1] * 1e6,
         orbit_journal_um=oj, orbit_ring_um=orr,
         housing_velocity_1x_mm_s=h1x, housing_velocity_subsync_max_mm_s=hsub,
         spectrum_housing_mm_s=spec_h,
@@ -410,9 +411,9 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
             "viscosity_inner_mPas": [oil.viscosity_mPas(b.inner_film_temperature_C) for b in bs],
             "viscosity_outer_mPas": [oil.viscosity_mPas(b.outer_film_temperature_C) for b in bs],
             # share of the recording with asperity contact (Greenwood-Tripp load > 0)
-            "contact_share_inner": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_FCI]
+            "contact_share_inner": [float(np.mean(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_FCI]
                                                   > 0.0)) for k in range(2)],
-            "contact_share_outer": [float(np.mean(rec[:, T.C_B0 + T.B_STRIDE * k + T.B_FCO]
+            "contact_share_outer": [float(np.mean(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_FCO]
                                                   > 0.0)) for k in range(2)],
             # the 99th percentile of the per-step film maximum: the peak without the ~10 µs
             # near-contact squeeze spikes, whose height is not converged in the time step
@@ -452,9 +453,9 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
     rpm_mean = 0.5 * (rpm_start + rpm_end)
     res = reduce_record(model, rpm_mean, 0.5 * (om0 + om1), dt, rec,
                         None if fnd is None else BaseExcitation.from_spec(fnd, rpm_mean))
-    ang = np.unwrap(rec[:, T.C_ANG])
+    ang = np.unwrap(rec[:, R.C_ANG])
     n_ord = MAX_ORDER * n_rev_orders + 1
-    sig = {"compressor": (T.C_VX0, T.C_VY0), "turbine": (T.C_VXN, T.C_VYN)}
+    sig = {"compressor": (R.C_VX0, R.C_VY0), "turbine": (R.C_VXN, R.C_VYN)}
     osp = {k: spectra.location_order_spectrum(ang, rec[:, i] * 1e3, rec[:, j] * 1e3,
                                               n_rev_orders, n_ord) for k, (i, j) in sig.items()}
     res.orders = np.arange(n_ord) / n_rev_orders

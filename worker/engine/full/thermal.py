@@ -94,10 +94,10 @@ def effective_temperatures(model: FullModel,
     design = model.design
     oil = design.oil
     rho_c = oil.density_kg_m3 * oil.specific_heat_J_kgK
-    t_sup = np.repeat([b.supply_temperature_C for b in design.bearings], 2)
     temp = given_temperatures(model)
     network = design.analysis.full.thermal == "thermal_network"
     walls = _wall_temperatures(model)
+    t_sup = np.repeat(walls[0], 2)
     ring = 0.5 * (temp[0::2] + temp[1::2]) if network else None
     films: FilmSet | None = None
     for it in range(1, MAX_ITER + 1):

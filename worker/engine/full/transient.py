@@ -40,46 +40,7 @@ from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.kernels import full_rhs, newton_update
 from worker.engine.full.model import FullModel
-from worker.engine.full.record import (  # noqa: F401 - the columns, re-exported
-    B_EPSI,
-    B_EPSO,
-    B_FCI,
-    B_FCO,
-    B_HI,
-    B_HO,
-    B_OMR,
-    B_PI,
-    B_PO,
-    B_POWI,
-    B_POWO,
-    B_STRIDE,
-    B_WI,
-    B_WO,
-    B_XJ,
-    B_XR,
-    B_YJ,
-    B_YR,
-    C_ANG,
-    C_B0,
-    C_ENERGY,
-    C_HU,
-    C_HV,
-    C_PDAMP,
-    C_PDRIVE,
-    C_PEXT,
-    C_PFILM,
-    C_T,
-    C_VX0,
-    C_VXN,
-    C_VY0,
-    C_VYN,
-    C_X0,
-    C_XN,
-    C_Y0,
-    C_YN,
-    N_COLS,
-    fill_row,
-)
+from worker.engine.full.record import fill_row
 from worker.engine.integrate import lu_factor
 
 MAX_ITERS = 12
@@ -163,8 +124,9 @@ class Integrator:
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
         d = np.asarray(model.design.housing.output_direction, dtype=float)
         self.output_dir_xy = d[:2] / float(np.linalg.norm(d))  # housing output, x-y part
-        # film clearances per row of films.E_all (x, y of each film), for the Newton damping
-        self.c_all = np.repeat([s.geometry.clearance for s in films.solvers], 2)
+        # film clearances per film, and per row of films.E_all (x, y of each film: Newton damping)
+        self.c_film = np.array([s.geometry.clearance for s in films.solvers])
+        self.c_all = np.repeat(self.c_film, 2)
         self._dy = np.zeros(model.n_state)
         self._no_base = np.zeros(2)
         m = model
@@ -173,7 +135,7 @@ class Integrator:
         self._record_args = (
             np.vstack(m.end_rows), np.ascontiguousarray(h_out), m.n_r, m.n_h, m.unb_cos,
             m.unb_sin, m.f_grav, np.ascontiguousarray(m.weight_xy), m.D, m.K, m.mass, self.J_R,
-            np.ascontiguousarray(m.rotor.journal_rows), films.E_all, self.c_all[::2].copy())
+            np.ascontiguousarray(m.rotor.journal_rows), films.E_all, self.c_film)
 
     def record(self, t: float, phi: float, y: np.ndarray, out: np.ndarray,
                row: np.ndarray) -> None:
