@@ -6,9 +6,11 @@
 
 Default: examples/demo_turbocharger_full.json (10 points, four 64×16 JFO films, reduced
 built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per point and in
-total, split into films (solves incl. Jacobian perturbations), Newton linear algebra and the
-rest (Python step loop, structure, recording), film solves per revolution, and the share of
-the transient film evaluations that ran on two threads (``films.batch.ThreadChoice``).
+total, split into films (solves incl. Jacobian perturbations, and since the compiled Newton
+loop the iterations' LU back-substitutions, ~10 µs each), Newton linear algebra (the
+factorizations) and the rest (Python step loop, structure, recording), film solves per
+revolution, and the share of the transient film evaluations that ran on two threads
+(``films.batch.ThreadChoice``).
 
 ``--workers N`` (N ≥ 1) runs the speed points as the service's fan-out does (``fan_out``: each
 point an independent job from the static equilibrium, ``run_speed_point``) on N worker

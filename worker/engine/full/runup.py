@@ -81,7 +81,7 @@ def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
     model.unb_sin[:] = 0.0
     try:
         for _ in range(max_iter):
-            dy, out, _ = itg.rhs(0.0, y, 0.0, ring_angle, None)  # type: ignore[arg-type]
+            dy, out, _ = itg.rhs(0.0, y, 0.0, ring_angle, None)
             g = np.concatenate([dy[n_d:2 * n_d], dy[2 * n_d:]])
             J = _eq_jacobian(itg, y, ring_angle)
             Jr = J[np.ix_(np.r_[n_d:2 * n_d, 2 * n_d:2 * n_d + 2], idx)]

@@ -5,7 +5,8 @@
 y = [u, u̇, Ω_R] (``FullModel``). f evaluates the four transient JFO films (their content θh
 over the same step h by BDF2 or implicit Euler, ``analysis.full.film_time_scheme``; accepted
 once per converged step) and the linear structure, in one compiled call (``kernels.full_rhs``;
-the Newton update likewise, ``kernels.newton_update``). Newton matrix A = I − γ h J with
+a step's Newton iterations run in one compiled loop, ``newton_loop.newton_iterate``, with the
+factorization and failure policy here). Newton matrix A = I − γ h J with
 
     J = [[0, I, 0], [−M⁻¹(K + Σ (E + A)ᵀ K_f E + H_e), −M⁻¹(D + ΩG + Σ (E + A)ᵀ C_f E + H_ė), 0],
          [J_R⁻¹ Σ ∂T/∂e E, J_R⁻¹ Σ ∂T/∂ė E, J_R⁻¹ ∂T/∂Ω_R]]
@@ -38,8 +39,15 @@ import numpy as np
 
 from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import full_rhs, newton_update
+from worker.engine.full.kernels import N_OUT, full_rhs
 from worker.engine.full.model import FullModel
+from worker.engine.full.newton_loop import (
+    STATUS_CONVERGED,
+    STATUS_FAILED,
+    STATUS_NONFINITE,
+    STATUS_STALLED,
+    newton_iterate,
+)
 from worker.engine.full.record import fill_row
 from worker.engine.integrate import lu_factor
 
@@ -128,6 +136,11 @@ class Integrator:
         self.c_film = np.array([s.geometry.clearance for s in films.solvers])
         self.c_all = np.repeat(self.c_film, 2)
         self._dy = np.zeros(model.n_state)
+        n_y = model.n_state
+        # the compiled Newton loop's work arrays (update, best iterate, per-iteration trace)
+        self._work: dict[str, np.ndarray] = {
+            "delta": np.zeros(n_y), "y": np.zeros(n_y), "out": np.zeros((4, N_OUT)),
+            "Q": np.zeros(model.n_d), "trace": np.zeros((MAX_ITERS, 2))}
         self._no_base = np.zeros(2)
         m = model
         h_out = m.housing.output_row if m.housing is not None else np.zeros(0)
@@ -171,18 +184,26 @@ class Integrator:
             return 1.0
         return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
 
-    def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
-            dt_film: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
+    def _rhs_args(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
+                  dt_film: float | None) -> tuple:
+        """``kernels.full_rhs``'s arguments for the state y at t (``phi`` = rotor angle at t);
+        it writes f(y) into self._dy and the films' out, Q, torque."""
         m, f = self.m, self.films
         a = f.kernel_args(y[:self.n_d])
         base = self._no_base if self.base is None else self.base.acceleration(t)
+        return (y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
+                0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
+                a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, m.rotor.n,
+                self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
+                f.out, f.Q, f.torque, self._dy)
+
+    def rhs(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
+            dt_film: float | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(dy, film outputs, generalized film force Q) at y; ``phi`` = rotor angle at t."""
+        f = self.films
+        args = self._rhs_args(t, y, phi, ring_angle, dt_film)
         t0 = time.perf_counter()
-        full_rhs(y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
-                 0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
-                 a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, m.rotor.n,
-                 self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
-                 f.out, f.Q, f.torque, self._dy)
+        full_rhs(*args)
         seconds = time.perf_counter() - t0
         f.count(4, seconds)
         if dt_film:  # transient steps time the thread choice (not the equilibrium's solves)
@@ -242,76 +263,64 @@ class Integrator:
     # ------------------------------------------------------------------ one step
     def _newton(self, t1: float, psi: np.ndarray, y: np.ndarray, gh: float, phi1: float,
                 ring_angle: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Solve y − ψ − γh f(t₁, y) = 0 by modified Newton from the predictor ``y``."""
+        """Solve y − ψ − γh f(t₁, y) = 0 by modified Newton from the predictor ``y``: the
+        iterations in ``newton_loop.newton_iterate``; here the policy (factorize when the
+        Jacobian is missing, stale or too slow; accept a stall; fail)."""
         refreshed = False
         if self.lu is None or abs(gh - self.gamma_lu) > 1e-12 * gh or self.age > MAX_AGE:
             self._factor(t1, y, ring_angle, gh, h)
             refreshed = True
+        f = self.films
         scale = self.tol * self._typ_for(h)
-        it = 0
-        prev = math.inf
         rate = 0.0
         eta = max(self.eta, 1e-3) ** 0.8
-        best: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None
+        y = y.copy()  # iterated in place by the compiled loop
+        w = self._work
         while True:
-            dy, out, Q = self.rhs(t1, y, phi1, ring_angle, h)
-            t0 = time.perf_counter()
             assert self.lu is not None
-            delta = np.empty_like(y)
-            # convergence is judged on the undamped update; damping (no film eccentricity may
-            # move by more than MAX_DE of its clearance in one iteration: a stale Jacobian's
-            # overshoot into a near-contact film diverged) then shortens the step, and a
-            # damped iteration neither stops nor counts towards the contraction rate
-            nrm, de = newton_update(y, psi, gh, dy, self.lu[0], self.lu[1], scale,
-                                    self.films.E_all, self.c_all, delta)
-            self.stats.t_linalg += time.perf_counter() - t0
-            damped = de > MAX_DE
-            if damped:
-                delta *= MAX_DE / de
-                self.stats.n_damped += 1
-            y = y - delta
-            it += 1
-            self.stats.n_newton += 1
+            args = self._rhs_args(t1, y, phi1, ring_angle, h)
+            t0 = time.perf_counter()
+            status, it, rate, eta, n_damped, sweeps = newton_iterate(
+                args, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all, MAX_DE,
+                MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"], w["y"], w["out"],
+                w["Q"], w["trace"])
+            self._book(time.perf_counter() - t0, it, n_damped, sweeps)
             if DEBUG is not None:
-                DEBUG.append((it, int(np.argmax(np.abs(delta) / scale)), nrm, self.age,
-                              refreshed, t1))
-            if not math.isfinite(nrm):
-                raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
-            if damped:
-                prev = math.inf
-                eta = math.inf  # no early stop until two undamped iterations give a rate
-                if it < MAX_ITERS:
-                    continue
-            if math.isfinite(prev):
-                rate = nrm / prev
-                eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
-            prev = nrm
-            if not damped and (best is None or nrm < best[0]):
-                best = (nrm, y, out, Q)
-            # Hairer & Wanner (IV.8.10): the error left after this update is ≈ η‖Δ‖ with
-            # η = θ/(1 − θ), θ the contraction rate (the last step's on the first iteration)
-            if not damped and (nrm <= 1.0 or eta * nrm <= 1.0):
+                for k in range(min(it, MAX_ITERS)):
+                    DEBUG.append((k + 1, int(w["trace"][k, 0]), float(w["trace"][k, 1]),
+                                  self.age, refreshed, t1))
+            if status == STATUS_CONVERGED:
+                out, Q = f.out.copy(), f.Q.copy()
                 break
-            if it >= MAX_ITERS or (it >= 3 and rate > 0.9):
-                if refreshed and best is not None and best[0] <= STALL_ACCEPT and rate <= 1.1:
-                    # a fresh Jacobian's Newton stalled (not diverging) within STALL_ACCEPT ×
-                    # tol — the films' noise floor, seen on the stiff housing modes next to a
-                    # near-contact outer film: keep its best iterate, count it
-                    self.stats.n_stalled += 1
-                    _, y, out, Q = best
-                    break
-                if refreshed:
-                    raise TransientFailure("Newton did not converge", t1, y)
-                self._factor(t1, y, ring_angle, gh, h)
-                refreshed = True
-                it = 0
-                prev = math.inf
-                best = None
+            if status == STATUS_STALLED:
+                # a fresh Jacobian's Newton stalled (not diverging) within STALL_ACCEPT × tol —
+                # the films' noise floor, seen on the stiff housing modes next to a
+                # near-contact outer film: keep its best iterate, count it
+                self.stats.n_stalled += 1
+                y, out, Q = w["y"].copy(), w["out"].copy(), w["Q"].copy()
+                break
+            if status == STATUS_NONFINITE:
+                raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
+            if status == STATUS_FAILED:
+                raise TransientFailure("Newton did not converge", t1, y)
+            self._factor(t1, y, ring_angle, gh, h)  # STATUS_REFACTOR
+            refreshed = True
         self.age += 1
         self.eta = eta if math.isfinite(eta) else 1.0
         if it > SLOW_ITERS or rate > SLOW_RATE:
             self.lu = None  # refresh at the next step
         return y, out, Q
+
+    def _book(self, seconds: float, n_eval: int, n_damped: int, sweeps: float) -> None:
+        """Stats and the films' thread choice for ``n_eval`` evaluations of one compiled Newton
+        loop (its LU back-substitutions, ~10 µs each, are booked with the films)."""
+        f = self.films
+        f.count(4 * n_eval, seconds)
+        for _ in range(n_eval):
+            f.threads.record(seconds / n_eval, sweeps / n_eval)
+        self.stats.n_f += n_eval
+        self.stats.n_newton += n_eval
+        self.stats.n_damped += n_damped
 
     def step(self, t: float, hist: list[np.ndarray], phi1: float,
              ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -1,0 +1,107 @@
+"""The iterations of one modified-Newton solve of the full model in one compiled call.
+
+Solves y − ψ − γh f(y) = 0 from the predictor in ``rhs_args[0]`` (updated in place) with a
+fixed factorized Newton matrix: per iteration f(y) by ``kernels.full_rhs`` (the four films and
+the structure), δ = (LU)⁻¹(y − ψ − γh f) by ``kernels.newton_update``, an update that would move
+a film eccentricity by more than ``max_de`` clearances shortened to that, y ← y − δ. Stops
+(Hairer & Wanner, Solving ODEs II, IV.8) when ‖δ‖ ≤ 1 or η‖δ‖ ≤ 1, η = θ/(1 − θ) with θ the
+contraction rate; a damped iteration neither stops nor gives a rate. The policy around it —
+when to factorize, what a stall or a failure means — stays in ``transient.Integrator._newton``;
+this loop returns at each point where that policy decides (``STATUS_*``).
+
+Moved here from the Python loop (same operations in the same order, so the same bits) to save
+the per-iteration interpreter work and argument unboxing (~0.1 ms per step).
+"""
+
+from __future__ import annotations
+
+import math
+from types import ModuleType
+
+import numpy as np
+from numba import njit
+
+from worker.engine.films.cache_guard import guard
+from worker.engine.full.kernels import ITER, full_rhs, newton_update
+
+STATUS_CONVERGED = 0
+STATUS_STALLED = 1  # a fresh Jacobian's Newton stalled below stall_accept: take best_*
+STATUS_REFACTOR = 2  # slow or at the iteration limit on an old Jacobian: factorize at y, call again
+STATUS_FAILED = 3  # the same with a fresh Jacobian
+STATUS_NONFINITE = 4
+
+
+@njit(nogil=True, cache=True)
+def newton_iterate(rhs_args: tuple, psi: np.ndarray, gamma_h: float, lu: np.ndarray,
+                   piv: np.ndarray, scale: np.ndarray, E_all: np.ndarray, c_all: np.ndarray,
+                   max_de: float, max_iters: int, stall_accept: float, refreshed: bool,
+                   eta: float, rate: float, delta: np.ndarray, best_y: np.ndarray,
+                   best_out: np.ndarray, best_q: np.ndarray, trace: np.ndarray
+                   ) -> tuple[int, int, float, float, int, float]:
+    """Newton iterations on ``rhs_args`` (the arguments of ``full_rhs``; its y, out, Q, dy are
+    rhs_args[0], [-4], [-3], [-1]) until a ``STATUS_*`` point. ``eta``, ``rate``: the
+    stopping criterion's η and the last contraction rate, carried in (and across a
+    refactorization). ``trace[k]`` = (index of the largest scaled update, ‖δ‖) of iteration k.
+    Returns (status, iterations, rate, η, damped iterations, film sweeps summed over the
+    evaluations); after STATUS_STALLED best_y/out/q hold the best undamped iterate."""
+    y = rhs_args[0]
+    out = rhs_args[-4]
+    q = rhs_args[-3]
+    dy = rhs_args[-1]
+    n = y.shape[0]
+    it = 0
+    prev = math.inf
+    best = math.inf
+    n_damped = 0
+    sweeps = 0.0
+    while True:
+        full_rhs(*rhs_args)
+        sweeps += out[0, ITER] + out[1, ITER] + out[2, ITER] + out[3, ITER]
+        nrm, de = newton_update(y, psi, gamma_h, dy, lu, piv, scale, E_all, c_all, delta)
+        damped = de > max_de
+        if damped:
+            f = max_de / de
+            for i in range(n):
+                delta[i] *= f
+            n_damped += 1
+        worst = 0
+        for i in range(n):
+            y[i] = y[i] - delta[i]
+            if abs(delta[i]) / scale[i] > abs(delta[worst]) / scale[worst]:
+                worst = i
+        if it < trace.shape[0]:
+            trace[it, 0] = worst
+            trace[it, 1] = nrm
+        it += 1
+        if not math.isfinite(nrm):
+            return STATUS_NONFINITE, it, rate, eta, n_damped, sweeps
+        if damped:
+            prev = math.inf
+            eta = math.inf  # no early stop until two undamped iterations give a rate
+            if it < max_iters:
+                continue
+        if math.isfinite(prev):
+            rate = nrm / prev
+            eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
+        prev = nrm
+        if not damped and nrm < best:
+            best = nrm
+            best_y[:] = y
+            best_out[:, :] = out
+            best_q[:] = q
+        if not damped and (nrm <= 1.0 or eta * nrm <= 1.0):
+            return STATUS_CONVERGED, it, rate, eta, n_damped, sweeps
+        if it >= max_iters or (it >= 3 and rate > 0.9):
+            if refreshed and best <= stall_accept and rate <= 1.1:
+                return STATUS_STALLED, it, rate, eta, n_damped, sweeps
+            return (STATUS_FAILED if refreshed else STATUS_REFACTOR), it, rate, eta, n_damped, \
+                sweeps
+
+
+def _deps() -> list[ModuleType]:
+    from worker.engine.full import kernels
+
+    return [kernels, *kernels._deps()]
+
+
+guard(newton_iterate, _deps())
