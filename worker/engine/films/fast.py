@@ -194,23 +194,24 @@ def gap_and_coefficients(
     zc = zz[0]
     zf = zz[1]
     hx = wk[HX]
-    # θ-face gaps (nx + 1 faces; face nx duplicates face 0)
-    for i in range(nx + 1):
-        cf = trig[2, i]
-        sf = trig[3, i]
-        for j in range(nz):
-            v = c - (ex + tx * zc[j]) * cf - (ey + ty * zc[j]) * sf
-            hx[i, j] = max(v, hf)
-    # z-face gaps (only the conductances GZ are kept; plane HZ is not filled)
     wgz = wk[GZ]
-    for i in range(nx):
-        ci = trig[0, i]
-        si = trig[1, i]
-        for j in range(nz + 1):
-            v = max(c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si, hf)
-            fe = zend if (j == 0 or j == nz) else 1.0
-            wgz[i, j] = fe * (az_ * v * v * v)
-    if has_x:
+    # θ-face gaps (nx + 1 faces; face nx duplicates face 0) and z-face gaps (only the
+    # conductances GZ are kept; plane HZ is not filled), without / with the extra gap field
+    if not has_x:
+        for i in range(nx + 1):
+            cf = trig[2, i]
+            sf = trig[3, i]
+            for j in range(nz):
+                v = c - (ex + tx * zc[j]) * cf - (ey + ty * zc[j]) * sf
+                hx[i, j] = max(v, hf)
+        for i in range(nx):
+            ci = trig[0, i]
+            si = trig[1, i]
+            for j in range(nz + 1):
+                v = max(c - (ex + tx * zf[j]) * ci - (ey + ty * zf[j]) * si, hf)
+                fe = zend if (j == 0 or j == nz) else 1.0
+                wgz[i, j] = fe * (az_ * v * v * v)
+    else:
         for i in range(nx + 1):
             iw = i - 1 if i > 0 else nx - 1
             ie = i if i < nx else 0
