@@ -5,13 +5,16 @@ Quick fidelity entry points: ``worker.engine.runup.run_runup`` / ``simulate_spee
 worker process).
 
 Importing this package points Numba's disk cache at a folder per engine version:
-``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>``. Numba validates a cached kernel
+``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>`` (``var/numba_cache`` of the
+checkout when NUMBA_CACHE_DIR is not set and the checkout is writable). Numba validates a cached kernel
 by its own source file only; with kernels calling kernels in other files, a cache that had
 seen earlier versions of the sources gave kernels that crashed when loaded (2026-12-13: a
 segmentation fault in ``full_rhs`` after an edit of ``full/kernels.py``, every time it was
 loaded; the same sources compiled into an empty folder ran fine). A changed engine therefore
 starts an empty folder (compiled once by ``warm_up``'s child process, which then removes all
-but the most recent ``warmup.KEEP_VERSIONS`` version folders).
+but the most recent ``warmup.KEEP_VERSIONS`` version folders). Numba's own default, a
+``__pycache__`` beside each source, is not used: it is the mixed cache that crashed (seen again
+2026-12-13 with a script started without NUMBA_CACHE_DIR after an edit of ``full/kernels.py``).
 """
 
 from __future__ import annotations
@@ -36,8 +39,11 @@ def _source_tag() -> str:
 
 def _version_the_cache() -> None:
     base = os.environ.get("NUMBA_CACHE_DIR", "")
+    checkout = Path(__file__).resolve().parents[2]
     if not base:
-        return  # Numba's default: __pycache__ beside each source
+        if not os.access(checkout, os.W_OK):
+            return  # a read-only install: Numba's default (or no caching)
+        base = str(checkout / "var" / "numba_cache")
     p = Path(base)
     if p.name.startswith(CACHE_PREFIX):  # inherited from a parent process: its base
         p = p.parent
