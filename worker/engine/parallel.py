@@ -28,6 +28,16 @@ def _child_init(threads: int) -> None:
     os.environ[THREADS_ENV] = str(threads)
 
 
+def _child_threads(n_proc: int) -> int:
+    """Film threads per worker process: the cores shared out, capped by a
+    $RINGWHIRL_ENGINE_THREADS the user set (it was overwritten before)."""
+    from worker.engine.films.batch import THREADS_ENV
+
+    share = max(1, (os.cpu_count() or 1) // n_proc)
+    raw = os.environ.get(THREADS_ENV, "").strip()
+    return min(share, int(raw)) if raw.isdigit() and int(raw) > 0 else share
+
+
 def _point(design_json: str, index: int) -> SpeedPointResult:
     from worker.engine.runup import run_speed_point
 
@@ -52,7 +62,7 @@ def run_points_parallel(design: Design, workers: int,
     done: dict[int, SpeedPointResult] = {}
     failed: dict[int, EngineFailure] = {}
     n_proc = max(1, workers)
-    threads = max(1, (os.cpu_count() or 1) // n_proc)
+    threads = _child_threads(n_proc)
     with ProcessPoolExecutor(n_proc, mp_context=mp.get_context("spawn"),
                              initializer=_child_init, initargs=(threads,)) as ex:
         futs = {ex.submit(_point, js, i): i for i in reversed(range(n))}
