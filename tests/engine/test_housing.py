@@ -5,6 +5,9 @@ All tests share one coarse mesh (module fixture); the default mesh runs only in 
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -165,6 +168,54 @@ def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     assert not i1["cached"] and i2["cached"]
     assert Path(i2["path"]).parent == tmp_path
     np.testing.assert_allclose(again.K, first.K, rtol=1e-12)
+
+
+def test_build_is_reproducible(tmp_path: Path) -> None:
+    """Two builds of one geometry give the same numbers, and a build runs on exactly what a
+    later cache hit loads. Reference: bitwise equality. Fails with ARPACK's random start vector
+    (degenerate mode pairs of the axisymmetric housing come out rotated, other M, K) and
+    without the reload (the file's grid is recomputed from node coordinates)."""
+    geo = HousingGeometry.coarse(h_max=20e-3)
+    a, _ = cb_cached(geo, n_modes=6, directory=tmp_path / "a")
+    b, _ = cb_cached(geo, n_modes=6, directory=tmp_path / "b")
+    again, info = cb_cached(geo, n_modes=6, directory=tmp_path / "a")
+    assert info["cached"]
+    for x, y in ((a, b), (a, again)):
+        for name in ("M", "K", "output_rows"):
+            assert np.array_equal(getattr(x, name), getattr(y, name)), name
+        assert np.array_equal(x.grid.theta, y.grid.theta)
+        assert np.array_equal(x.grid.radius, y.grid.radius)
+
+
+_REDUCE_AND_HASH = """
+import hashlib, sys
+from pathlib import Path
+import numpy as np
+from worker.engine.housing.cache import housing
+from worker.engine.housing.geometry import HousingGeometry
+geo = HousingGeometry.coarse(n_axial=3, n_theta=24, h_bore=3.0e-3)  # large enough to thread
+red = housing(geo, directory=Path(sys.argv[1]))
+h = hashlib.sha256()
+for _, v in sorted(vars(red).items()):
+    if isinstance(v, np.ndarray):
+        h.update(np.ascontiguousarray(v).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_reduction_independent_of_blas_threads(tmp_path: Path) -> None:
+    """The reduced housing has the same bits with 1 and 2 OpenBLAS threads (two processes on
+    one cache: the first builds, the second loads and reduces): workers with other core counts
+    agree. Reference: bitwise equality; with BLAS threads left free the hashes differ."""
+    root = Path(__file__).resolve().parents[2]
+    hashes = []
+    for n in ("1", "2"):
+        env = dict(os.environ, OPENBLAS_NUM_THREADS=n, OMP_NUM_THREADS=n,
+                   PYTHONPATH=str(root))
+        done = subprocess.run([sys.executable, "-c", _REDUCE_AND_HASH, str(tmp_path)],
+                              env=env, capture_output=True, text=True, check=True, cwd=root)
+        hashes.append(done.stdout.strip().splitlines()[-1])
+    assert hashes[0] == hashes[1]
 
 
 def test_housing_mode_table_figure(cb) -> None:  # type: ignore[no-untyped-def]

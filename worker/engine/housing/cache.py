@@ -12,7 +12,8 @@ from worker.engine.housing.geometry import HousingGeometry
 from worker.engine.housing.interface import ReducedHousing, reduce_interface
 from worker.engine.housing.io import load_npz, save_npz
 
-CODE_VERSION = "1"  # bump when meshing/assembly/reduction changes the result
+CODE_VERSION = "2"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
+# start vector, so two builds give the same file)
 
 
 def cache_dir() -> Path:
@@ -39,6 +40,10 @@ def cb_cached(
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     save_npz(cb, tmp)
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
+    # run on what later runs load (the file's grid is recomputed from the node coordinates,
+    # which differs from the built one in the last bits)
+    built, cb = cb, load_npz(path)
+    cb.fixed_interface_Hz, cb.info = built.fixed_interface_Hz, built.info
     info = {
         "cached": False,
         "path": str(path),

@@ -16,6 +16,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
+from worker.engine.housing.blas import ONE_BLAS_THREAD
 from worker.engine.housing.fem import HousingFE, InterfaceGrid
 
 FloatArray = NDArray[np.float64]
@@ -56,6 +57,16 @@ def factor_spd(A: sp.spmatrix) -> spla.SuperLU:
     )
 
 
+def arpack_start(n: int) -> FloatArray:
+    """A fixed generic start vector for ARPACK. Without one ARPACK starts from a random vector,
+    so each build picked other vectors inside the housing's degenerate (axisymmetric) mode
+    pairs — physically the same model in other coordinates, but not the same numbers, and the
+    weakly chaotic run-up grew that to per cent between two workers' builds (2026-12-13). A
+    seeded random vector (not a symmetric one, which could miss a symmetry class of modes)."""
+    return np.random.default_rng(20261213).standard_normal(n)
+
+
+@ONE_BLAS_THREAD
 def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBamptonModel:
     """Reduce ``fe`` to interface DOFs + ``n_modes`` fixed-interface modes (one LU of K_oo)."""
     n_o = fe.n - fe.n_m
@@ -69,7 +80,8 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
     lu = factor_spd(Koo)
     t1 = time.perf_counter()
     op = spla.LinearOperator(Koo.shape, matvec=lu.solve, dtype=float)
-    w2, phi = spla.eigsh(Koo, k=n_modes, M=Moo, sigma=0.0, OPinv=op, which="LM")
+    w2, phi = spla.eigsh(Koo, k=n_modes, M=Moo, sigma=0.0, OPinv=op, which="LM",
+                         v0=arpack_start(Koo.shape[0]))
     order = np.argsort(w2)
     w2, phi = w2[order], phi[:, order]
     phi /= np.sqrt(np.einsum("ij,ij->j", phi, Moo @ phi))  # mass-normalize
@@ -128,7 +140,8 @@ def full_modes(fe: HousingFE, n: int) -> FloatArray:
     lu = factor_spd(Kc)
     op = spla.LinearOperator(Kc.shape, matvec=lu.solve, dtype=float)
     w2 = spla.eigsh(
-        Kc, k=n, M=fe.M.tocsc(), sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False
+        Kc, k=n, M=fe.M.tocsc(), sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
+        v0=arpack_start(Kc.shape[0]),
     )
     return np.sort(np.sqrt(np.maximum(w2, 0))) / (2 * np.pi)
 

@@ -26,6 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from worker.engine.housing.blas import ONE_BLAS_THREAD
 from worker.engine.housing.craig_bampton import CraigBamptonModel
 from worker.engine.housing.fem import InterfaceGrid, bilinear_weights
 
@@ -159,6 +160,7 @@ class ReducedHousing:
         return float(self.frequencies_Hz.max())
 
 
+@ONE_BLAS_THREAD
 def reduce_interface(
     cb: CraigBamptonModel,
     k_max: int = 4,
