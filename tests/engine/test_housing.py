@@ -196,23 +196,26 @@ from worker.engine.housing.geometry import HousingGeometry
 geo = HousingGeometry.coarse(n_axial=3, n_theta=24, h_bore=3.0e-3)  # large enough to thread
 red = housing(geo, directory=Path(sys.argv[1]))
 h = hashlib.sha256()
-for _, v in sorted(vars(red).items()):
-    if isinstance(v, np.ndarray):
-        h.update(np.ascontiguousarray(v).tobytes())
+parts = [red] + list(red.bores)
+for part in parts:
+    for _, v in sorted(vars(part).items()):
+        if isinstance(v, np.ndarray):
+            h.update(np.ascontiguousarray(v).tobytes())
 print(h.hexdigest())
 """
 
 
+@pytest.mark.skipif((os.cpu_count() or 1) < 2, reason="needs 2 cores for 2 BLAS threads")
 def test_reduction_independent_of_blas_threads(tmp_path: Path) -> None:
-    """The reduced housing has the same bits with 1 and 2 OpenBLAS threads (two processes on
-    one cache: the first builds, the second loads and reduces): workers with other core counts
-    agree. Reference: bitwise equality; with BLAS threads left free the hashes differ."""
+    """Build and reduction give the same bits with 1 and 2 OpenBLAS threads (two processes,
+    each building its own cache): workers with other core counts agree. Reference: bitwise
+    equality; with BLAS threads left free the hashes differ."""
     root = Path(__file__).resolve().parents[2]
     hashes = []
     for n in ("1", "2"):
         env = dict(os.environ, OPENBLAS_NUM_THREADS=n, OMP_NUM_THREADS=n,
                    PYTHONPATH=str(root))
-        done = subprocess.run([sys.executable, "-c", _REDUCE_AND_HASH, str(tmp_path)],
+        done = subprocess.run([sys.executable, "-c", _REDUCE_AND_HASH, str(tmp_path / n)],
                               env=env, capture_output=True, text=True, check=True, cwd=root)
         hashes.append(done.stdout.strip().splitlines()[-1])
     assert hashes[0] == hashes[1]

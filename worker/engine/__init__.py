@@ -5,10 +5,11 @@ Quick fidelity entry points: ``worker.engine.runup.run_runup`` / ``simulate_spee
 worker process).
 
 Importing this package points Numba's disk cache at a folder per engine version:
-``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>`` (``var/numba_cache`` of the
-checkout when NUMBA_CACHE_DIR is not set and the checkout is writable). Numba validates a cached kernel
-by its own source file only; with kernels calling kernels in other files, a cache that had
-seen earlier versions of the sources gave kernels that crashed when loaded (2026-12-13: a
+``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>`` (when NUMBA_CACHE_DIR is not
+set, ``var/numba_cache`` of a writable checkout, else ``~/.cache/ringwhirl/numba_cache``).
+Numba validates a cached kernel by its own source file only; with kernels calling kernels in
+other files, a cache that had seen earlier versions of the sources gave kernels that crashed
+when loaded (2026-12-13: a
 segmentation fault in ``full_rhs`` after an edit of ``full/kernels.py``, every time it was
 loaded; the same sources compiled into an empty folder ran fine). A changed engine therefore
 starts an empty folder (compiled once by ``warm_up``'s child process, which then removes all
@@ -37,13 +38,18 @@ def _source_tag() -> str:
     return h.hexdigest()[:12]
 
 
-def _version_the_cache() -> None:
-    base = os.environ.get("NUMBA_CACHE_DIR", "")
+def _default_cache_base() -> str:
+    """``var/numba_cache`` of a writable checkout (``pyproject.toml`` beside ``worker/``), else
+    ``$XDG_CACHE_HOME/ringwhirl/numba_cache`` (``~/.cache``: an installed package)."""
     checkout = Path(__file__).resolve().parents[2]
-    if not base:
-        if not os.access(checkout, os.W_OK):
-            return  # a read-only install: Numba's default (or no caching)
-        base = str(checkout / "var" / "numba_cache")
+    if (checkout / "pyproject.toml").is_file() and os.access(checkout, os.W_OK):
+        return str(checkout / "var" / "numba_cache")
+    home = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return str(Path(home) / "ringwhirl" / "numba_cache")
+
+
+def _version_the_cache() -> None:
+    base = os.environ.get("NUMBA_CACHE_DIR", "") or _default_cache_base()
     p = Path(base)
     if p.name.startswith(CACHE_PREFIX):  # inherited from a parent process: its base
         p = p.parent

@@ -35,7 +35,7 @@ def _child_threads(n_proc: int) -> int:
 
     share = max(1, (os.cpu_count() or 1) // n_proc)
     raw = os.environ.get(THREADS_ENV, "").strip()
-    return min(share, int(raw)) if raw.isdigit() and int(raw) > 0 else share
+    return min(share, int(raw)) if raw.isdecimal() and int(raw) > 0 else share
 
 
 def _point(design_json: str, index: int) -> SpeedPointResult:

@@ -97,7 +97,7 @@ def engine_threads() -> int:
     """Threads for the batched film evaluation: $RINGWHIRL_ENGINE_THREADS (≥ 1), else
     min(2, CPU count); never more than Numba's pool (NUMBA_NUM_THREADS)."""
     raw = os.environ.get(THREADS_ENV, "")
-    n = int(raw) if raw.strip().isdigit() and int(raw) > 0 else min(2, os.cpu_count() or 1)
+    n = int(raw) if raw.strip().isdecimal() and int(raw) > 0 else min(2, os.cpu_count() or 1)
     return max(1, min(n, 2, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 

@@ -275,6 +275,9 @@ class Integrator:
         rate = 0.0
         eta = max(self.eta, 1e-3) ** 0.8
         y = y.copy()  # iterated in place by the compiled loop
+        # the kernel arguments are taken once per call below: the bore deformation must be
+        # held (``_freeze_bore``) for them to stay right while y moves
+        assert self.m.housing is None or f.frozen_q is not None
         w = self._work
         while True:
             assert self.lu is not None
@@ -284,7 +287,7 @@ class Integrator:
                 args, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all, MAX_DE,
                 MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"], w["y"], w["out"],
                 w["Q"], w["trace"])
-            self._book(time.perf_counter() - t0, it, n_damped, sweeps)
+            self._book(time.perf_counter() - t0, it, n_damped, sweeps, bool(args[18]))
             if DEBUG is not None:
                 for k in range(min(it, MAX_ITERS)):
                     DEBUG.append((k + 1, int(w["trace"][k, 0]), float(w["trace"][k, 1]),
@@ -311,12 +314,17 @@ class Integrator:
             self.lu = None  # refresh at the next step
         return y, out, Q
 
-    def _book(self, seconds: float, n_eval: int, n_damped: int, sweeps: float) -> None:
+    def _book(self, seconds: float, n_eval: int, n_damped: int, sweeps: float,
+              threaded: bool) -> None:
         """Stats and the films' thread choice for ``n_eval`` evaluations of one compiled Newton
-        loop (its LU back-substitutions, ~10 µs each, are booked with the films)."""
+        loop that ran ``threaded`` (its LU back-substitutions, ~10 µs each, are booked with the
+        films). The choice is booked evaluation by evaluation (averages) until it switches:
+        the rest ran in the old mode and would spoil the new mode's timing."""
         f = self.films
         f.count(4 * n_eval, seconds)
         for _ in range(n_eval):
+            if f.threads.threaded != threaded:
+                break
             f.threads.record(seconds / n_eval, sweeps / n_eval)
         self.stats.n_f += n_eval
         self.stats.n_newton += n_eval

@@ -57,13 +57,17 @@ def factor_spd(A: sp.spmatrix) -> spla.SuperLU:
     )
 
 
+ARPACK_SEED = 20261213  # start vector and restart vectors of ``eigsh`` (SciPy's ``rng``)
+
+
 def arpack_start(n: int) -> FloatArray:
     """A fixed generic start vector for ARPACK. Without one ARPACK starts from a random vector,
     so each build picked other vectors inside the housing's degenerate (axisymmetric) mode
     pairs — physically the same model in other coordinates, but not the same numbers, and the
     weakly chaotic run-up grew that to per cent between two workers' builds (2026-12-13). A
-    seeded random vector (not a symmetric one, which could miss a symmetry class of modes)."""
-    return np.random.default_rng(20261213).standard_normal(n)
+    seeded random vector (not a symmetric one, which could miss a symmetry class of modes); the
+    restart vectors ARPACK may draw come from ``rng=ARPACK_SEED`` as well."""
+    return np.random.default_rng(ARPACK_SEED).standard_normal(n)
 
 
 @ONE_BLAS_THREAD
@@ -81,7 +85,7 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
     t1 = time.perf_counter()
     op = spla.LinearOperator(Koo.shape, matvec=lu.solve, dtype=float)
     w2, phi = spla.eigsh(Koo, k=n_modes, M=Moo, sigma=0.0, OPinv=op, which="LM",
-                         v0=arpack_start(Koo.shape[0]))
+                         v0=arpack_start(Koo.shape[0]), rng=ARPACK_SEED)
     order = np.argsort(w2)
     w2, phi = w2[order], phi[:, order]
     phi /= np.sqrt(np.einsum("ij,ij->j", phi, Moo @ phi))  # mass-normalize
@@ -141,7 +145,7 @@ def full_modes(fe: HousingFE, n: int) -> FloatArray:
     op = spla.LinearOperator(Kc.shape, matvec=lu.solve, dtype=float)
     w2 = spla.eigsh(
         Kc, k=n, M=fe.M.tocsc(), sigma=0.0, OPinv=op, which="LM", return_eigenvectors=False,
-        v0=arpack_start(Kc.shape[0]),
+        v0=arpack_start(Kc.shape[0]), rng=ARPACK_SEED,
     )
     return np.sort(np.sqrt(np.maximum(w2, 0))) / (2 * np.pi)
 
