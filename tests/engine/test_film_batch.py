@@ -105,10 +105,13 @@ def test_batched_transient_equals_one_by_one(threads: int) -> None:
 
 
 @pytest.mark.parametrize("threaded", [False, True])
-def test_batched_jacobian_equals_single_differences(threaded: bool) -> None:
+@pytest.mark.parametrize("keep_base", [False, True])
+def test_batched_jacobian_equals_single_differences(threaded: bool, keep_base: bool) -> None:
     """``perturb_four`` gives the forward differences of single solves (base, then e_x, e_y,
     ė_x, ė_y moved in turn, each warm-started from the previous solve) and leaves every
-    solver's state as it was: the next step's solve equals that of an untouched solver."""
+    solver's state as it was: the next step's solve equals that of an untouched solver; with
+    ``keep_base`` as after the base solve: field, outputs and the next solve bitwise those of a
+    solver that solved once in the base state."""
     numba.set_num_threads(min(2, POOL))
     one, four, untouched = _solvers(), _solvers(), _solvers()
     for step in range(3):
@@ -125,7 +128,19 @@ def test_batched_jacobian_equals_single_differences(threaded: bool) -> None:
         n = s.grid.n_theta * s.grid.n_z
         jobs.append((s.kernel_args(), _row(f, step), steps, np.zeros((5, ld.NOUT)),
                      np.zeros((5, n))))
-    (perturb_four if threaded else perturb_four_serial)(*jobs)
+    perturb = perturb_four if threaded else perturb_four_serial
+    perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base)
+    if keep_base:
+        for f in range(4):
+            base = _solve(untouched[f], f, step)
+            np.testing.assert_array_equal(four[f].kernel_result().out, base)
+            np.testing.assert_array_equal(four[f].get_state()[0], untouched[f].get_state()[0])
+            assert jobs[f][3][0].tolist() == base.tolist()
+            four[f].accept()
+            untouched[f].accept()
+            np.testing.assert_array_equal(_solve(four[f], f, step + 1),
+                                          _solve(untouched[f], f, step + 1))
+        return
     for f, s in enumerate(one):
         _g, _eps, oi, oo, _r = FILMS[f]
         x0 = np.array(_state(f, step))

@@ -196,11 +196,13 @@ def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.nda
 
 @njit(nogil=True, cache=True)
 def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarray,
-               fields: np.ndarray) -> None:
+               fields: np.ndarray, keep_base: bool) -> None:
     """In ``state``: base solve, then (e_x, e_y, ė_x, ė_y) each moved by ``steps`` in turn
     (each solve warm-started from the previous one); out rows into outs (5, n_out), pressure
-    fields into fields (5, n_θ·n_z); the solver's state (fields and parameters, but the
-    feed-cell cache) is restored afterwards."""
+    fields into fields (5, n_θ·n_z). Afterwards the solver is as before the call (fields and
+    parameters, but the feed-cell cache), or with ``keep_base`` as after the base solve alone
+    (its field, parameters and outputs): the same as a solve in ``state``, which a caller
+    evaluating there next need not repeat."""
     P, st, out = args[0], args[9][0], args[16]
     nz = st.shape[1] - 2
     P0 = P.copy()
@@ -214,21 +216,29 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
         fast_step(*args)
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]]
+        else:
+            P_base = P.copy()
+            st_base = st.copy()
         outs[j, :] = out
         n = 0
         for i in range(st.shape[0]):
             for m in range(1, nz + 1):
                 fields[j, n] = st[i, m, 0]
                 n += 1
-    st[:] = st0
     rot_last, n_fix = P[P_ROTLAST], P[P_NFIX]  # the feed-cell cache follows the arrays
-    P[:] = P0
+    if keep_base:
+        st[:] = st_base
+        P[:] = P_base
+        out[:] = outs[0]
+    else:
+        st[:] = st0
+        P[:] = P0
     P[P_ROTLAST] = rot_last
     P[P_NFIX] = n_fix
 
 
 @njit(parallel=True, nogil=True, cache=True)
-def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
+def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool) -> None:
     """``_perturbed`` on four (args, state, steps, outs, fields) tuples, two films per
     thread."""
     a0, x0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
@@ -237,20 +247,18 @@ def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
     a3, x3, s3, o3, f3 = j3
     for k in prange(2):
         if k == 0:
-            _perturbed(a0, x0, s0, o0, f0)
-            _perturbed(a1, x1, s1, o1, f1)
+            _perturbed(a0, x0, s0, o0, f0, keep_base)
+            _perturbed(a1, x1, s1, o1, f1, keep_base)
         else:
-            _perturbed(a2, x2, s2, o2, f2)
-            _perturbed(a3, x3, s3, o3, f3)
+            _perturbed(a2, x2, s2, o2, f2, keep_base)
+            _perturbed(a3, x3, s3, o3, f3, keep_base)
 
 
 @njit(nogil=True, cache=True)
-def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple) -> None:
+def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool) -> None:
     """``perturb_four`` on the calling thread only."""
-    _perturbed(*j0)
-    _perturbed(*j1)
-    _perturbed(*j2)
-    _perturbed(*j3)
+    for a, x, s, o, f in (j0, j1, j2, j3):
+        _perturbed(a, x, s, o, f, keep_base)
 
 
 def check_four(solvers: Sequence[object]) -> None:

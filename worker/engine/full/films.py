@@ -151,7 +151,7 @@ class FilmSet:
         a = self.kernel_args(u)
         film_loads(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
                    self.A_all, self.states, a[0], a[1], a[2], a[3], self.projections[0],
-                   self.projections[1], self.model.n_r, self.threaded, self.out, self.Q,
+                   self.projections[1], self.model.n_r, self.threaded, True, self.out, self.Q,
                    self.torque)
         self.count(4, time.perf_counter() - t0)
         return self.out
@@ -201,13 +201,16 @@ class FilmSet:
             s.restart_time_history()
 
     def jacobian(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                 ring_angle: np.ndarray, dt: float | None) -> list[np.ndarray]:
+                 ring_angle: np.ndarray, dt: float | None, keep_base: bool = False
+                 ) -> list[np.ndarray]:
         """Per film J: ∂(F_x, F_y, T_ring, …)/∂(e_x, e_y, ė_x, ė_y) by forward differences
         (δe = 1e-3 c, δė = δe · max(|Ω_in + Ω_out|/2, 1/s)); T_ring is the torque on the ring
         surface (outer surface of the inner film, inner surface of the outer film). Inner films
         add rows 3, 4: ∂(M_x, M_y)/∂(e, ė) (tilt moments on the journal); outer films with a
         housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The tilt
-        itself is held at the current value (its derivatives are left out of the Jacobian)."""
+        itself is held at the current value (its derivatives are left out of the Jacobian).
+        ``keep_base``: leave the films as solved at (u, u̇) (``batch._perturbed``), so that an
+        evaluation there next can skip the solves (``kernels.full_rhs``'s ``solve_films``)."""
         t0 = time.perf_counter()
         states = self.states
         film_states(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
@@ -219,7 +222,8 @@ class FilmSet:
             dv = de * max(abs(states[f, S_OMIN] + states[f, S_OMOUT]) / 2.0, 1.0)
             steps = np.array([de, de, dv, dv])
             jobs.append((args[f], states[f], steps, self._jac_out[f], self._jac_fields[f]))
-        (perturb_four if self.threaded else perturb_four_serial)(*jobs)
+        perturb = perturb_four if self.threaded else perturb_four_serial
+        perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base)
         jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
         self.count(20, time.perf_counter() - t0)
         return jac

@@ -131,15 +131,18 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
                states: np.ndarray, a0: tuple, a1: tuple, a2: tuple, a3: tuple,
                proj0: np.ndarray, proj1: np.ndarray, q_housing: int, threaded: bool,
-               out: np.ndarray, Q: np.ndarray, torque: np.ndarray) -> None:
-    """Solve the four films at (u, u̇, Ω, Ω_R) (``threaded``: the bearings on two threads);
-    fill out (4 × N_OUT), Q (n_d), torque (2).
+               solve_films: bool, out: np.ndarray, Q: np.ndarray, torque: np.ndarray) -> None:
+    """Solve the four films at (u, u̇, Ω, Ω_R) (``threaded``: the bearings on two threads;
+    not ``solve_films``: they are solved there already, by a Jacobian's base solves with
+    ``keep_base``); fill out (4 × N_OUT), Q (n_d), torque (2).
     states: (4, N_STATE), see ``film_states``; a0…a3: the solvers' kernel arguments;
     proj0/1: ΔA-weighted bore-deformation maps (n_cells × n_h) of the outer films, added to Q
     from index q_housing (n_h = 0: no housing)."""
     n_d = u.shape[0]
     film_states(u, v, omega, om_r, ring_angle, dt, E_all, A_all, states)
-    if threaded:
+    if not solve_films:
+        pass
+    elif threaded:
         solve_four(a0, a1, a2, a3, states)
     else:
         solve_four_serial(a0, a1, a2, a3, states)
@@ -167,7 +170,7 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
              E_all: np.ndarray, A_all: np.ndarray, states: np.ndarray,
              a0: tuple, a1: tuple, a2: tuple, a3: tuple,
              proj0: np.ndarray, proj1: np.ndarray, q_housing: int, threaded: bool,
-             n_rotor: int,
+             solve_films: bool, n_rotor: int,
              J_R: np.ndarray, K: np.ndarray, D: np.ndarray, G: np.ndarray, mass: np.ndarray,
              unb_cos: np.ndarray, unb_sin: np.ndarray, f_grav: np.ndarray,
              weight_xy: np.ndarray, out: np.ndarray, Q: np.ndarray, torque: np.ndarray,
@@ -178,7 +181,8 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
     u = y[:n_d]
     v = y[n_d:2 * n_d]
     film_loads(u, v, omega, y[2 * n_d:2 * n_d + 2], ring_angle, dt, E_all, A_all, states,
-               a0, a1, a2, a3, proj0, proj1, q_housing, threaded, out, Q, torque)
+               a0, a1, a2, a3, proj0, proj1, q_housing, threaded, solve_films, out, Q,
+               torque)
     c, s = math.cos(phi), math.sin(phi)
     w2 = unbalance_scale * omega * omega
     for i in range(n_d):

@@ -185,15 +185,17 @@ class Integrator:
         return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
 
     def _rhs_args(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
-                  dt_film: float | None) -> tuple:
+                  dt_film: float | None, solve_films: bool = True) -> tuple:
         """``kernels.full_rhs``'s arguments for the state y at t (``phi`` = rotor angle at t);
-        it writes f(y) into self._dy and the films' out, Q, torque."""
+        it writes f(y) into self._dy and the films' out, Q, torque (not ``solve_films``: the
+        films were left solved at y by the Jacobian)."""
         m, f = self.m, self.films
         a = f.kernel_args(y[:self.n_d])
         base = self._no_base if self.base is None else self.base.acceleration(t)
         return (y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
                 0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
-                a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, m.rotor.n,
+                a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, solve_films,
+                m.rotor.n,
                 self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
                 f.out, f.Q, f.torque, self._dy)
 
@@ -217,7 +219,9 @@ class Integrator:
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
         t0 = time.perf_counter()
-        jf = self.films.jacobian(u, v, om, omr, ring_angle, dt_film)
+        # the films stay solved at y (the Jacobian's base solves): the Newton iteration's next
+        # evaluation, at the same y, skips them (bitwise the same: the same solves)
+        jf = self.films.jacobian(u, v, om, omr, ring_angle, dt_film, keep_base=True)
         self.stats.t_jac_films += time.perf_counter() - t0
         n = 2 * n_d + 2
         J = np.zeros((n, n))
@@ -274,6 +278,7 @@ class Integrator:
         scale = self.tol * self._typ_for(h)
         rate = 0.0
         eta = max(self.eta, 1e-3) ** 0.8
+        given = refreshed  # the films are solved at y (``jacobian``'s keep_base)
         y = y.copy()  # iterated in place by the compiled loop
         # the kernel arguments are taken once per call below: the bore deformation must be
         # held (``_freeze_bore``) for them to stay right while y moves
@@ -281,13 +286,16 @@ class Integrator:
         w = self._work
         while True:
             assert self.lu is not None
+            threaded = f.threaded  # (fixed for the call: captured in args)
             args = self._rhs_args(t1, y, phi1, ring_angle, h)
+            args_given = self._rhs_args(t1, y, phi1, ring_angle, h, False) if given else args
             t0 = time.perf_counter()
             status, it, rate, eta, n_damped, sweeps = newton_iterate(
-                args, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all, MAX_DE,
-                MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"], w["y"], w["out"],
-                w["Q"], w["trace"])
-            self._book(time.perf_counter() - t0, it, n_damped, sweeps, bool(args[18]))
+                args, args_given, given, psi, gh, self.lu[0], self.lu[1], scale, f.E_all,
+                self.c_all, MAX_DE, MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"],
+                w["y"], w["out"], w["Q"], w["trace"])
+            self._book(time.perf_counter() - t0, it, it - int(given), n_damped, sweeps,
+                       threaded)
             if DEBUG is not None:
                 for k in range(min(it, MAX_ITERS)):
                     DEBUG.append((k + 1, int(w["trace"][k, 0]), float(w["trace"][k, 1]),
@@ -307,25 +315,26 @@ class Integrator:
             if status == STATUS_FAILED:
                 raise TransientFailure("Newton did not converge", t1, y)
             self._factor(t1, y, ring_angle, gh, h)  # STATUS_REFACTOR
-            refreshed = True
+            refreshed = given = True
         self.age += 1
         self.eta = eta if math.isfinite(eta) else 1.0
         if it > SLOW_ITERS or rate > SLOW_RATE:
             self.lu = None  # refresh at the next step
         return y, out, Q
 
-    def _book(self, seconds: float, n_eval: int, n_damped: int, sweeps: float,
+    def _book(self, seconds: float, n_eval: int, n_solved: int, n_damped: int, sweeps: float,
               threaded: bool) -> None:
         """Stats and the films' thread choice for ``n_eval`` evaluations of one compiled Newton
-        loop that ran ``threaded`` (its LU back-substitutions, ~10 µs each, are booked with the
-        films). The choice is booked evaluation by evaluation (averages) until it switches:
-        the rest ran in the old mode and would spoil the new mode's timing."""
+        loop that ran ``threaded``, ``n_solved`` of them with film solves (the first may reuse
+        the Jacobian's base solves; its LU back-substitutions, ~10 µs each, are booked with the
+        films). The choice is booked solve by solve (averages) until it switches: the rest ran
+        in the old mode and would spoil the new mode's timing."""
         f = self.films
-        f.count(4 * n_eval, seconds)
-        for _ in range(n_eval):
+        f.count(4 * n_solved, seconds)
+        for _ in range(n_solved):
             if f.threads.threaded != threaded:
                 break
-            f.threads.record(seconds / n_eval, sweeps / n_eval)
+            f.threads.record(seconds / n_solved, sweeps / n_solved)
         self.stats.n_f += n_eval
         self.stats.n_newton += n_eval
         self.stats.n_damped += n_damped
