@@ -41,10 +41,20 @@ def _run(cache: Path) -> str:
 
 
 def test_a_run_on_a_cold_cache_equals_a_run_on_the_warm_cache(tmp_path: Path) -> None:
-    """First run: empty cache (its child compiles everything); second run: the filled cache.
-    Both run the tiny full-fidelity run-up (four 64×16 JFO films, 2.4 ms) and hash every
-    result array."""
+    """First run: a cache folder without a completed fill (its child empties it and compiles
+    everything; a stray file stands for kernels another process compiled there first, which
+    poisoned later loads); second run: the filled cache. Both run the tiny full-fidelity
+    run-up (four 64×16 JFO films, 2.4 ms) and hash every result array."""
+    from worker.engine import CACHE_PREFIX, _source_tag
+    from worker.engine.warmup import FILLED_MARK
+
+    folder = tmp_path / "numba" / f"{CACHE_PREFIX}{_source_tag()}"
+    (folder / "films_x").mkdir(parents=True)
+    stray = folder / "films_x" / "fast.fast_step-1.py311.nbi"
+    stray.write_text("compiled by another process")
     cold = _run(tmp_path / "numba")
+    assert not stray.exists()
+    assert (folder / FILLED_MARK).read_text() == "full"
     warm = _run(tmp_path / "numba")
     assert cold == warm
 

@@ -30,6 +30,7 @@ FILLED_ENV = "RINGWHIRL_JIT_CACHE_FILLED"  # "<kind>:<cache dir>" once filled (i
 FILL_TIMEOUT_S = 1800.0  # a cold fill takes ~1–2 min on 2 cores
 ROOT = Path(__file__).resolve().parents[2]
 KEEP_VERSIONS = 3  # engine-version cache folders kept (the current one included)
+FILLED_MARK = ".filled"  # in a cache folder: the kind ("full" / "quick") of its completed fill
 
 _TINY: dict[str, Any] = {
     "name": "warm-up",
@@ -93,25 +94,25 @@ def cache_dir() -> str:
 
 
 def fill_cache(full: bool = True) -> bool:
-    """Compile every kernel into the disk cache in a child process (a no-op, ~3 s, when the
-    cache is filled already); False if the child failed or timed out. Done once per cache
-    directory: ``FILLED_ENV`` (inherited by child processes) records the kind and directory
-    filled — or that filling it failed, so that pool processes do not all retry."""
+    """Compile every kernel into the disk cache in a child process (nothing to do when a fill
+    of this kind completed in the folder: ``FILLED_MARK``); False if the child failed or timed
+    out. Done once per cache directory and process tree: ``FILLED_ENV`` (inherited by child
+    processes) records the kind and directory filled — or that filling it failed, so that pool
+    processes do not all retry.
+
+    A fill starts from an empty folder, under a file lock (two workers starting at once wait
+    for each other): kernels that another process compiled there first (a film solve, a test
+    file run alone) and full-model kernels compiled on top of them loaded fine in the filling
+    process but crashed every later process that loaded them (reproduced 2026-12-13: pytest of
+    ``test_film_batch.py`` alone, then two fills — the second segfaulted in ``full_rhs``)."""
     cache = cache_dir()
     mark = os.environ.get(FILLED_ENV, "")
-    if mark in {f"{k}:{cache}" for k in (("full",) if full else ("full", "quick"))}:
+    kinds = ("full",) if full else ("full", "quick")
+    if mark in {f"{k}:{cache}" for k in kinds}:
         return True
     if mark == f"failed:{cache}":
         return False
-    env = dict(os.environ, NUMBA_CACHE_DIR=cache) if cache else dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
-    cmd = [sys.executable, "-m", "worker.engine.warmup", "--fill"] + ([] if full else ["--quick"])
-    try:
-        done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
-                              check=False, timeout=FILL_TIMEOUT_S)
-        ok, why = done.returncode == 0, done.stderr.strip()[-300:]
-    except subprocess.TimeoutExpired:
-        ok, why = False, f"no result within {FILL_TIMEOUT_S:.0f} s"
+    ok, why = _fill_locked(cache, full, kinds)
     if not ok:
         print(f"warm_up: filling the kernel cache {cache!r} in a child process failed ({why}); "
               "kernels compile in this process", file=sys.stderr)
@@ -120,6 +121,43 @@ def fill_cache(full: bool = True) -> bool:
     os.environ[FILLED_ENV] = f"{'full' if full else 'quick'}:{cache}"
     prune_versions(cache)
     return True
+
+
+def _fill_locked(cache: str, full: bool, kinds: tuple[str, ...]) -> tuple[bool, str]:
+    """The fill of :func:`fill_cache` under ``cache``'s lock file: (ok, why not)."""
+    import fcntl
+    import shutil
+
+    folder = Path(cache) if cache else None
+    if folder is None:  # Numba's default cache beside the sources: no folder of our own
+        return _run_fill_child(cache, full)
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / ".fill.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        marker = folder / FILLED_MARK
+        done = marker.read_text().strip() if marker.exists() else ""
+        if done in kinds:
+            return True, ""
+        for p in folder.iterdir():  # a partial or foreign cache: start empty
+            if p.name != ".fill.lock":
+                shutil.rmtree(p) if p.is_dir() else p.unlink()
+        ok, why = _run_fill_child(cache, full)
+        if ok:
+            marker.write_text("full" if full else "quick")
+        return ok, why
+
+
+def _run_fill_child(cache: str, full: bool) -> tuple[bool, str]:
+    """``python -m worker.engine.warmup --fill`` with this process's cache: (ok, stderr)."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=cache) if cache else dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (str(ROOT), env.get("PYTHONPATH", "")) if p)
+    cmd = [sys.executable, "-m", "worker.engine.warmup", "--fill"] + ([] if full else ["--quick"])
+    try:
+        done = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True,
+                              check=False, timeout=FILL_TIMEOUT_S)
+        return done.returncode == 0, done.stderr.strip()[-300:] or f"exit {done.returncode}"
+    except subprocess.TimeoutExpired:
+        return False, f"no result within {FILL_TIMEOUT_S:.0f} s"
 
 
 def prune_versions(cache: str, keep: int | None = None) -> list[Path]:
