@@ -216,7 +216,7 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
         fast_step(*args)
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]]
-        else:
+        elif keep_base:
             P_base = P.copy()
             st_base = st.copy()
         outs[j, :] = out

@@ -202,19 +202,22 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
 @njit(nogil=True, cache=True)
 def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray,
                   lu: np.ndarray, piv: np.ndarray, scale: np.ndarray, E_all: np.ndarray,
-                  c_all: np.ndarray, delta: np.ndarray) -> tuple[float, float]:
+                  c_all: np.ndarray, delta: np.ndarray) -> tuple[float, float, int]:
     """One modified-Newton update of y − ψ − γh f(y) = 0 (f(y) = dy given): δ = (LU)⁻¹ r into
     ``delta``; returns (‖δ‖ = max_i |δ_i| / scale_i, the largest film-eccentricity change
-    max_r |(E_all δ_u)_r| / c_r, in clearances) for the caller's convergence test and damping."""
+    max_r |(E_all δ_u)_r| / c_r, in clearances; the i of ‖δ‖) for the caller's convergence
+    test, damping and trace."""
     n = y.shape[0]
     for i in range(n):
         delta[i] = y[i] - psi[i] - gamma_h * dy[i]
     lu_solve(lu, piv, delta)
     nrm = 0.0
+    worst = 0
     for i in range(n):
         w = abs(delta[i]) / scale[i]
         if w > nrm or w != w:  # (a NaN stays: the caller reports a non-finite state)
             nrm = w
+            worst = i
     de = 0.0
     n_d = E_all.shape[1]
     for r in range(E_all.shape[0]):
@@ -222,7 +225,7 @@ def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray
         for i in range(n_d):
             acc += E_all[r, i] * delta[i]
         de = max(de, abs(acc) / c_all[r])
-    return nrm, de
+    return nrm, de, worst
 
 
 def _deps() -> list[ModuleType]:

@@ -63,18 +63,16 @@ def newton_iterate(rhs_args: tuple, rhs_given: tuple, films_given: bool, psi: np
         else:
             full_rhs(*rhs_args)
             sweeps += out[0, ITER] + out[1, ITER] + out[2, ITER] + out[3, ITER]
-        nrm, de = newton_update(y, psi, gamma_h, dy, lu, piv, scale, E_all, c_all, delta)
+        nrm, de, worst = newton_update(y, psi, gamma_h, dy, lu, piv, scale, E_all, c_all,
+                                       delta)
         damped = de > max_de
         if damped:
             f = max_de / de
             for i in range(n):
                 delta[i] *= f
             n_damped += 1
-        worst = 0
         for i in range(n):
             y[i] = y[i] - delta[i]
-            if abs(delta[i]) / scale[i] > abs(delta[worst]) / scale[worst]:
-                worst = i
         if it < trace.shape[0]:
             trace[it, 0] = worst
             trace[it, 1] = nrm
