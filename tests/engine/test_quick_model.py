@@ -18,12 +18,8 @@ from worker.engine.params import from_design
 from worker.engine.quick import kernels as K  # noqa: N812
 from worker.engine.quick.model import QuickModel, QuickState
 from worker.engine.quick.rigid_rotor import rigid_rotor
-from worker.engine.runup import (
-    EngineFailure,
-    RunCancelled,
-    run_runup,
-    simulate_speed_point,
-)
+from worker.engine.quick.runup import simulate_speed_point
+from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
 DEMO = json.loads((Path(__file__).parents[2] / "examples" / "demo_turbocharger.json").read_text())
 

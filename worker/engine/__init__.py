@@ -1,8 +1,8 @@
 """Ringwhirl engine. Kept import-light: heavy Numba modules load on first use.
 
-Quick fidelity entry points: ``worker.engine.runup.run_runup`` / ``simulate_speed_point``;
-``warm_up()`` fills the kernel cache in a child process and loads every kernel (call once per
-worker process).
+Entry points: ``worker.engine.runup.run_runup`` / ``run_speed_point`` (both fidelities;
+importing them compiles nothing); ``warm_up()`` fills the kernel cache in a child process and
+loads every kernel (call once per worker process).
 
 Importing this package points Numba's disk cache at a folder per engine version:
 ``$NUMBA_CACHE_DIR/engine-<hash of worker/engine's sources>`` (when NUMBA_CACHE_DIR is not

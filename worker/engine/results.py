@@ -11,6 +11,9 @@ from typing import Any, TypedDict, cast
 
 import numpy as np
 
+ENGINE_VERSION = "quick-0.1.0"  # RunupResult.engine_version of each fidelity
+ENGINE_VERSION_FULL = "full-0.1.0"
+
 PER_BEARING = ("ring_speed_ratio", "peak_pressure_inner_MPa", "peak_pressure_outer_MPa",
                "h_min_inner_um", "h_min_outer_um", "power_loss_W",
                "eccentricity_inner_mean", "eccentricity_inner_max",

@@ -24,6 +24,7 @@ from types import ModuleType
 import numpy as np
 from numba import njit
 
+from worker.engine.dense_lu import lu_solve
 from worker.engine.films import loads as ld
 from worker.engine.films.batch import (
     S_AX,
@@ -43,7 +44,6 @@ from worker.engine.films.batch import (
 )
 from worker.engine.films.cache_guard import guard
 from worker.engine.films.fast import POWER
-from worker.engine.integrate import lu_solve
 
 # outputs per film (row of FilmSet.out)
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
@@ -229,10 +229,10 @@ def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray
 
 
 def _deps() -> list[ModuleType]:
-    from worker.engine import integrate
+    from worker.engine import dense_lu
     from worker.engine.films import batch, fast, loads
 
-    return [batch, fast, loads, integrate, *fast._deps()]
+    return [batch, fast, loads, dense_lu, *fast._deps()]
 
 
 for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update):

@@ -432,7 +432,7 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
                                *, n_rev_orders: int) -> tuple[SpeedPointResult, FullState]:
     """Constant-acceleration segment rpm_start → rpm_end, all recorded; spectra smeared over
     the segment, order-tracked spectra over the last ``n_rev_orders`` revolutions (as quick)."""
-    from worker.engine.runup import MAX_ORDER
+    from worker.engine.points import MAX_ORDER
 
     t_wall = time.perf_counter()
     a = model.inputs.analysis

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from worker.engine.dense_lu import lu_factor
 from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.kernels import N_OUT, full_rhs
@@ -49,7 +50,6 @@ from worker.engine.full.newton_loop import (
     newton_iterate,
 )
 from worker.engine.full.record import fill_row
-from worker.engine.integrate import lu_factor
 
 MAX_ITERS = 12
 STALL_ACCEPT = 10.0  # a fresh-Jacobian Newton stalled below this × tol is accepted
