@@ -30,9 +30,9 @@ from worker.engine.full.thermal import (
     given_temperatures,
 )
 from worker.engine.full.transient import FullState, Integrator, TransientFailure
+from worker.engine.point_signals import decimation, end_spectra, frequency_axis, signal_fields
 from worker.engine.results import SpeedPointResult, bearing_statistics
 
-N_ORBIT = 512
 _DEBUG = False
 
 
@@ -339,20 +339,16 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
                   rec: np.ndarray, base: BaseExcitation | None = None) -> SpeedPointResult:
     """Recorded rows → SpeedPointResult (spectra, peaks, per-bearing extremes, orbits)."""
     a = model.inputs.analysis
-    n = rec.shape[0]
-    fs = 1.0 / dt
-    t_rec = n * dt
-    n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
-    freqs = np.arange(n_f) / t_rec
-    df = 1.0 / t_rec
+    freqs = frequency_axis(dt, rec.shape[0], a.max_frequency_Hz)
+    n_f = freqs.size
+    df = 1.0 / (rec.shape[0] * dt)
     v0 = rec[:, R.C_VX0:R.C_VY0 + 1] * 1e3
     vn = rec[:, R.C_VXN:R.C_VYN + 1] * 1e3
     vh = rec[:, R.C_HV] * 1e3
-    spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
-    spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
+    spec_c, spec_t = end_spectra(v0, vn, dt, n_f)
     spec_h = None
     if model.housing is not None:
-        _, ah = spectra.amplitude_spectrum(vh, fs)
+        _, ah = spectra.amplitude_spectrum(vh, 1.0 / dt)
         spec_h = np.zeros(n_f)
         spec_h[:min(n_f, ah.size)] = ah[:n_f]
     series = []
@@ -378,33 +374,19 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         h1x = spectra.amplitude_near(freqs, spec_h, f1)
         sub = (freqs > 2.5 * df) & (freqs < f1 - 2.5 * df)
         hsub = float(spec_h[sub].max()) if np.any(sub) else 0.0
-    k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
-    sl = slice(None, None, k_dec)
-    no = min(N_ORBIT, n)
-    tail = slice(n - no, n)
-    oj = np.stack([rec[tail, R.C_B0 + R.B_STRIDE * k + R.B_XJ:
-                       R.C_B0 + R.B_STRIDE * k + R.B_YJ + 1] for k in range(2)]) * 1e6
-    orr = np.stack([rec[tail, R.C_B0 + R.B_STRIDE * k + R.B_XR:
-                        R.C_B0 + R.B_STRIDE * k + R.B_YR + 1] for k in range(2)]) * 1e6
     bs = model.design.bearings
     oil = model.design.oil
+    bo = [R.C_B0 + R.B_STRIDE * k for k in range(2)]
     res = SpeedPointResult(
-        speed_rpm=float(speed_rpm),
-        **per,
-        rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
-                                "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
-        peaks=peaks,
-        frequencies_Hz=freqs,
-        spectrum_compressor_mm_s=spec_c, spectrum_turbine_mm_s=spec_t,
-        time_s=(np.arange(n) * dt)[sl],
-        velocity_compressor_mm_s=np.ascontiguousarray(v0[sl]),
-        velocity_turbine_mm_s=np.ascontiguousarray(vn[sl]),
-        orbit_compressor_um=rec[tail, R.C_X0:R.C_Y0 + 1] * 1e6,
-        orbit_turbine_um=rec[tail, R.C_XN:R.C_YN + 1] * 1e6,
-        orbit_journal_um=oj, orbit_ring_um=orr,
+        **per, peaks=peaks,
+        **signal_fields(speed_rpm, f1, dt, a.max_frequency_Hz, freqs, spec_c, spec_t, v0, vn,
+                        rec[:, R.C_X0:R.C_Y0 + 1], rec[:, R.C_XN:R.C_YN + 1],
+                        np.stack([rec[:, o + R.B_XJ:o + R.B_YJ + 1] for o in bo]),
+                        np.stack([rec[:, o + R.B_XR:o + R.B_YR + 1] for o in bo])),
         housing_velocity_1x_mm_s=h1x, housing_velocity_subsync_max_mm_s=hsub,
         spectrum_housing_mm_s=spec_h,
-        velocity_housing_mm_s=None if spec_h is None else np.ascontiguousarray(vh[sl]),
+        velocity_housing_mm_s=(None if spec_h is None else
+                               np.ascontiguousarray(vh[decimation(dt, a.max_frequency_Hz)])),
         extra_per_bearing={
             "film_temperature_inner_C": [b.inner_film_temperature_C for b in bs],
             "film_temperature_outer_C": [b.outer_film_temperature_C for b in bs],

@@ -26,6 +26,7 @@ from worker.engine import spectra
 from worker.engine.failures import EngineFailure
 from worker.engine.integrate import STATUS_MODEL, STATUS_NEWTON, STATUS_NONFINITE, bdf2_run
 from worker.engine.params import from_design
+from worker.engine.point_signals import end_spectra, frequency_axis, signal_fields
 from worker.engine.points import MAX_ORDER, chain, ramp_segments
 from worker.engine.quick import kernels as K  # noqa: N812
 from worker.engine.quick.model import QuickModel, QuickState
@@ -37,7 +38,6 @@ from worker.engine.results import (
 )
 
 RTOL = 1e-6
-N_ORBIT = 512
 NEAR_CONTACT = 0.9  # ε above which a Newton failure is reported as film rupture
 
 
@@ -146,15 +146,10 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
             rec: np.ndarray) -> SpeedPointResult:
     a = model.inputs.analysis
     bearings = model.inputs.bearings
-    n = rec.shape[0]
-    fs = 1.0 / dt
-    t_rec = n * dt
-    n_f = int(math.floor(a.max_frequency_Hz * t_rec + 1e-9)) + 1
-    freqs = np.arange(n_f) / t_rec
+    freqs = frequency_axis(dt, rec.shape[0], a.max_frequency_Hz)
     v0 = rec[:, K.O_END0 + 2:K.O_END0 + 4] * 1e3
     vn = rec[:, K.O_ENDN + 2:K.O_ENDN + 4] * 1e3
-    spec_c = spectra.location_spectrum(v0[:, 0], v0[:, 1], fs, n_f)
-    spec_t = spectra.location_spectrum(vn[:, 0], vn[:, 1], fs, n_f)
+    spec_c, spec_t = end_spectra(v0, vn, dt, freqs.size)
 
     series = []
     for k, b in enumerate(bearings):
@@ -170,29 +165,13 @@ def _reduce(model: QuickModel, speed_rpm: float, om: float, dt: float,
     f1 = om / (2.0 * math.pi)
     peaks = spectra.labelled_peaks(freqs, [("compressor", spec_c), ("turbine", spec_t)], f1,
                                    per["ring_speed_ratio"])
-
-    k_dec = max(1, int(fs // (2.5 * a.max_frequency_Hz)))
-    sl = slice(None, None, k_dec)
-    no = min(N_ORBIT, n)
-    tail = slice(n - no, n)
-    oj = np.stack([rec[tail, K.O_B0 + K.O_STRIDE * k + K.OB_XJ:
-                       K.O_B0 + K.O_STRIDE * k + K.OB_YJ + 1] for k in range(2)]) * 1e6
-    orr = np.stack([rec[tail, K.O_B0 + K.O_STRIDE * k + K.OB_XR:
-                        K.O_B0 + K.O_STRIDE * k + K.OB_YR + 1] for k in range(2)]) * 1e6
+    bo = [K.O_B0 + K.O_STRIDE * k for k in range(2)]
     return SpeedPointResult(
-        speed_rpm=float(speed_rpm), **per,
-        rotor_velocity_1x_mm_s={"compressor": spectra.amplitude_near(freqs, spec_c, f1),
-                                "turbine": spectra.amplitude_near(freqs, spec_t, f1)},
-        peaks=peaks,
-        frequencies_Hz=freqs,
-        spectrum_compressor_mm_s=spec_c, spectrum_turbine_mm_s=spec_t,
-        time_s=(np.arange(n) * dt)[sl],
-        velocity_compressor_mm_s=np.ascontiguousarray(v0[sl]),
-        velocity_turbine_mm_s=np.ascontiguousarray(vn[sl]),
-        orbit_compressor_um=rec[tail, K.O_END0:K.O_END0 + 2] * 1e6,
-        orbit_turbine_um=rec[tail, K.O_ENDN:K.O_ENDN + 2] * 1e6,
-        orbit_journal_um=oj, orbit_ring_um=orr,
-    )
+        **per, peaks=peaks,
+        **signal_fields(speed_rpm, f1, dt, a.max_frequency_Hz, freqs, spec_c, spec_t, v0, vn,
+                        rec[:, K.O_END0:K.O_END0 + 2], rec[:, K.O_ENDN:K.O_ENDN + 2],
+                        np.stack([rec[:, o + K.OB_XJ:o + K.OB_YJ + 1] for o in bo]),
+                        np.stack([rec[:, o + K.OB_XR:o + K.OB_YR + 1] for o in bo])))
 
 
 def run_quick(design: Design, t0: float,
