@@ -177,6 +177,12 @@ class FloatingRingBearing(_Strict):
     ring_expansion_ppm_K: Annotated[float, Field(ge=0, le=50)] = 18.5
     housing_expansion_ppm_K: Annotated[float, Field(ge=0, le=50)] = 10.5
 
+    @property
+    def housing_wall_temperature_C(self) -> float:
+        """The housing bore's temperature: ``housing_temperature_C``, else the oil supply's."""
+        return (self.housing_temperature_C if self.housing_temperature_C is not None
+                else self.supply_temperature_C)
+
     @model_validator(mode="after")
     def _geometry(self) -> FloatingRingBearing:
         for field, c_um, r_mm in (

@@ -41,7 +41,7 @@ def grown_clearances(b: FloatingRingBearing, t_inner_C: float, t_outer_C: float,
     t_j = (b.journal_temperature_C if b.journal_temperature_C is not None
            else t_journal_C if t_journal_C is not None else t_inner_C)
     t_r = 0.5 * (t_inner_C + t_outer_C) if t_ring_C is None else t_ring_C
-    t_h = b.housing_temperature_C if b.housing_temperature_C is not None else b.supply_temperature_C
+    t_h = b.housing_wall_temperature_C
     a_j, a_r, a_h = (x * 1e-6 for x in (b.journal_expansion_ppm_K, b.ring_expansion_ppm_K,
                                          b.housing_expansion_ppm_K))
     r_j, r_ri, r_ro = (x * 1e-3 for x in (b.journal_radius_mm, b.ring_inner_radius_mm,

@@ -77,8 +77,7 @@ def _wall_temperatures(model: FullModel) -> tuple[np.ndarray, np.ndarray, np.nda
     sup = np.array([b.supply_temperature_C for b in bs])
     journal = np.array([b.journal_temperature_C if b.journal_temperature_C is not None
                         else b.supply_temperature_C for b in bs])
-    housing = np.array([b.housing_temperature_C if b.housing_temperature_C is not None
-                        else b.supply_temperature_C for b in bs])
+    housing = np.array([b.housing_wall_temperature_C for b in bs])
     return sup, journal, housing
 
 
