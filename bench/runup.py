@@ -1,8 +1,8 @@
 """Bench: stepped run-up at fidelity "full" (prints figures, asserts nothing).
 
     .venv/bin/python bench/runup.py [design.json] [--points N] [--record S] [--settle S]
-                                    [--grid NTxNZ] [--spr N] [--housing standard|coarse|rigid]
-                                    [--workers N]
+                                    [--max-settle S] [--grid NTxNZ] [--spr N]
+                                    [--housing standard|coarse|rigid] [--workers N]
 
 Default: examples/demo_turbocharger_full.json (10 points, four 64×16 JFO films, reduced
 built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per point and in
@@ -11,6 +11,9 @@ loop the iterations' LU back-substitutions, ~10 µs each), Newton linear algebra
 factorizations) and the rest (Python step loop, structure, recording), film solves per
 revolution, and the share of the transient film evaluations that ran on two threads
 (``films.batch.ThreadChoice``).
+
+``--max-settle S`` settles each point until steady, for at most S seconds
+(``analysis.full.max_settle_time_s``; ``worker/engine/full/settle.py``).
 
 ``--workers N`` (N ≥ 1) runs the speed points as the service's fan-out does (``fan_out``: each
 point an independent job from the static equilibrium, ``run_speed_point``) on N worker
@@ -37,6 +40,7 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=None)
     ap.add_argument("--record", type=float, default=None)
     ap.add_argument("--settle", type=float, default=None)
+    ap.add_argument("--max-settle", type=float, default=None)
     ap.add_argument("--grid", default=None)
     ap.add_argument("--spr", type=int, default=None)
     ap.add_argument("--housing", default=None)
@@ -55,6 +59,8 @@ def main() -> None:
         d["analysis"]["record_time_s"] = args.record
     if args.settle is not None:
         d["analysis"]["settle_time_s"] = args.settle
+    if args.max_settle is not None:
+        full["max_settle_time_s"] = args.max_settle
     if args.grid:
         nt, nz = (int(x) for x in args.grid.lower().split("x"))
         full["inner_grid"] = full["outer_grid"] = {"n_theta": nt, "n_z": nz}
@@ -76,6 +82,7 @@ def main() -> None:
     def on_point(i: int, n: int, r) -> None:  # type: ignore[no-untyped-def]
         s = r.stats
         print(f"  {r.speed_rpm:8.0f} rpm  {s['wall_time_s']:7.2f} s  steps {s['n_steps']:6.0f}"
+              f"  settle {s.get('settle_time_s', 0.0) * 1e3:5.1f} ms"
               f"  newton/step {s['n_newton_iterations'] / s['n_steps']:.2f}"
               f"  jac {s['n_jacobians']:4.0f}  films {s['films_s']:6.2f} s"
               f"  linalg {s['linalg_s']:5.2f} s  rest {s['rest_s']:5.2f} s"

@@ -261,7 +261,12 @@ class FullOptions(_Strict):
     temperatures (``worker/engine/full/clearances.py``); ``step_error_tol``: a step whose local
     error estimate (relative to the state's scales) exceeds it is redone as two half steps
     (None: fixed step); ``film_tol``: the films' SOR tolerance (per-sweep pressure change
-    relative to 6μU R/c², ``docs/films.md``).
+    relative to 6μU R/c², ``docs/films.md``); ``max_settle_time_s``: a held speed point settles
+    past ``analysis.settle_time_s`` until it is steady, for at most this long (None: a fixed
+    settle of settle_time_s): steady when, over the last two windows of settle_time_s/2, the
+    mean ring speed ratios of both bearings agree within ``settle_ring_speed_tol`` and the RMS
+    rotor velocities at both ends within ``settle_velocity_rms_tol`` (relative;
+    ``worker/engine/full/settle.py``).
     """
 
     inner_grid: Grid = Grid(n_theta=64, n_z=16)
@@ -279,6 +284,9 @@ class FullOptions(_Strict):
     thermal_growth: bool = False
     step_error_tol: Annotated[float, Field(gt=0, le=1)] | None = None
     film_tol: Annotated[float, Field(ge=1e-10, le=1e-4)] = 1e-7
+    max_settle_time_s: Annotated[float, Field(gt=0, le=1.0)] | None = None
+    settle_ring_speed_tol: Annotated[float, Field(gt=0, le=0.5)] = 0.015
+    settle_velocity_rms_tol: Annotated[float, Field(gt=0, le=2.0)] = 0.5
 
 
 class Housing(_Strict):
@@ -369,6 +377,21 @@ class Analysis(_Strict):
     grid: Grid = Grid()
     full: FullOptions = FullOptions()
 
+    @model_validator(mode="after")
+    def _settle(self) -> Analysis:
+        m = self.full.max_settle_time_s
+        if m is not None and m < self.settle_time_s:
+            raise SpecRuleError("full.max_settle_time_s", m,
+                                f"must be ≥ settle_time_s = {self.settle_time_s:g} s (the "
+                                "settle runs at least that long)")
+        return self
+
+    @property
+    def longest_settle_s(self) -> float:
+        """The longest a speed point may settle [s] (fixed, or until steady)."""
+        m = self.full.max_settle_time_s if self.fidelity == "full" else None
+        return self.settle_time_s if m is None else m
+
 
 class Design(_Strict):
     """A turbocharger design and how to run it up."""
@@ -417,11 +440,11 @@ class Design(_Strict):
         if self.bearings[0].node == self.bearings[1].node:
             raise SpecRuleError("bearings.1.node", self.bearings[1].node,
                                 "the two bearings must sit at different nodes")
-        t_point = self.analysis.settle_time_s + self.analysis.record_time_s
+        t_point = self.analysis.longest_settle_s + self.analysis.record_time_s
         if isinstance(self.operating, SteppedRunup):
             total = t_point * len(self.operating.speeds_rpm)
         else:
-            total = self.analysis.settle_time_s + self.operating.duration_s
+            total = self.analysis.longest_settle_s + self.operating.duration_s
         if total > MAX_SIMULATED_TIME_S:
             if isinstance(self.operating, SteppedRunup):
                 field, value = "analysis.record_time_s", self.analysis.record_time_s

@@ -107,3 +107,15 @@ def test_every_example_design_is_valid() -> None:
     fnd = Design.model_validate_json(
         (root / "demo_turbocharger_full_foundation.json").read_text()).foundation
     assert fnd is not None and fnd.engine_rpm(84000) == 1500.0  # the seed's operating point
+
+
+def test_max_settle_below_the_settle_is_refused(api_client) -> None:  # type: ignore[no-untyped-def]
+    """A settle-until-steady limit shorter than the minimum settle names the nested field."""
+    spec = demo_spec()
+    spec["analysis"]["full"] = {"max_settle_time_s": 0.01}
+    r = api_client.post("/api/v1/designs", json={"spec": spec})
+    assert r.status_code == 422, r.text
+    hit = [d for d in r.json()["detail"] if d["field"] == "analysis.full.max_settle_time_s"]
+    assert hit, r.json()["detail"]
+    assert hit[0]["value"] == 0.01
+    assert "settle_time_s = 0.05" in hit[0]["rule"]

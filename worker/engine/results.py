@@ -22,7 +22,8 @@ EXTRA_PER_BEARING = ("film_temperature_inner_C", "film_temperature_outer_C",
                      "viscosity_inner_mPas", "viscosity_outer_mPas",
                      "contact_share_inner", "contact_share_outer",
                      "peak_pressure_inner_p99_MPa", "peak_pressure_outer_p99_MPa",
-                     "clearance_inner_um", "clearance_outer_um", "ring_temperature_C")
+                     "clearance_inner_um", "clearance_outer_um", "ring_temperature_C",
+                     "ring_speed_drift")
 POINT_ARRAYS = ("spectrum_compressor_mm_s", "spectrum_turbine_mm_s", "time_s",
                 "velocity_compressor_mm_s", "velocity_turbine_mm_s",
                 "orbit_compressor_um", "orbit_turbine_um", "orbit_journal_um", "orbit_ring_um")

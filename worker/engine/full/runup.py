@@ -23,6 +23,7 @@ from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.model import FullModel
+from worker.engine.full.settle import SettleRule, ring_speed_drift, settled_after
 from worker.engine.full.thermal import (
     ThermalFailure,
     effective_temperatures,
@@ -58,6 +59,17 @@ def time_grid(model: FullModel, speed_rpm: float) -> tuple[float, int, int]:
     n_record = max(int(math.ceil(a.record_time_s / dt - 1e-9)), 8)
     dt = a.record_time_s / n_record
     return dt, int(round(a.settle_time_s / dt)), n_record
+
+
+def settle_rule(model: FullModel, speed_rpm: float, dt: float) -> SettleRule | None:
+    """The settle-until-steady rule of a held speed point (None: a fixed settle)."""
+    fo = model.design.analysis.full
+    if fo.max_settle_time_s is None:
+        return None
+    _, n_min, _ = time_grid(model, speed_rpm)
+    return SettleRule(n_min=n_min, n_window=max(n_min // 2, 1),
+                      n_max=int(round(fo.max_settle_time_s / dt)), om=speed_rpm * math.pi / 30.0,
+                      ring_tol=fo.settle_ring_speed_tol, rms_tol=fo.settle_velocity_rms_tol)
 
 
 def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
@@ -178,9 +190,12 @@ def _start(model: FullModel, films: FilmSet, speed_rpm: float,
 
 def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
               n_skip: int, n_rec: int, *, accel: float = 0.0, speed_txt: str = "",
-              base: BaseExcitation | None = None, unbalance_fade_s: float = 0.0
+              base: BaseExcitation | None = None, unbalance_fade_s: float = 0.0,
+              settle: SettleRule | None = None
               ) -> tuple[np.ndarray, FullState, Integrator]:
-    """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS)."""
+    """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS). With a
+    ``settle`` rule the n_skip settling steps grow window by window until the point is steady
+    (``settle.py``); ``itg.stats.n_settle_steps`` says how many were taken."""
     tol = model.design.analysis.full.newton_tol
     itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel, base=base,
                      unbalance_fade_s=unbalance_fade_s,
@@ -191,13 +206,17 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     phi0 = st.angle_rad
     ring_angle = st.ring_angle.copy()
     t = 0.0
-    total = n_skip + n_rec
+    n_max = n_skip if settle is None else max(n_skip, settle.n_max)
+    # the settle's rows, for its steadiness test (only with a rule that can extend it)
+    settle_rows = (np.zeros((n_max, R.N_COLS)) if settle is not None and n_max > n_skip
+                   and 2 * settle.n_window <= n_skip else None)
     y = st.y
     eps_fail = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
                 else T.EPS_FAIL)
     # per step: eccentricity ratios from the stacked film maps (rows 2f, 2f + 1 of film f)
     c_film = itg.c_film
-    for i in range(total):
+    i = 0
+    while i < n_skip + n_rec:
         t1 = (i + 1) * dt
         om0 = itg.om0
         phi1 = phi0 + om0 * t1 + 0.5 * accel * t1 * t1
@@ -234,6 +253,12 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
         t = t1
         if i >= n_skip:
             itg.record(t, phi1, y, out, rec[i - n_skip])
+        elif settle_rows is not None and settle is not None:
+            itg.record(t, phi1, y, out, settle_rows[i])
+            if i + 1 == n_skip < n_max and not settled_after(settle_rows[:n_skip], settle):
+                n_skip = min(n_skip + settle.n_window, n_max)
+        i += 1
+    itg.stats.n_settle_steps = n_skip
     end = FullState(y.copy(), speed_rpm, math.fmod(phi0 + itg.om0 * t + 0.5 * accel * t * t,
                                                    2.0 * math.pi),
                     np.fmod(ring_angle, 2.0 * math.pi),
@@ -287,7 +312,8 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
             BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=fade,
                                      theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base,
-                              unbalance_fade_s=fade)
+                              unbalance_fade_s=fade, settle=settle_rule(model, speed_rpm, dt))
+    n_settle = itg.stats.n_settle_steps
     if carrier is not None and carrier is not films:
         carrier.restore_states(films.save_states())
     t_red = time.perf_counter()
@@ -321,6 +347,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "n_stalled_steps": float(s.n_stalled), "n_split_steps": float(s.n_split),
         # share of the transient film evaluations run on two threads (films.batch.ThreadChoice)
         "threaded_share": _share(films.threads.n_booked, booked0),
+        "settle_time_s": dt * n_settle,
         "equilibrium_s": t_eq, "integrate_s": t_red - t_int,
         "films_s": t_films, "linalg_s": s.t_linalg,
         "rest_s": (t_red - t_int) - t_films - s.t_linalg,
@@ -403,6 +430,9 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
                                             for s in series],
             "peak_pressure_outer_p99_MPa": [float(np.percentile(s["p_out"], 99)) * 1e-6
                                             for s in series],
+            # stationarity of the recording: relative change of the mean ring speed ratio
+            # from its first to its second half
+            "ring_speed_drift": [ring_speed_drift(s["rsr"]) for s in series],
         },
     )
     res.record = rec  # full-rate rows for tests/diagnostics (not serialized)

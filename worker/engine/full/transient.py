@@ -99,6 +99,7 @@ class Stats:
     n_repredicted: int = 0
     n_stalled: int = 0
     n_split: int = 0
+    n_settle_steps: int = 0  # settling steps before the recording (runup.integrate)
 
 
 class Integrator:
