@@ -160,7 +160,9 @@ def test_import_rejects_bad_file(tmp_path: Path) -> None:
 
 
 def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Second build of the same geometry is read from RINGWHIRL_CACHE_DIR, not recomputed."""
+    """Second build of the same geometry is read from RINGWHIRL_CACHE_DIR, not recomputed, and
+    reports the same model sizes and fixed-interface frequencies as the build (a cache hit
+    used to lose them: the housing summary's n_fe_dofs differed between workers)."""
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path))
     geo = HousingGeometry.coarse(h_max=20e-3)
     first, i1 = cb_cached(geo, n_modes=6)
@@ -168,6 +170,12 @@ def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     assert not i1["cached"] and i2["cached"]
     assert Path(i2["path"]).parent == tmp_path
     np.testing.assert_allclose(again.K, first.K, rtol=1e-12)
+    for key in ("n_fe_dofs", "n_constrained_dofs", "n_cb"):
+        assert i2[key] == i1[key], key
+    assert i1["n_fe_dofs"] > i1["n_cb"] > 0
+    assert np.array_equal(again.fixed_interface_Hz, first.fixed_interface_Hz)
+    assert first.fixed_interface_Hz.size > 0
+    assert again.info["n_fe_dofs"] == first.info["n_fe_dofs"]
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import os
 import time
 from pathlib import Path
+
+import numpy as np
 
 from worker.engine.housing.craig_bampton import CraigBamptonModel, craig_bampton
 from worker.engine.housing.fem import build_fe
@@ -29,14 +32,20 @@ def cb_cached(
     build timings (s)."""
     d = directory if directory is not None else cache_dir()
     path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}.npz"
+    meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
     if path.exists():
         cb = load_npz(path)
-        return cb, {"cached": True, "path": str(path), "t_total_s": time.perf_counter() - t0}
+        built_info = _read_meta(meta, cb)
+        return cb, {"cached": True, "path": str(path), **built_info,
+                    "t_total_s": time.perf_counter() - t0}
     fe = build_fe(geo)
     t1 = time.perf_counter()
     cb = craig_bampton(fe, n_modes)
     t2 = time.perf_counter()
+    built_info = {"n_fe_dofs": fe.n_fe_dofs, "n_constrained_dofs": fe.n, "n_cb": cb.M.shape[0]}
+    _write_atomic(meta, json.dumps({**built_info, "cb_info": cb.info,
+                                    "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}))
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     save_npz(cb, tmp)
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
@@ -50,11 +59,28 @@ def cb_cached(
         "t_mesh_assemble_s": t1 - t0,
         "t_reduce_s": t2 - t1,
         "t_total_s": time.perf_counter() - t0,
-        "n_fe_dofs": fe.n_fe_dofs,
-        "n_constrained_dofs": fe.n,
-        "n_cb": cb.M.shape[0],
+        **built_info,
     }
     return cb, info
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _read_meta(meta: Path, cb: CraigBamptonModel) -> dict:
+    """The build's sizes from the sidecar of a cached housing (sets ``cb``'s fixed-interface
+    frequencies and build info, which the .npz format does not carry); {} for a cache file
+    written before the sidecar existed."""
+    try:
+        d = json.loads(meta.read_text())
+    except (OSError, ValueError):
+        return {}
+    cb.fixed_interface_Hz = np.asarray(d.pop("fixed_interface_Hz", []), dtype=float)
+    cb.info = d.pop("cb_info", {}) or {}
+    return d
 
 
 def housing(
