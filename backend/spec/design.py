@@ -388,7 +388,7 @@ class Analysis(_Strict):
 
     @property
     def longest_settle_s(self) -> float:
-        """The longest a speed point may settle [s] (fixed, or until steady)."""
+        """The longest a held speed point may settle [s] (fixed, or until steady)."""
         m = self.full.max_settle_time_s if self.fidelity == "full" else None
         return self.settle_time_s if m is None else m
 
@@ -440,15 +440,17 @@ class Design(_Strict):
         if self.bearings[0].node == self.bearings[1].node:
             raise SpecRuleError("bearings.1.node", self.bearings[1].node,
                                 "the two bearings must sit at different nodes")
-        t_point = self.analysis.longest_settle_s + self.analysis.record_time_s
-        if isinstance(self.operating, SteppedRunup):
-            total = t_point * len(self.operating.speeds_rpm)
+        if isinstance(self.operating, SteppedRunup):  # (a ramp's start settle is fixed)
+            settle = self.analysis.longest_settle_s
+            total = (settle + self.analysis.record_time_s) * len(self.operating.speeds_rpm)
         else:
-            total = self.analysis.longest_settle_s + self.operating.duration_s
+            total = self.analysis.settle_time_s + self.operating.duration_s
         if total > MAX_SIMULATED_TIME_S:
             if isinstance(self.operating, SteppedRunup):
                 field, value = "analysis.record_time_s", self.analysis.record_time_s
-                what = "(settle + record) × speed points"
+                what = ("(settle + record) × speed points"
+                        if settle == self.analysis.settle_time_s else
+                        "(analysis.full.max_settle_time_s + record) × speed points")
             else:
                 field, value = "operating.duration_s", self.operating.duration_s
                 what = "settle + ramp duration"

@@ -82,8 +82,9 @@ def test_demo_at_20krpm_settles_until_its_ring_speeds_stop_drifting() -> None:
     """From the static equilibrium the demo's whirl orbit grows and then the ring speeds
     follow it for ~100 ms (module docstring of settle.py). A fixed 50 ms settle records the
     ratios still rising (the halves of the recording differ by several per cent); settling
-    until steady records them stationary, within the 1.5 % tolerance the criterion applies
-    between windows."""
+    until steady records them stationary. Measured: 4.2 % / 11.1 % fixed, −0.3 % / −0.6 %
+    until steady; the bounds leave room for the chaotic whirl (after settling, the ratios move
+    by up to 2.7 % between 25 ms windows)."""
     from worker.engine.runup import run_speed_point
 
     d = json.loads(DEMO_FULL.read_text())
@@ -95,5 +96,21 @@ def test_demo_at_20krpm_settles_until_its_ring_speeds_stop_drifting() -> None:
     assert 0.075 <= steady.stats["settle_time_s"] <= 0.25
     drift_fixed = max(abs(x) for x in fixed.extra_per_bearing["ring_speed_drift"])
     drift_steady = max(abs(x) for x in steady.extra_per_bearing["ring_speed_drift"])
-    assert drift_fixed > 0.03, drift_fixed
-    assert drift_steady < 0.015, drift_steady
+    assert drift_fixed > 0.06, drift_fixed
+    assert drift_steady < 0.03, drift_steady
+
+
+def test_a_settle_that_never_becomes_steady_stops_at_its_maximum() -> None:
+    """With tolerances no chaotic whirl meets, the settle grows window by window (25 ms) to
+    exactly max_settle_time_s and the recording keeps its length: steps = (max + record)/dt."""
+    from worker.engine.runup import run_speed_point
+
+    d = json.loads(DEMO_FULL.read_text())
+    d["operating"]["speeds_rpm"] = [20000.0]
+    d["analysis"]["full"].update(max_settle_time_s=0.1, settle_ring_speed_tol=1e-9,
+                                 settle_velocity_rms_tol=1e-9)
+    r = run_speed_point(Design.model_validate(d), 0)
+    dt = r.stats["dt_s"]
+    assert r.stats["settle_time_s"] == pytest.approx(0.1, abs=0.5 * dt)
+    assert r.stats["n_steps"] == round((0.1 + 0.05) / dt)
+    assert r.frequencies_Hz[1] == pytest.approx(1.0 / 0.05, rel=1e-9)  # 1 / record length

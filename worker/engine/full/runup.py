@@ -207,9 +207,10 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     ring_angle = st.ring_angle.copy()
     t = 0.0
     n_max = n_skip if settle is None else max(n_skip, settle.n_max)
-    # the settle's rows, for its steadiness test (only with a rule that can extend it)
-    settle_rows = (np.zeros((n_max, R.N_COLS)) if settle is not None and n_max > n_skip
-                   and 2 * settle.n_window <= n_skip else None)
+    # the settle's last two windows of rows (step i in row i mod 2 n_window), for its
+    # steadiness test (only with a rule that can extend it)
+    settle_rows = (np.zeros((2 * settle.n_window, R.N_COLS)) if settle is not None
+                   and n_max > n_skip and 2 * settle.n_window <= n_skip else None)
     y = st.y
     eps_fail = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
                 else T.EPS_FAIL)
@@ -254,8 +255,9 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
         if i >= n_skip:
             itg.record(t, phi1, y, out, rec[i - n_skip])
         elif settle_rows is not None and settle is not None:
-            itg.record(t, phi1, y, out, settle_rows[i])
-            if i + 1 == n_skip < n_max and not settled_after(settle_rows[:n_skip], settle):
+            itg.record(t, phi1, y, out, settle_rows[i % settle_rows.shape[0]])
+            if i + 1 == n_skip < n_max and not settled_after(
+                    np.roll(settle_rows, -(n_skip % settle_rows.shape[0]), axis=0), settle):
                 n_skip = min(n_skip + settle.n_window, n_max)
         i += 1
     itg.stats.n_settle_steps = n_skip
@@ -470,6 +472,8 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
     sig = {"compressor": (R.C_VX0, R.C_VY0), "turbine": (R.C_VXN, R.C_VYN)}
     osp = {k: spectra.location_order_spectrum(ang, rec[:, i] * 1e3, rec[:, j] * 1e3,
                                               n_rev_orders, n_ord) for k, (i, j) in sig.items()}
+    # Ω changes over a ramp segment: the ratio's drift would measure the ramp, not stationarity
+    res.extra_per_bearing.pop("ring_speed_drift", None)
     res.orders = np.arange(n_ord) / n_rev_orders
     res.order_spectrum_compressor_mm_s = osp["compressor"]
     res.order_spectrum_turbine_mm_s = osp["turbine"]

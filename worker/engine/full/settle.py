@@ -17,6 +17,10 @@ per window) until ~125 ms and moved by 0–2.7 % per window after, while the com
 RMS of the chaotic whirl kept scattering by 12–42 % (the turbine end's by 0–8 %). Hence the
 defaults 1.5 % and 50 %; relative to the last window, 50 % flags an RMS growing more than 2×
 per window.
+
+From the static equilibrium the first test compares the window in which the unbalance fades in
+(the first half of settle_time_s) with the next one; it almost always fails, so such a point
+settles at least 1.5 settle_time_s (75 ms for the demo).
 """
 
 from __future__ import annotations

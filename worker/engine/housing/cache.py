@@ -15,8 +15,9 @@ from worker.engine.housing.geometry import HousingGeometry
 from worker.engine.housing.interface import ReducedHousing, reduce_interface
 from worker.engine.housing.io import load_npz, save_npz
 
-CODE_VERSION = "2"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
-# start vector, so two builds give the same file)
+CODE_VERSION = "3"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
+# start vector, so two builds give the same file; 3: the sidecar with the build's sizes, which
+# a version-2 cache hit could not report)
 
 
 def cache_dir() -> Path:
