@@ -195,8 +195,8 @@ def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-d
 
 def test_full_fidelity_run_shows_spike_free_peaks_and_film_temperatures(page) -> None:  # type: ignore[no-untyped-def]
     """A one-point full-fidelity run with film temperatures by heat balance, through the API
-    and a real worker: the run page's speed-point table gains the p99 pressure and film
-    temperature columns, filled with the summary's values."""
+    and a real worker: the run page's speed-point table gains the p99 pressure, film
+    temperature, settle and ring-speed-drift columns, filled with the summary's values."""
     import httpx
 
     from tests.engine.test_full_linear import design
@@ -212,9 +212,14 @@ def test_full_fidelity_run_shows_spike_free_peaks_and_film_temperatures(page) ->
     table = page.locator("#speed-points")
     expect(table.locator("tbody tr")).to_have_count(1)
     heads = table.locator("thead th").all_inner_texts()
-    for label in ("p99 p inner", "p99 p outer", "T inner film", "T outer film"):
+    for label in ("p99 p inner", "p99 p outer", "T inner film", "T outer film", "settled",
+                  "ring speed drift"):
         assert any(label in t for t in heads), heads
     cells = table.locator("tbody td").all_inner_texts()
+    settled = cells[next(k for k, t in enumerate(heads) if "settled" in t)]
+    assert abs(float(settled) - 4.0) < 0.1, settled  # ms: the fixed settle_time_s
+    drift = cells[next(k for k, t in enumerate(heads) if "ring speed drift" in t)].split(" / ")
+    assert len(drift) == 2 and all(abs(float(x.replace("−", "-"))) < 100 for x in drift), drift
     i = next(k for k, t in enumerate(heads) if "T inner film" in t)
     t_in = [float(x) for x in cells[i].split(" / ")]
     sup = spec["bearings"][0]["supply_temperature_C"]

@@ -226,6 +226,16 @@ function summaryTable(summary) {
   cols.splice(4, 0,
     ...extra("peak_pressure_inner_p99_MPa", "p99 p inner", "MPa", 3),
     ...extra("peak_pressure_outer_p99_MPa", "p99 p outer", "MPa", 3));
+  // stationarity (full fidelity): the ring speed ratio's change over the recording, and how
+  // long the point settled (longer than settle_time_s when it settled until steady)
+  const pct = (a) => (Array.isArray(a) ? a.map((x) => 100 * x) : a);
+  if (pts.some((p) => p.ring_speed_drift != null)) {
+    cols.splice(2, 0, ["ring speed drift", "%", (p) => pair(pct(p.ring_speed_drift), 2)]);
+  }
+  if (pts.some((p) => p.stats && p.stats.settle_time_s != null)) {
+    cols.splice(1, 0, ["settled", "ms", (p) => fmtNum(p.stats && p.stats.settle_time_s != null
+      ? 1e3 * p.stats.settle_time_s : null, 3)]);
+  }
   cols.push(...extra("film_temperature_inner_C", "T inner film", "°C", 3),
     ...extra("film_temperature_outer_C", "T outer film", "°C", 3),
     ...extra("ring_temperature_C", "T ring", "°C", 3),
