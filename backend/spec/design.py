@@ -87,6 +87,8 @@ class Support(_Strict):
     kyx_N_m: Annotated[float, Field(allow_inf_nan=False)] = 0.0
     cxx_Ns_m: NonNegFloat = 0.0
     cyy_Ns_m: NonNegFloat = 0.0
+    cxy_Ns_m: Annotated[float, Field(allow_inf_nan=False)] = 0.0
+    cyx_Ns_m: Annotated[float, Field(allow_inf_nan=False)] = 0.0
 
 
 class Rotor(_Strict):

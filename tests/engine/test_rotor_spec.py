@@ -42,20 +42,21 @@ def test_units_converted_to_si() -> None:
         (
             ("shaft_elements", 0, "length_mm"),
             -3,
-            "rotor.shaft_elements.0.length_mm = -3: must be > 0",
+            "rotor.shaft_elements.0.length_mm = -3: Input should be greater than 0",
         ),
         (
             ("shaft_elements", 1, "inner_diameter_mm"),
             9.0,
-            "rotor.shaft_elements.1.inner_diameter_mm = 9.0: must be < outer_diameter_mm (8)",
+            "rotor.shaft_elements.1.inner_diameter_mm = 9.0: must be < outer_diameter_mm (8.0)",
         ),
-        (("disks", 2, "node"), 12, "rotor.disks.2.node = 12: must be in 0..8"),
-        (("material", "density_kg_m3"), 0, "rotor.material.density_kg_m3 = 0: must be > 0"),
-        (("supports", 0, "cxx_Ns_m"), -1.0, "rotor.supports.0.cxx_Ns_m = -1.0: must be >= 0"),
+        (("disks", 2, "node"), 12, "rotor.disks.2.node = 12: must be a shaft node 0..8"),
+        (("material", "density_kg_m3"), 0, "rotor.material.density_kg_m3 = 0: Input should be greater than 0"),
+        (("supports", 0, "cxx_Ns_m"), -1.0, "rotor.supports.0.cxx_Ns_m = -1.0: Input should be greater than or equal to 0"),
     ],
 )
 def test_error_messages(path: tuple, value: object, message: str) -> None:
-    """The contract in issue 3: str(RotorSpecError) reads 'rotor.<field> = <value>: <rule>'."""
+    """The contract in issue 3: str(RotorSpecError) reads 'rotor.<field> = <value>: <rule>'; the
+    rules are the shared spec model's (backend/spec/design.py), as the API's 422s give them."""
     design = _design()
     node = design["rotor"]
     for p in path[:-1]:
