@@ -163,12 +163,12 @@ def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Second build of the same geometry is read from RINGWHIRL_CACHE_DIR, not recomputed, and
     reports the same model sizes and fixed-interface frequencies as the build (a cache hit
     used to lose them: the housing summary's n_fe_dofs differed between workers)."""
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path))
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "housing"))  # not there yet
     geo = HousingGeometry.coarse(h_max=20e-3)
     first, i1 = cb_cached(geo, n_modes=6)
     again, i2 = cb_cached(geo, n_modes=6)
     assert not i1["cached"] and i2["cached"]
-    assert Path(i2["path"]).parent == tmp_path
+    assert Path(i2["path"]).parent == tmp_path / "housing"
     np.testing.assert_allclose(again.K, first.K, rtol=1e-12)
     for key in ("n_fe_dofs", "n_constrained_dofs", "n_cb"):
         assert i2[key] == i1[key], key
