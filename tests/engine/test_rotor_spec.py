@@ -50,8 +50,16 @@ def test_units_converted_to_si() -> None:
             "rotor.shaft_elements.1.inner_diameter_mm = 9.0: must be < outer_diameter_mm (8.0)",
         ),
         (("disks", 2, "node"), 12, "rotor.disks.2.node = 12: must be a shaft node 0..8"),
-        (("material", "density_kg_m3"), 0, "rotor.material.density_kg_m3 = 0: Input should be greater than 0"),
-        (("supports", 0, "cxx_Ns_m"), -1.0, "rotor.supports.0.cxx_Ns_m = -1.0: Input should be greater than or equal to 0"),
+        (
+            ("material", "density_kg_m3"),
+            0,
+            "rotor.material.density_kg_m3 = 0: Input should be greater than 0",
+        ),
+        (
+            ("supports", 0, "cxx_Ns_m"),
+            -1.0,
+            "rotor.supports.0.cxx_Ns_m = -1.0: Input should be greater than or equal to 0",
+        ),
     ],
 )
 def test_error_messages(path: tuple, value: object, message: str) -> None:
