@@ -4,10 +4,13 @@ Plotly figure JSON under docs/figures/ (kaleido/matplotlib are not available off
     .venv/bin/python examples/studies/run_studies.py [--grid 32x8] [--settle 0.01]
                                                      [--record 0.02] [--study-rpm 100000]
                                                      [--skip-demo] [--thermal [MODE]]
+                                                     [--max-settle S]
 
 ``--thermal [MODE]``: film temperatures by heat balance (``analysis.full.thermal`` = MODE,
 ``effective_temperature`` (default) or ``thermal_network``) in every case; figures and tables
-get the suffix ``_thermal`` (``_network`` for ``thermal_network``).
+get the suffix ``_thermal`` (``_network`` for ``thermal_network``). ``--max-settle S``: each
+point settles until steady, for at most S seconds (``analysis.full.max_settle_time_s``,
+docs/engine_full.md *Settling*); outputs get the suffix ``_settled``.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ def _load(path: Path, a: argparse.Namespace, speeds: list[float] | None = None) 
         d["operating"] = {"mode": "stepped", "speeds_rpm": speeds}
     if a.thermal:
         d["analysis"]["full"]["thermal"] = a.thermal
+    if a.max_settle is not None:
+        d["analysis"]["full"]["max_settle_time_s"] = a.max_settle
     return d
 
 
@@ -49,14 +54,18 @@ def main() -> None:
     ap.add_argument("--skip-demo", action="store_true")
     ap.add_argument("--thermal", nargs="?", const="effective_temperature", default=None,
                     choices=["effective_temperature", "thermal_network"])
+    ap.add_argument("--max-settle", type=float, default=None)
     a = ap.parse_args()
     sfx = {None: "", "effective_temperature": "_thermal", "thermal_network": "_network"}[a.thermal]
+    sfx += "" if a.max_settle is None else "_settled"
     from backend.spec.design import Design
     from worker.engine.runup import EngineFailure, run_runup, run_speed_point
 
     FIG.mkdir(parents=True, exist_ok=True)
     lines: list[str] = [f"settings: grid {a.grid}, settle {a.settle} s, record {a.record} s"
-                        + (f", film temperatures: {a.thermal}" if a.thermal else "") + "\n"]
+                        + (f", film temperatures: {a.thermal}" if a.thermal else "")
+                        + ("" if a.max_settle is None else
+                           f", settled until steady (at most {a.max_settle} s)") + "\n"]
     if not a.skip_demo:
         t0 = time.perf_counter()
         d = Design.model_validate(_load(ROOT / "examples/demo_turbocharger_full.json", a))
