@@ -263,7 +263,8 @@ class FullOptions(_Strict):
     temperatures (``worker/engine/full/clearances.py``); ``step_error_tol``: a step whose local
     error estimate (relative to the state's scales) exceeds it is redone as two half steps
     (None: fixed step); ``film_tol``: the films' SOR tolerance (per-sweep pressure change
-    relative to 6μU R/c², ``docs/films.md``); ``max_settle_time_s``: a held speed point settles
+    relative to 6μU R/c², ``docs/films.md``); ``max_settle_time_s``: a held speed point (and a
+    ramp's start speed) settles
     past ``analysis.settle_time_s`` until it is steady, for at most this long (None: a fixed
     settle of settle_time_s): steady when, over the last two windows of settle_time_s/2, the
     mean ring speed ratios of both bearings agree within ``settle_ring_speed_tol`` and the RMS
@@ -390,7 +391,8 @@ class Analysis(_Strict):
 
     @property
     def longest_settle_s(self) -> float:
-        """The longest a held speed point may settle [s] (fixed, or until steady)."""
+        """The longest a held speed point, or a ramp's start, may settle [s] (fixed, or until
+        steady)."""
         m = self.full.max_settle_time_s if self.fidelity == "full" else None
         return self.settle_time_s if m is None else m
 
@@ -442,20 +444,20 @@ class Design(_Strict):
         if self.bearings[0].node == self.bearings[1].node:
             raise SpecRuleError("bearings.1.node", self.bearings[1].node,
                                 "the two bearings must sit at different nodes")
-        if isinstance(self.operating, SteppedRunup):  # (a ramp's start settle is fixed)
-            settle = self.analysis.longest_settle_s
+        settle = self.analysis.longest_settle_s
+        until_steady = settle != self.analysis.settle_time_s
+        if isinstance(self.operating, SteppedRunup):
             total = (settle + self.analysis.record_time_s) * len(self.operating.speeds_rpm)
         else:
-            total = self.analysis.settle_time_s + self.operating.duration_s
+            total = settle + self.operating.duration_s
         if total > MAX_SIMULATED_TIME_S:
+            longest = "analysis.full.max_settle_time_s" if until_steady else "settle"
             if isinstance(self.operating, SteppedRunup):
                 field, value = "analysis.record_time_s", self.analysis.record_time_s
-                what = ("(settle + record) × speed points"
-                        if settle == self.analysis.settle_time_s else
-                        "(analysis.full.max_settle_time_s + record) × speed points")
+                what = f"({longest} + record) × speed points"
             else:
                 field, value = "operating.duration_s", self.operating.duration_s
-                what = "settle + ramp duration"
+                what = f"{longest} + ramp duration"
             raise SpecRuleError(
                 field, value,
                 f"simulated time {what} = {total:.3g} s must be ≤ {MAX_SIMULATED_TIME_S} s",

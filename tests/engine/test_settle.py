@@ -114,3 +114,20 @@ def test_a_settle_that_never_becomes_steady_stops_at_its_maximum() -> None:
     assert r.stats["settle_time_s"] == pytest.approx(0.1, abs=0.5 * dt)
     assert r.stats["n_steps"] == round((0.1 + 0.05) / dt)
     assert r.frequencies_Hz[1] == pytest.approx(1.0 / 0.05, rel=1e-9)  # 1 / record length
+
+
+def test_a_ramp_start_settles_by_the_same_rule() -> None:
+    """A full-fidelity ramp starts from the static equilibrium at its start speed: with
+    tolerances no whirl meets, its start settles to max_settle_time_s (reported by the first
+    segment), the segments are unchanged in number and speed."""
+    from tests.engine.test_full_linear import design
+    from worker.engine.runup import run_runup
+
+    d = design(0.1, settle=0.005, record=0.005).model_dump()
+    d["operating"] = {"mode": "ramp", "start_rpm": 20000, "end_rpm": 30000, "duration_s": 0.01}
+    d["analysis"]["full"].update(max_settle_time_s=0.015, settle_ring_speed_tol=1e-9,
+                                 settle_velocity_rms_tol=1e-9)
+    res = run_runup(Design.model_validate(d))
+    assert [p.speed_rpm for p in res.points] == pytest.approx([22500.0, 27500.0])
+    assert res.points[0].stats["settle_time_s"] == pytest.approx(0.015, rel=0.02)
+    assert "settle_time_s" not in res.points[1].stats
