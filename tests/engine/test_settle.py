@@ -64,7 +64,7 @@ def test_steadiness_of_known_signals() -> None:
     for rows, steady in ((still, True), (drift, False), (grow, False), (slow, True)):
         a, b = (window_measures(rows[h], OM) for h in half)
         assert is_steady(a, b, 0.015, 0.5) is steady
-        rule = SettleRule(n_min=n, n_window=n // 2, n_max=2 * n, om=OM, ring_tol=0.015,
+        rule = SettleRule(n_window=n // 2, n_max=2 * n, om=OM, ring_tol=0.015,
                           rms_tol=0.5)
         assert settled_after(rows, rule) is steady
 

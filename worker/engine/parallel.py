@@ -31,11 +31,11 @@ def _child_init(threads: int) -> None:
 def _child_threads(n_proc: int) -> int:
     """Film threads per worker process: the cores shared out, capped by a
     $RINGWHIRL_ENGINE_THREADS the user set (it was overwritten before)."""
-    from worker.engine.films.batch import THREADS_ENV
+    from worker.engine.films.batch import requested_threads
 
     share = max(1, (os.cpu_count() or 1) // n_proc)
-    raw = os.environ.get(THREADS_ENV, "").strip()
-    return min(share, int(raw)) if raw.isdecimal() and int(raw) > 0 else share
+    asked = requested_threads()
+    return share if asked is None else min(share, asked)
 
 
 def _point(design_json: str, index: int) -> SpeedPointResult:

@@ -93,6 +93,7 @@ def _run_full(design: Design, t0: float,
               should_cancel: Callable[[], bool] | None) -> RunupResult:
     from worker.engine.full.runup import (
         FullFailure,
+        settle_from_equilibrium,
         simulate_ramp_segment_full,
         simulate_speed_point_full,
     )
@@ -105,7 +106,7 @@ def _run_full(design: Design, t0: float,
         def advance(job: tuple[float, float], state: Any) -> tuple[SpeedPointResult, Any]:
             settle_s = None
             if state is None and inputs.analysis.settle_time_s > 0.0:
-                settle_s, state = _settle_full(model, films, job[0])
+                settle_s, state = settle_from_equilibrium(model, films, job[0])
             res, end = simulate_ramp_segment_full(model, job[0], job[1], t_seg, state, films,
                                                   n_rev_orders=n_rev)
             if settle_s is not None:  # the first segment reports the start's settle
@@ -133,20 +134,3 @@ def housing_modes_summary(h: Any) -> dict[str, Any] | None:
     return {"frequencies_Hz": f.tolist(), "damping_ratio": zeta.tolist(),
             "highest_Hz": float(f.max()), "n_coordinates": int(f.size),
             "n_fe_dofs": h.info.get("n_fe_dofs")}
-
-
-def _settle_full(model: Any, films: Any, rpm: float) -> tuple[float, Any]:
-    """Static equilibrium at ``rpm`` integrated for settle_time_s, or until steady with
-    ``analysis.full.max_settle_time_s`` (ramp start), the unbalance and any foundation
-    excitation faded in over the first half of settle_time_s; returns (settle [s], state)."""
-    from worker.engine.full.foundation import BaseExcitation
-    from worker.engine.full.runup import integrate, settle_rule, static_equilibrium, time_grid
-
-    st = static_equilibrium(model, films, rpm)
-    dt, n_settle, _ = time_grid(model, rpm)
-    fade = 0.5 * dt * n_settle
-    fnd = model.design.foundation
-    base = None if fnd is None else BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade)
-    _, end, itg = integrate(model, films, st, rpm, dt, n_settle, 1, base=base,
-                            unbalance_fade_s=fade, settle=settle_rule(model, rpm, dt))
-    return dt * itg.stats.n_settle_steps, end

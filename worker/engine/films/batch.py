@@ -93,11 +93,16 @@ def load_state(P: np.ndarray, row: np.ndarray) -> None:
     P[P_OMOUT] = row[S_OMOUT]
 
 
+def requested_threads() -> int | None:
+    """$RINGWHIRL_ENGINE_THREADS if it is a whole number ≥ 1, else None."""
+    raw = os.environ.get(THREADS_ENV, "").strip()
+    return int(raw) if raw.isdecimal() and int(raw) > 0 else None
+
+
 def engine_threads() -> int:
     """Threads for the batched film evaluation: $RINGWHIRL_ENGINE_THREADS (≥ 1), else
     min(2, CPU count); never more than Numba's pool (NUMBA_NUM_THREADS)."""
-    raw = os.environ.get(THREADS_ENV, "")
-    n = int(raw) if raw.strip().isdecimal() and int(raw) > 0 else min(2, os.cpu_count() or 1)
+    n = requested_threads() or min(2, os.cpu_count() or 1)
     return max(1, min(n, 2, numba.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
 
 

@@ -140,11 +140,9 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
     from index q_housing (n_h = 0: no housing)."""
     n_d = u.shape[0]
     film_states(u, v, omega, om_r, ring_angle, dt, E_all, A_all, states)
-    if not solve_films:
-        pass
-    elif threaded:
+    if solve_films and threaded:
         solve_four(a0, a1, a2, a3, states)
-    else:
+    elif solve_films:
         solve_four_serial(a0, a1, a2, a3, states)
     _copy_out(a0[16], out[0])
     _copy_out(a1[16], out[1])

@@ -61,13 +61,14 @@ def time_grid(model: FullModel, speed_rpm: float) -> tuple[float, int, int]:
     return dt, int(round(a.settle_time_s / dt)), n_record
 
 
-def settle_rule(model: FullModel, speed_rpm: float, dt: float) -> SettleRule | None:
-    """The settle-until-steady rule of a held speed point (None: a fixed settle)."""
+def settle_rule(model: FullModel, speed_rpm: float, dt: float,
+                n_settle: int) -> SettleRule | None:
+    """The settle-until-steady rule of a speed point whose minimum settle is ``n_settle``
+    steps of ``dt`` (None: a fixed settle)."""
     fo = model.design.analysis.full
     if fo.max_settle_time_s is None:
         return None
-    _, n_min, _ = time_grid(model, speed_rpm)
-    return SettleRule(n_min=n_min, n_window=max(n_min // 2, 1),
+    return SettleRule(n_window=max(n_settle // 2, 1),
                       n_max=int(round(fo.max_settle_time_s / dt)), om=speed_rpm * math.pi / 30.0,
                       ring_tol=fo.settle_ring_speed_tol, rms_tol=fo.settle_velocity_rms_tol)
 
@@ -314,13 +315,18 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
             BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=fade,
                                      theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base,
-                              unbalance_fade_s=fade, settle=settle_rule(model, speed_rpm, dt))
+                              unbalance_fade_s=fade,
+                              settle=settle_rule(model, speed_rpm, dt, n_settle))
     n_settle = itg.stats.n_settle_steps
     if carrier is not None and carrier is not films:
         carrier.restore_states(films.save_states())
     t_red = time.perf_counter()
     om = speed_rpm * math.pi / 30.0
     res = reduce_record(model, speed_rpm, om, dt, rec, base)
+    # stationarity of the recording (held speed only): relative change of the mean ring speed
+    # ratio from its first to its second half
+    res.extra_per_bearing["ring_speed_drift"] = [
+        ring_speed_drift(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_OMR] / om) for k in range(2)]
     if temps is not None:
         t, mu = temps.temperature_C, temps.viscosity_Pas * 1e3
         res.extra_per_bearing.update(
@@ -432,13 +438,26 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
                                             for s in series],
             "peak_pressure_outer_p99_MPa": [float(np.percentile(s["p_out"], 99)) * 1e-6
                                             for s in series],
-            # stationarity of the recording: relative change of the mean ring speed ratio
-            # from its first to its second half
-            "ring_speed_drift": [ring_speed_drift(s["rsr"]) for s in series],
         },
     )
     res.record = rec  # full-rate rows for tests/diagnostics (not serialized)
     return res
+
+
+def settle_from_equilibrium(model: FullModel, films: FilmSet,
+                            rpm: float) -> tuple[float, FullState]:
+    """The static equilibrium at ``rpm`` integrated for settle_time_s, or until steady with
+    ``analysis.full.max_settle_time_s`` (a ramp's start), the unbalance and any foundation
+    excitation faded in over the first half of settle_time_s; returns (settle [s], state)."""
+    st = static_equilibrium(model, films, rpm)
+    dt, n_settle, _ = time_grid(model, rpm)
+    fade = 0.5 * dt * n_settle
+    fnd = model.design.foundation
+    base = None if fnd is None else BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade)
+    _, end, itg = integrate(model, films, st, rpm, dt, n_settle, 1, base=base,
+                            unbalance_fade_s=fade,
+                            settle=settle_rule(model, rpm, dt, n_settle))
+    return dt * itg.stats.n_settle_steps, end
 
 
 def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: float,
@@ -472,8 +491,6 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
     sig = {"compressor": (R.C_VX0, R.C_VY0), "turbine": (R.C_VXN, R.C_VYN)}
     osp = {k: spectra.location_order_spectrum(ang, rec[:, i] * 1e3, rec[:, j] * 1e3,
                                               n_rev_orders, n_ord) for k, (i, j) in sig.items()}
-    # Ω changes over a ramp segment: the ratio's drift would measure the ramp, not stationarity
-    res.extra_per_bearing.pop("ring_speed_drift", None)
     res.orders = np.arange(n_ord) / n_rev_orders
     res.order_spectrum_compressor_mm_s = osp["compressor"]
     res.order_spectrum_turbine_mm_s = osp["turbine"]

@@ -34,10 +34,9 @@ from worker.engine.full import record as R  # noqa: N812
 
 @dataclass(frozen=True)
 class SettleRule:
-    """Settle ``n_min`` steps, then windows of ``n_window`` steps until steady, at most
-    ``n_max`` steps; ``om`` the shaft speed [rad/s]."""
+    """After the minimum settle, windows of ``n_window`` steps until steady, at most ``n_max``
+    steps in all; ``om`` the shaft speed [rad/s]."""
 
-    n_min: int
     n_window: int
     n_max: int
     om: float
