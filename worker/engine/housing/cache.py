@@ -37,15 +37,14 @@ def cb_cached(
     t0 = time.perf_counter()
     if path.exists():
         cb = load_npz(path)
-        built_info = _read_meta(meta, cb)
-        return cb, {"cached": True, "path": str(path), **built_info,
+        _read_meta(meta, cb)
+        return cb, {"cached": True, "path": str(path), **_sizes(cb),
                     "t_total_s": time.perf_counter() - t0}
     fe = build_fe(geo)
     t1 = time.perf_counter()
     cb = craig_bampton(fe, n_modes)
     t2 = time.perf_counter()
-    built_info = {"n_fe_dofs": fe.n_fe_dofs, "n_constrained_dofs": fe.n, "n_cb": cb.M.shape[0]}
-    _write_atomic(meta, json.dumps({**built_info, "cb_info": cb.info,
+    _write_atomic(meta, json.dumps({"cb_info": cb.info,
                                     "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}))
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     save_npz(cb, tmp)
@@ -60,9 +59,15 @@ def cb_cached(
         "t_mesh_assemble_s": t1 - t0,
         "t_reduce_s": t2 - t1,
         "t_total_s": time.perf_counter() - t0,
-        **built_info,
+        **_sizes(cb),
     }
     return cb, info
+
+
+def _sizes(cb: CraigBamptonModel) -> dict:
+    """The FE model's and the reduction's sizes (None where a cache file predates them)."""
+    return {"n_fe_dofs": cb.info.get("n_fe_dofs"),
+            "n_constrained_dofs": cb.info.get("n_constrained_dofs"), "n_cb": cb.M.shape[0]}
 
 
 def _write_atomic(path: Path, text: str) -> None:
@@ -72,17 +77,15 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
-def _read_meta(meta: Path, cb: CraigBamptonModel) -> dict:
-    """The build's sizes from the sidecar of a cached housing (sets ``cb``'s fixed-interface
-    frequencies and build info, which the .npz format does not carry); {} for a cache file
-    written before the sidecar existed."""
+def _read_meta(meta: Path, cb: CraigBamptonModel) -> None:
+    """Set a cached housing's build info and fixed-interface frequencies from its sidecar
+    (the .npz format does not carry them); left empty without a readable sidecar."""
     try:
         d = json.loads(meta.read_text())
     except (OSError, ValueError):
-        return {}
-    cb.fixed_interface_Hz = np.asarray(d.pop("fixed_interface_Hz", []), dtype=float)
-    cb.info = d.pop("cb_info", {}) or {}
-    return d
+        return
+    cb.fixed_interface_Hz = np.asarray(d.get("fixed_interface_Hz", []), dtype=float)
+    cb.info = d.get("cb_info") or {}
 
 
 def housing(
