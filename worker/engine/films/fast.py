@@ -109,7 +109,7 @@ EXP32 = 0x7F800000  # float32 exponent mask (inf/NaN when all set)
 # the hand-over change (near contact, max |p| ≫ p_scale, they stop at the floor far from the
 # solution: ε 0.98 bench orbit, median sweeps 54 with them against 46 without; 47 with the rule)
 F32_REACH = 0.3
-R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (``_single``)
+R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (``_single_copy``)
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
 
 Real = float | np.float32  # scalars of the sweeps (float32 in ``single_precision_sweeps``)
@@ -272,9 +272,12 @@ def gap_and_coefficients(
             s1p = max(ws1[i, j], 0.0)
             cc = (wcx[i + 1, j] + s1p) if forward else (s1p - wcx[i, j])
             gc = max(g, 1e-150) * max(cc, 1e-150)
-            wri[i, j] = 1.0 / gc if gc > 0.0 else 0.0
             hh = max(wh[i, j], hf)
-            wrh[i, j] = 1.0 / hh if hh > 0.0 else 0.0
+            # both reciprocals from one division (gc ≥ g·1e-150 with g ≥ a_x h_floor³, so the
+            # product stays far above the 1e-300 guard in any film): −1 µs at 64×16
+            rr = 1.0 / max(gc * hh, 1e-300)
+            wri[i, j] = rr * hh
+            wrh[i, j] = rr * gc
     # normalised sweep coefficients, per column: cells j = 2m (parity 0) and 2m + 1 (parity 1)
     # in the same iteration, so that the wk planes are read as unit-stride pairs (an
     # interleaved load group the vectoriser handles) and c8 is written as two unit-stride
@@ -301,16 +304,11 @@ def gap_and_coefficients(
             b = _cell_coefficients(wf, uo + m + m + U1, sp, sr, j + 1, nz, forward, pz0, pz1)
             _store8(cf8, ua + m, ucs, a)
             _store8(cf8, ub + m, ucs, b)
-            if single:
-                _store8(cf8f, ua + m, ucs, _single(a))
-                _store8(cf8f, ub + m, ucs, _single(b))
         if nz % 2 == 1:  # the last cell (parity 0, slot npair) alone
             a = _cell_coefficients(
                 wf, uo + np.uint64(nz - 1), sp, sr, nz - 1, nz, forward, pz0, pz1
             )
             _store8(cf8, ua + np.uint64(npair), ucs, a)
-            if single:
-                _store8(cf8f, ua + np.uint64(npair), ucs, _single(a))
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
@@ -318,9 +316,23 @@ def gap_and_coefficients(
         par = j & 1
         sl = j >> 1
         _fix_cell(cf8, (par * nx + g_i) * w8 + sl, cs, pfix[i, j])
-        if single:
-            _fix_cell(cf8f, (par * nx + g_i) * w8 + sl, cs, pfix[i, j])
+    if single:
+        _single_copy(cf8, cf8f, cs)
     return s1min < 0.0
+
+
+@njit(cache=True, fastmath=True)
+def _single_copy(cf8: np.ndarray, cf8f: np.ndarray, cs: int) -> None:
+    """The float32 coefficients of the float32 sweeps: a unit-stride conversion of the whole
+    packed array (padding included), C_R (1e30 where a cell has no outflow) capped at R32_CAP
+    so that C_R·p* stays finite in float32 (|p*| up to 1e15 Pa where surfaces overlap); the θ
+    it gives is the same after clamping to [0, 1] unless |p*| < 1/R32_CAP. (Converting cell by
+    cell inside the stride-2 coefficient loop cost ~4.6 of its ~18 µs at 64×16.)"""
+    n_r = C_R * cs
+    for k in range(n_r):
+        cf8f[k] = np.float32(cf8[k])
+    for k in range(n_r, n_r + cs):
+        cf8f[k] = np.float32(min(cf8[k], R32_CAP))
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -373,16 +385,6 @@ def _fix_cell(cf: np.ndarray, u: int, cs: int, p: float) -> None:
     for k in range(NC):
         cf[k * cs + u] = 0.0
     cf[C_B * cs + u] = p
-
-
-@njit(cache=True, fastmath=True, inline="always")
-def _single(
-    a: tuple[float, float, float, float, float, float, float, float],
-) -> tuple[float, float, float, float, float, float, float, float]:
-    """The coefficients for the float32 sweeps: C_R (1e30 where a cell has no outflow) capped
-    at R32_CAP, so that C_R·p* stays finite in float32 (|p*| up to 1e15 Pa where surfaces
-    overlap); the θ it gives is the same after clamping to [0, 1] unless |p*| < 1/R32_CAP."""
-    return (a[0], a[1], a[2], a[3], a[4], a[5], a[6], min(a[7], R32_CAP))
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -1075,6 +1077,7 @@ for _f in (
     _hold_fixed_cells,
     _refresh_ghosts,
     _fix_cell,
+    _single_copy,
     outputs,
     pack,
     unpack,
