@@ -108,10 +108,14 @@ class FilmSet:
         self.states[1::2, S_HASX] = 1.0 if model.housing is not None else 0.0
         self.cell_area = [s.geometry.radius * (2 * math.pi / s.grid.n_theta)
                           * s.geometry.length / s.grid.n_z for s in self.solvers[1::2]]
-        # ΔA-weighted bore-deformation maps: housing load Σ_c p_c ΔA D[c, :] (outer films)
-        self.projections = ([np.ascontiguousarray(model.housing.deformation[k] * self.cell_area[k])
-                             for k in range(2)] if model.housing is not None
+        # housing load of the outer films Σ_c p_c ΔA D[c, :] = Wᵀ (Σ_c p_c ΔA U[c, :]) with
+        # D = U W (``model.low_rank``): the ΔA-weighted basis U ΔA and the coordinates W
+        hp = model.housing
+        self.projections = ([np.ascontiguousarray(hp.deformation_basis[k] * self.cell_area[k])
+                             for k in range(2)] if hp is not None
                             else [np.zeros((1, 0)), np.zeros((1, 0))])
+        self.coords = ([hp.deformation_coords[k] for k in range(2)] if hp is not None
+                       else [np.zeros((0, 0)), np.zeros((0, 0))])
         self.Q = np.zeros(model.n_d)
         self.torque = np.zeros(2)
 
@@ -136,7 +140,9 @@ class FilmSet:
             return None
         q = u[m.n_r:m.n_r + m.n_h] if self.frozen_q is None else self.frozen_q
         s = self.solvers[2 * k + 1]
-        return (m.housing.deformation[k] @ q).reshape(s.grid.n_theta, s.grid.n_z)
+        hp = m.housing
+        return (hp.deformation_basis[k] @ (hp.deformation_coords[k] @ q)).reshape(
+            s.grid.n_theta, s.grid.n_z)
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
@@ -151,7 +157,8 @@ class FilmSet:
         a = self.kernel_args(u)
         film_loads(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
                    self.A_all, self.states, a[0], a[1], a[2], a[3], self.projections[0],
-                   self.projections[1], self.model.n_r, self.threaded, True, self.out, self.Q,
+                   self.projections[1], self.coords[0], self.coords[1], self.model.n_r,
+                   self.threaded, True, self.out, self.Q,
                    self.torque)
         self.count(4, time.perf_counter() - t0)
         return self.out
@@ -236,7 +243,8 @@ class FilmSet:
         J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
         if outer and self.model.housing is not None:
             dp = (self._jac_fields[f][1:] - self._jac_fields[f][0]) / steps[:, None]
-            J = np.vstack([J, self.projections[f // 2].T @ dp.T])
+            k = f // 2
+            J = np.vstack([J, self.coords[k].T @ (self.projections[k].T @ dp.T)])
         return J
 
     def set_viscosities(self, mu: np.ndarray) -> None:

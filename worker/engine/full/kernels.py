@@ -67,24 +67,27 @@ def _copy_out(raw: np.ndarray, o: np.ndarray) -> None:
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _project(st: np.ndarray, proj: np.ndarray, q: np.ndarray, q0: int) -> None:
-    """q[q0 + m] += Σ_c p_c proj[c, m] over the pressurised cells (c = i n_z + j), summed
-    cell by cell in c's order into a local copy of q's block (which the compiler can keep
-    apart from proj: 1.6× faster than accumulating in q itself; the same sums)."""
+def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray,
+             q0: int) -> None:
+    """q[q0 + m] += Σ_k coords[k, m] Σ_c p_c proj[c, k] over the pressurised cells
+    (c = i n_z + j): the housing load Dᵀ (p ΔA) with D = U W, proj = U ΔA, coords = W
+    (``model.low_rank``); the cell sums go into a local vector (which the compiler can keep
+    apart from proj)."""
     nx, nz = st.shape[0], st.shape[1] - 2
-    m_n = proj.shape[1]
-    acc = np.empty(m_n)
-    for m in range(m_n):
-        acc[m] = q[q0 + m]
+    r_n = proj.shape[1]
+    acc = np.zeros(r_n)
     for i in range(nx):
         for j in range(nz):
             p = st[i, j + 1, 0]
             if p != 0.0:
                 row = proj[i * nz + j]
-                for m in range(m_n):
-                    acc[m] += p * row[m]
-    for m in range(m_n):
-        q[q0 + m] = acc[m]
+                for k in range(r_n):
+                    acc[k] += p * row[k]
+    for m in range(coords.shape[1]):
+        s = 0.0
+        for k in range(r_n):
+            s += coords[k, m] * acc[k]
+        q[q0 + m] += s
 
 
 @njit(nogil=True, cache=True)
@@ -130,14 +133,16 @@ def _pair_dot(M: np.ndarray, r: int, u: np.ndarray, v: np.ndarray
 def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
                states: np.ndarray, a0: tuple, a1: tuple, a2: tuple, a3: tuple,
-               proj0: np.ndarray, proj1: np.ndarray, q_housing: int, threaded: bool,
-               solve_films: bool, out: np.ndarray, Q: np.ndarray, torque: np.ndarray) -> None:
+               proj0: np.ndarray, proj1: np.ndarray, coords0: np.ndarray, coords1: np.ndarray,
+               q_housing: int, threaded: bool, solve_films: bool, out: np.ndarray,
+               Q: np.ndarray, torque: np.ndarray) -> None:
     """Solve the four films at (u, u̇, Ω, Ω_R) (``threaded``: the bearings on two threads;
     not ``solve_films``: they are solved there already, by a Jacobian's base solves with
     ``keep_base``); fill out (4 × N_OUT), Q (n_d), torque (2).
     states: (4, N_STATE), see ``film_states``; a0…a3: the solvers' kernel arguments;
-    proj0/1: ΔA-weighted bore-deformation maps (n_cells × n_h) of the outer films, added to Q
-    from index q_housing (n_h = 0: no housing)."""
+    proj0/1, coords0/1: the outer films' bore-deformation maps D = U W as the ΔA-weighted
+    basis U ΔA (n_cells × r) and the coordinates W (r × n_h); the housing load Dᵀ (p ΔA) is
+    added to Q from index q_housing (r = 0: no housing)."""
     n_d = u.shape[0]
     film_states(u, v, omega, om_r, ring_angle, dt, E_all, A_all, states)
     if solve_films and threaded:
@@ -156,8 +161,9 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
             acc += A_all[2 * k, i] * out[2 * k, MX] + A_all[2 * k + 1, i] * out[2 * k, MY]
         Q[i] = acc
     if proj0.shape[1] > 0:
-        _project(a1[9][0], proj0, Q, q_housing)
-        _project(a3[9][0], proj1, Q, q_housing)
+        _project(a1[9][0], proj0, coords0, Q, q_housing)
+    if proj1.shape[1] > 0:
+        _project(a3[9][0], proj1, coords1, Q, q_housing)
     for k in range(2):
         torque[k] = out[2 * k, T_OUT] + out[2 * k + 1, T_IN]
 
@@ -167,8 +173,8 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
              base_acc: np.ndarray, ring_angle: np.ndarray, dt: float,
              E_all: np.ndarray, A_all: np.ndarray, states: np.ndarray,
              a0: tuple, a1: tuple, a2: tuple, a3: tuple,
-             proj0: np.ndarray, proj1: np.ndarray, q_housing: int, threaded: bool,
-             solve_films: bool, n_rotor: int,
+             proj0: np.ndarray, proj1: np.ndarray, coords0: np.ndarray, coords1: np.ndarray,
+             q_housing: int, threaded: bool, solve_films: bool, n_rotor: int,
              J_R: np.ndarray, K: np.ndarray, D: np.ndarray, G: np.ndarray, mass: np.ndarray,
              unb_cos: np.ndarray, unb_sin: np.ndarray, f_grav: np.ndarray,
              weight_xy: np.ndarray, out: np.ndarray, Q: np.ndarray, torque: np.ndarray,
@@ -179,8 +185,8 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
     u = y[:n_d]
     v = y[n_d:2 * n_d]
     film_loads(u, v, omega, y[2 * n_d:2 * n_d + 2], ring_angle, dt, E_all, A_all, states,
-               a0, a1, a2, a3, proj0, proj1, q_housing, threaded, solve_films, out, Q,
-               torque)
+               a0, a1, a2, a3, proj0, proj1, coords0, coords1, q_housing, threaded,
+               solve_films, out, Q, torque)
     c, s = math.cos(phi), math.sin(phi)
     w2 = unbalance_scale * omega * omega
     for i in range(n_d):

@@ -22,11 +22,12 @@ excitation, ``foundation.py``) loads every body by −M r a_b (``weight_xy``).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from backend.spec.design import Design
 from worker.engine.params import EngineInputs, from_design
@@ -40,7 +41,10 @@ FloatArray = NDArray[np.float64]
 class HousingPart:
     """Housing in modal coordinates q (M = I): K, D (n_h × n_h); per bearing the bore-centre map
     (2, n_h) and the radial/deformation maps on the outer film's cells (n_cells, n_h);
-    ``output_row`` (n_h,): displacement at the output node along its direction."""
+    ``output_row`` (n_h,): displacement at the output node along its direction.
+    ``deformation_basis`` U (n_cells, r) and ``deformation_coords`` W (r, n_h): the same
+    deformation maps as U W of their rank r (``low_rank``; the interface reduction leaves
+    r = 20 of n_h = 50 for the standard housing), what the transient computes with."""
 
     K: FloatArray
     D: FloatArray
@@ -50,6 +54,28 @@ class HousingPart:
     output_row: FloatArray
     frequencies_Hz: FloatArray
     info: dict
+    deformation_basis: list[FloatArray] = field(default_factory=list)
+    deformation_coords: list[FloatArray] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        if not self.deformation_basis:
+            pairs = [low_rank(d) for d in self.deformation]
+            self.deformation_basis = [u for u, _ in pairs]
+            self.deformation_coords = [w for _, w in pairs]
+
+
+def low_rank(D: FloatArray, rel_tol: float = 1e-10) -> tuple[FloatArray, FloatArray]:
+    """D (m × n) = U W with U (m × r) orthonormal and W = S Vᵀ (r × n), r the number of
+    singular values above ``rel_tol`` × the largest (SVD): exact to rounding when D has rank
+    r. The bore deformation D_k q costs m r + r n instead of m n multiply-adds (the housing
+    load Dᵀ (p ΔA) likewise): the Fourier interface reduction gives each bore r = 20 shapes.
+    LAPACK on one thread, as in ``housing/blas.py``."""
+    if D.size == 0:
+        return np.zeros((D.shape[0], 0)), np.zeros((0, D.shape[1]))
+    with threadpool_limits(limits=1, user_api="blas"):  # the same bits on any core count
+        U, s, Vt = np.linalg.svd(D, full_matrices=False)
+    r = int(np.count_nonzero(s > rel_tol * s[0])) if s[0] > 0.0 else 0
+    return np.ascontiguousarray(U[:, :r]), np.ascontiguousarray(s[:r, None] * Vt[:r])
 
 
 @dataclass

@@ -195,7 +195,8 @@ class Integrator:
         base = self._no_base if self.base is None else self.base.acceleration(t)
         return (y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
                 0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
-                a[2], a[3], f.projections[0], f.projections[1], m.n_r, f.threaded, solve_films,
+                a[2], a[3], f.projections[0], f.projections[1], f.coords[0], f.coords[1],
+                m.n_r, f.threaded, solve_films,
                 m.rotor.n,
                 self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
                 f.out, f.Q, f.torque, self._dy)
