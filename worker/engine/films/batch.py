@@ -45,9 +45,12 @@ from .step import (
     P_R,
     P_ROT,
     P_ROTLAST,
+    P_TOL,
+    P_TOL32,
     P_UIN,
     P_UOUT,
 )
+
 
 THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
 # OpenMP's wait policy is left at libgomp's default (spin a while, then sleep): waking a
@@ -201,13 +204,14 @@ def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.nda
 
 @njit(nogil=True, cache=True)
 def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarray,
-               fields: np.ndarray, keep_base: bool) -> None:
+               fields: np.ndarray, keep_base: bool, tol_perturbed: float) -> None:
     """In ``state``: base solve, then (e_x, e_y, ė_x, ė_y) each moved by ``steps`` in turn
     (each solve warm-started from the previous one); out rows into outs (5, n_out), pressure
     fields into fields (5, n_θ·n_z). Afterwards the solver is as before the call (fields and
     parameters, but the feed-cell cache), or with ``keep_base`` as after the base solve alone
     (its field, parameters and outputs): the same as a solve in ``state``, which a caller
-    evaluating there next need not repeat."""
+    evaluating there next need not repeat. ``tol_perturbed`` above the solver's tolerance:
+    the four perturbed solves stop at it (their float32 stage too), the base solve does not."""
     P, st, out = args[0], args[9][0], args[16]
     nz = st.shape[1] - 2
     P0 = P.copy()
@@ -218,6 +222,10 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
     for j in range(5):
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]] + steps[j - 1]
+            if j == 1 and tol_perturbed > P1[P_TOL]:
+                P[P_TOL] = tol_perturbed
+                if P1[P_TOL32] > P1[P_TOL]:
+                    P[P_TOL32] = max(P1[P_TOL32], 1.01 * tol_perturbed)
         fast_step(*args)
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]]
@@ -243,7 +251,8 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
 
 
 @njit(parallel=True, nogil=True, cache=True)
-def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool) -> None:
+def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
+                 tol_perturbed: float = 0.0) -> None:
     """``_perturbed`` on four (args, state, steps, outs, fields) tuples, two films per
     thread."""
     a0, x0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
@@ -252,18 +261,19 @@ def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool) ->
     a3, x3, s3, o3, f3 = j3
     for k in prange(2):
         if k == 0:
-            _perturbed(a0, x0, s0, o0, f0, keep_base)
-            _perturbed(a1, x1, s1, o1, f1, keep_base)
+            _perturbed(a0, x0, s0, o0, f0, keep_base, tol_perturbed)
+            _perturbed(a1, x1, s1, o1, f1, keep_base, tol_perturbed)
         else:
-            _perturbed(a2, x2, s2, o2, f2, keep_base)
-            _perturbed(a3, x3, s3, o3, f3, keep_base)
+            _perturbed(a2, x2, s2, o2, f2, keep_base, tol_perturbed)
+            _perturbed(a3, x3, s3, o3, f3, keep_base, tol_perturbed)
 
 
 @njit(nogil=True, cache=True)
-def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool) -> None:
+def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
+                        tol_perturbed: float = 0.0) -> None:
     """``perturb_four`` on the calling thread only."""
     for a, x, s, o, f in (j0, j1, j2, j3):
-        _perturbed(a, x, s, o, f, keep_base)
+        _perturbed(a, x, s, o, f, keep_base, tol_perturbed)
 
 
 def check_four(solvers: Sequence[object]) -> None:

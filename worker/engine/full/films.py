@@ -55,6 +55,12 @@ from worker.engine.full.kernels import (  # noqa: F401 - the out columns, re-exp
 from worker.engine.full.model import FullModel
 
 JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to the clearance
+# film tolerance of the transient Jacobian's perturbed solves (the base solve keeps the films'
+# own, 1e-7). The Jacobian only steers modified Newton, whose residual uses the base films: on
+# the 10-point demo (settle and record 10 ms) 1e-5 cut the perturbed solves' sweeps 25.3 → 18.3
+# and all film sweeps by 5.5 %, with 2 % fewer Newton evaluations and 4 % fewer Jacobians; 3e-5
+# needed as many sweeps in all (more Newton iterations), 1e-4 broke the static equilibrium
+JAC_FILM_TOL = 1e-5
 
 
 class FilmSet:
@@ -230,7 +236,8 @@ class FilmSet:
             steps = np.array([de, de, dv, dv])
             jobs.append((args[f], states[f], steps, self._jac_out[f], self._jac_fields[f]))
         perturb = perturb_four if self.threaded else perturb_four_serial
-        perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base)
+        # steady Jacobians (the static equilibrium) keep the films' tolerance
+        perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, JAC_FILM_TOL if dt else 0.0)
         jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
         self.count(20, time.perf_counter() - t0)
         return jac
