@@ -51,7 +51,6 @@ from .step import (
     P_UOUT,
 )
 
-
 THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
 # OpenMP's wait policy is left at libgomp's default (spin a while, then sleep): waking a
 # passively waiting thread at every parallel region made the threaded call slower than serial

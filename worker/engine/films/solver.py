@@ -437,6 +437,25 @@ class FilmSolver:
             np.array([P[P_BDF], P[P_DTPREV], P[P_DTLAST]]),
         )
 
+    def checkpoint(self) -> tuple[np.ndarray | None, int, float, float, float, float]:
+        """What ``rollback`` needs to undo the solves that follow, provided no ``accept``
+        comes in between (a rejected time step): the step history, and a copy of the current
+        field only where the next solve starts from it (before the second accepted level;
+        afterwards it starts from the extrapolation of the accepted levels, which the solves
+        do not change). Much cheaper than ``get_state`` (three field copies)."""
+        P = self._P
+        st = None if P[P_EXTRAP] != 0.0 else self._st.copy()
+        return (st, self._n_accepted, float(P[P_EXTRAP]), float(P[P_BDF]),
+                float(P[P_DTPREV]), float(P[P_DTLAST]))
+
+    def rollback(self, cp: tuple[np.ndarray | None, int, float, float, float, float]) -> None:
+        """Back to ``checkpoint``'s state (the next solve starts as it would have then)."""
+        st, self._n_accepted, P_ex, bdf, dt_prev, dt_last = cp
+        if st is not None:
+            self._st[:] = st
+        P = self._P
+        P[P_EXTRAP], P[P_BDF], P[P_DTPREV], P[P_DTLAST] = P_ex, bdf, dt_prev, dt_last
+
     def set_state(
         self,
         state: tuple[np.ndarray, np.ndarray, np.ndarray, int, float]

@@ -194,6 +194,14 @@ class FilmSet:
         """The four solvers' states (fields and content history), for ``restore_states``."""
         return [s.get_state() for s in self.solvers]
 
+    def checkpoint(self) -> list:
+        """The four solvers' ``FilmSolver.checkpoint``: undoes solves, not an ``accept``."""
+        return [s.checkpoint() for s in self.solvers]
+
+    def rollback(self, checkpoints: list) -> None:
+        for s, cp in zip(self.solvers, checkpoints, strict=True):
+            s.rollback(cp)
+
     def restore_states(self, states: list) -> None:
         """Back to ``save_states``' result (also from another FilmSet on the same grids)."""
         for s, st in zip(self.solvers, states, strict=True):

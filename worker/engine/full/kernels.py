@@ -174,13 +174,14 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
              E_all: np.ndarray, A_all: np.ndarray, states: np.ndarray,
              a0: tuple, a1: tuple, a2: tuple, a3: tuple,
              proj0: np.ndarray, proj1: np.ndarray, coords0: np.ndarray, coords1: np.ndarray,
-             q_housing: int, threaded: bool, solve_films: bool, n_rotor: int,
+             q_housing: int, threaded: bool, n_rotor: int,
              J_R: np.ndarray, K: np.ndarray, D: np.ndarray, G: np.ndarray, mass: np.ndarray,
              unb_cos: np.ndarray, unb_sin: np.ndarray, f_grav: np.ndarray,
              weight_xy: np.ndarray, out: np.ndarray, Q: np.ndarray, torque: np.ndarray,
-             dy: np.ndarray) -> None:
+             dy: np.ndarray, solve_films: bool) -> None:
     """dy = f(t, y) of the full model (module doc); base_acc = the mount's acceleration
-    (x, y) [m/s²] (zeros: none); out, Q, torque as in ``film_loads``."""
+    (x, y) [m/s²] (zeros: none); out, Q, torque, solve_films as in ``film_loads``
+    (solve_films last: callers pass the rest as one tuple, ``newton_loop``)."""
     n_d = mass.shape[0]
     u = y[:n_d]
     v = y[n_d:2 * n_d]

@@ -32,19 +32,21 @@ STATUS_NONFINITE = 4
 
 
 @njit(nogil=True, cache=True)
-def newton_iterate(rhs_args: tuple, rhs_given: tuple, films_given: bool, psi: np.ndarray,
+def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
                    gamma_h: float, lu: np.ndarray, piv: np.ndarray, scale: np.ndarray,
                    E_all: np.ndarray, c_all: np.ndarray, max_de: float, max_iters: int,
                    stall_accept: float, refreshed: bool, eta: float, rate: float,
                    delta: np.ndarray, best_y: np.ndarray, best_out: np.ndarray,
                    best_q: np.ndarray, trace: np.ndarray
                    ) -> tuple[int, int, float, float, int, float]:
-    """Newton iterations on ``rhs_args`` (the arguments of ``full_rhs``; its y, out, Q, dy are
+    """Newton iterations on ``rhs_args`` (the arguments of ``full_rhs`` but the last,
+    ``solve_films``; its y, out, Q, dy are
     rhs_args[0], [-4], [-3], [-1]) until a ``STATUS_*`` point; with ``films_given`` the first
-    evaluation takes ``rhs_given`` (the same arrays, ``solve_films`` off: the Jacobian just
-    left the films solved at y). ``eta``, ``rate``: the
-    stopping criterion's η and the last contraction rate, carried in (and across a
-    refactorization). ``trace[k]`` = (index of the largest scaled update, ‖δ‖) of iteration k.
+    evaluation does not solve the films (``solve_films`` off: the Jacobian just left them
+    solved at y; one tuple from Python, as a second one cost ~9 µs of unboxing per call).
+    ``eta``, ``rate``: the stopping criterion's η and the last contraction rate, carried in
+    (and across a refactorization). ``trace[k]`` = (index of the largest scaled update, ‖δ‖)
+    of iteration k.
     Returns (status, iterations, rate, η, damped iterations, film sweeps summed over the
     evaluations that solved); after STATUS_STALLED best_y/out/q hold the best undamped iterate."""
     y = rhs_args[0]
@@ -59,9 +61,9 @@ def newton_iterate(rhs_args: tuple, rhs_given: tuple, films_given: bool, psi: np
     sweeps = 0.0
     while True:
         if it == 0 and films_given:
-            full_rhs(*rhs_given)
+            full_rhs(*(rhs_args + (False,)))
         else:
-            full_rhs(*rhs_args)
+            full_rhs(*(rhs_args + (True,)))
             sweeps += out[0, ITER] + out[1, ITER] + out[2, ITER] + out[3, ITER]
         nrm, de, worst = newton_update(y, psi, gamma_h, dy, lu, piv, scale, E_all, c_all,
                                        delta)

@@ -102,6 +102,31 @@ class Stats:
     n_settle_steps: int = 0  # settling steps before the recording (runup.integrate)
 
 
+class _FilmsAtStart:
+    """The films' state at the start of a step, to go back to: a ``FilmSet.checkpoint`` (the
+    step history only, valid while nothing is accepted) until a full ``save_states`` is needed
+    (before sub-steps, which accept; ``full``: from the start, for a split step, which comes
+    after the accept). Bitwise the same as restoring a full copy every time."""
+
+    def __init__(self, films: FilmSet, full: bool) -> None:
+        self.films = films
+        self._states = films.save_states() if full else None
+        self._cp = None if full else films.checkpoint()
+
+    def restore(self) -> None:
+        """Back to the start; from then on held as a full copy (a retry may accept)."""
+        if self._states is None:
+            assert self._cp is not None
+            self.films.rollback(self._cp)
+            self._states = self.films.save_states()
+        else:
+            self.films.restore_states(self._states)
+
+    def states(self) -> list:
+        assert self._states is not None, "a full copy is taken up front for split steps"
+        return self._states
+
+
 class Integrator:
     """Step loop of one speed (Ω constant, or Ω(t) = Ω₀ + Ω̇ t on a ramp)."""
 
@@ -186,18 +211,17 @@ class Integrator:
         return 0.5 * (1.0 - math.cos(math.pi * max(t, 0.0) / T))
 
     def _rhs_args(self, t: float, y: np.ndarray, phi: float, ring_angle: np.ndarray,
-                  dt_film: float | None, solve_films: bool = True) -> tuple:
-        """``kernels.full_rhs``'s arguments for the state y at t (``phi`` = rotor angle at t);
-        it writes f(y) into self._dy and the films' out, Q, torque (not ``solve_films``: the
-        films were left solved at y by the Jacobian)."""
+                  dt_film: float | None) -> tuple:
+        """``kernels.full_rhs``'s arguments for the state y at t (``phi`` = rotor angle at t)
+        but the last, ``solve_films``; it writes f(y) into self._dy and the films' out, Q,
+        torque."""
         m, f = self.m, self.films
         a = f.kernel_args(y[:self.n_d])
         base = self._no_base if self.base is None else self.base.acceleration(t)
         return (y, self.omega(t), phi, self.unbalance_scale(t), self.alpha, base, ring_angle,
                 0.0 if dt_film is None else dt_film, f.E_all, f.A_all, f.states, a[0], a[1],
                 a[2], a[3], f.projections[0], f.projections[1], f.coords[0], f.coords[1],
-                m.n_r, f.threaded, solve_films,
-                m.rotor.n,
+                m.n_r, f.threaded, m.rotor.n,
                 self.J_R, m.K, m.D, m.G, m.mass, m.unb_cos, m.unb_sin, m.f_grav, m.weight_xy,
                 f.out, f.Q, f.torque, self._dy)
 
@@ -207,7 +231,7 @@ class Integrator:
         f = self.films
         args = self._rhs_args(t, y, phi, ring_angle, dt_film)
         t0 = time.perf_counter()
-        full_rhs(*args)
+        full_rhs(*(args + (True,)))
         seconds = time.perf_counter() - t0
         f.count(4, seconds)
         if dt_film:  # transient steps time the thread choice (not the equilibrium's solves)
@@ -290,10 +314,9 @@ class Integrator:
             assert self.lu is not None
             threaded = f.threaded  # (fixed for the call: captured in args)
             args = self._rhs_args(t1, y, phi1, ring_angle, h)
-            args_given = self._rhs_args(t1, y, phi1, ring_angle, h, False) if given else args
             t0 = time.perf_counter()
             status, it, rate, eta, n_damped, sweeps = newton_iterate(
-                args, args_given, given, psi, gh, self.lu[0], self.lu[1], scale, f.E_all,
+                args, given, psi, gh, self.lu[0], self.lu[1], scale, f.E_all,
                 self.c_all, MAX_DE, MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"],
                 w["y"], w["out"], w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, it - int(given), n_damped, sweeps,
@@ -361,7 +384,9 @@ class Integrator:
             y0 = 2.0 * hist[0] - hist[1]
         else:
             y0 = hist[0].copy()
-        states = self.films.save_states()
+        # the films' state at t: a light checkpoint, made a full copy (``_films_at_start``)
+        # once a retry needs it (sub-steps accept) or up front when the step may be split
+        start = _FilmsAtStart(self.films, full=self.lte_tol is not None)
         # bore deformation from the predicted housing state (O(h³) off the converged one):
         # keeps the deformation–pressure feedback, absent from the film Jacobian, out of the
         # Newton iteration (it diverged at ε_outer ≈ 0.95 otherwise)
@@ -378,7 +403,7 @@ class Integrator:
                 # near contact the history has kinks (the stiff housing modes follow the film
                 # load quasi-statically), and the quadratic predictor can land far off:
                 # retry from y_n with a fresh Jacobian before sub-stepping
-                self.films.restore_states(states)
+                start.restore()
                 self.lu = None
                 self._freeze_bore(hist[0])
                 try:
@@ -391,7 +416,7 @@ class Integrator:
                     y = None
         if y is None:
             for n_sub in (N_SUB, N_SUB ** 2, N_SUB ** 3):
-                self.films.restore_states(states)
+                start.restore()
                 self.lu = None
                 try:
                     y, out, Q = self._substeps(t, hist[0], n_sub, phi1, ring_angle)
@@ -411,7 +436,7 @@ class Integrator:
         if len(hist) >= 3:
             lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
             if self.lte_tol is not None and lte > self.lte_tol and failure is None:
-                split = self._split(t, hist, phi1, ring_angle, states)
+                split = self._split(t, hist, phi1, ring_angle, start.states())
                 if split is not None:
                     self.stats.n_split += 1
                     return split
