@@ -266,10 +266,12 @@ class Integrator:
                     A = m.A_inner[k]
                     Kt -= A.T @ Jf[3:5, :2] @ E
                     Ct -= A.T @ Jf[3:5, 2:] @ E
-                elif Jf.shape[0] > 3:  # elastic housing load of the outer film
-                    h = slice(n_d + m.n_r, n_d + m.n_r + m.n_h)
-                    J[h, :n_d] += Jf[3:, :2] @ E
-                    J[h, n_d:2 * n_d] += Jf[3:, 2:] @ E
+                elif Jf.shape[0] > 3:  # elastic housing load of the outer film: the
+                    # housing rows of Kt, Ct (until 2026-12-14 written into J and then
+                    # overwritten by the −Kt/M block below; test_full_jacobian.py)
+                    h = slice(m.n_r, m.n_r + m.n_h)
+                    Kt[h] -= Jf[3:, :2] @ E
+                    Ct[h] -= Jf[3:, 2:] @ E
             J[2 * n_d + k, 2 * n_d + k] = slope[k] / self.J_R[k]
         J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
         J[n_d:2 * n_d, n_d:2 * n_d] = -Ct / m.mass[:, None]
