@@ -105,8 +105,9 @@ class FilmSet:
         # coupling maps stacked in film order (e of film r = rows 2r, 2r + 1), film state rows
         self.E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
         self.A_all = np.vstack([m.A_inner[0], m.A_inner[1]])
-        self._jac_out = [np.zeros((5, ld.NOUT)) for _ in self.solvers]
-        self._jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
+        # the Jacobian's base and perturbed solves: outputs (film, solve, column), pressure fields
+        self.jac_outputs = np.zeros((4, 5, ld.NOUT))
+        self.jac_fields = [np.zeros((5, s.grid.n_theta * s.grid.n_z)) for s in self.solvers]
         check_four(self.solvers)
         self.threads = ThreadChoice(use_engine_threads() > 1)
         self.states = np.zeros((4, N_STATE))
@@ -225,39 +226,49 @@ class FilmSet:
                  ring_angle: np.ndarray, dt: float | None, keep_base: bool = False
                  ) -> list[np.ndarray]:
         """Per film J: ∂(F_x, F_y, T_ring, …)/∂(e_x, e_y, ė_x, ė_y) by forward differences
-        (δe = 1e-3 c, δė = δe · max(|Ω_in + Ω_out|/2, 1/s)); T_ring is the torque on the ring
-        surface (outer surface of the inner film, inner surface of the outer film). Inner films
-        add rows 3, 4: ∂(M_x, M_y)/∂(e, ė) (tilt moments on the journal); outer films with a
-        housing add n_h rows: ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The tilt
-        itself is held at the current value (its derivatives are left out of the Jacobian).
-        ``keep_base``: leave the films as solved at (u, u̇) (``batch._perturbed``), so that an
-        evaluation there next can skip the solves (``kernels.full_rhs``'s ``solve_films``)."""
+        (``perturb``); T_ring is the torque on the ring surface (outer surface of the inner
+        film, inner surface of the outer film). Inner films add rows 3, 4: ∂(M_x, M_y)/∂(e, ė)
+        (tilt moments on the journal); outer films with a housing add n_h rows:
+        ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The transient's Newton matrix
+        takes the same differences compiled (``newton_matrix.full_jacobian``)."""
+        steps = self.perturb(u, v, omega, om_r, ring_angle, dt, keep_base)
+        return [self._film_jacobian(f, steps[f]) for f in range(4)]
+
+    def perturb(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
+                ring_angle: np.ndarray, dt: float | None, keep_base: bool = False
+                ) -> np.ndarray:
+        """The base solve and the four perturbed ones of each film (δe = 1e-3 c,
+        δė = δe · max(|Ω_in + Ω_out|/2, 1/s)) into ``jac_outputs`` and ``jac_fields``; returns
+        the steps (4 films × 4). The tilt is held at the current value (its derivatives are
+        left out of the Jacobian). ``keep_base``: leave the films as solved at (u, u̇)
+        (``batch._perturbed``), so that an evaluation there next can skip the solves
+        (``kernels.full_rhs``'s ``solve_films``)."""
         t0 = time.perf_counter()
         states = self.states
         film_states(u, v, omega, om_r, ring_angle, 0.0 if dt is None else dt, self.E_all,
                     self.A_all, states)
         args = self.kernel_args(u)
         jobs = []
+        steps = np.empty((4, 4))
         for f, s in enumerate(self.solvers):
             de = JAC_REL_STEP * s.geometry.clearance
             dv = de * max(abs(states[f, S_OMIN] + states[f, S_OMOUT]) / 2.0, 1.0)
-            steps = np.array([de, de, dv, dv])
-            jobs.append((args[f], states[f], steps, self._jac_out[f], self._jac_fields[f]))
+            steps[f] = (de, de, dv, dv)
+            jobs.append((args[f], states[f], steps[f], self.jac_outputs[f], self.jac_fields[f]))
         perturb = perturb_four if self.threaded else perturb_four_serial
         # steady Jacobians (the static equilibrium) keep the films' tolerance
         perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, JAC_FILM_TOL if dt else 0.0)
-        jac = [self._film_jacobian(f, jobs[f][2]) for f in range(4)]
         self.count(20, time.perf_counter() - t0)
-        return jac
+        return steps
 
     def _film_jacobian(self, f: int, steps: np.ndarray) -> np.ndarray:
         """Film f's forward differences from the batched solves (see ``jacobian``)."""
-        o = self._jac_out[f]
+        o = self.jac_outputs[f]
         outer = f % 2 == 1
         rows = [ld.FX, ld.FY, ld.TIN] if outer else [ld.FX, ld.FY, ld.TOUT, ld.MX, ld.MY]
         J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
         if outer and self.model.housing is not None:
-            dp = (self._jac_fields[f][1:] - self._jac_fields[f][0]) / steps[:, None]
+            dp = (self.jac_fields[f][1:] - self.jac_fields[f][0]) / steps[:, None]
             k = f // 2
             J = np.vstack([J, self.coords[k].T @ (self.projections[k].T @ dp.T)])
         return J

@@ -49,6 +49,7 @@ from worker.engine.full.newton_loop import (
     STATUS_STALLED,
     newton_iterate,
 )
+from worker.engine.full.newton_matrix import full_jacobian
 from worker.engine.full.record import fill_row
 
 MAX_ITERS = 12
@@ -241,40 +242,20 @@ class Integrator:
 
     def jacobian(self, t: float, y: np.ndarray, ring_angle: np.ndarray,
                  dt_film: float) -> np.ndarray:
-        m, n_d = self.m, self.n_d
+        """J = ∂f/∂y at y from the films' forward differences (``newton_matrix``)."""
+        m, n_d, f = self.m, self.n_d, self.films
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
         t0 = time.perf_counter()
         # the films stay solved at y (the Jacobian's base solves): the Newton iteration's next
         # evaluation, at the same y, skips them (bitwise the same: the same solves)
-        jf = self.films.jacobian(u, v, om, omr, ring_angle, dt_film, keep_base=True)
+        steps = f.perturb(u, v, om, omr, ring_angle, dt_film, keep_base=True)
         self.stats.t_jac_films += time.perf_counter() - t0
         n = 2 * n_d + 2
-        J = np.zeros((n, n))
-        J[:n_d, n_d:2 * n_d] = np.eye(n_d)
-        Kt = m.K.copy()
-        Ct = m.D + om * m.G
-        slope = self.films.petroff_torque_slope()
-        for k in range(2):
-            for f, E in ((2 * k, m.E_inner[k]), (2 * k + 1, m.E_outer[k])):
-                Jf = jf[f]
-                Kt -= E.T @ Jf[:2, :2] @ E
-                Ct -= E.T @ Jf[:2, 2:] @ E
-                J[2 * n_d + k, :n_d] += Jf[2, :2] @ E / self.J_R[k]
-                J[2 * n_d + k, n_d:2 * n_d] += Jf[2, 2:] @ E / self.J_R[k]
-                if f % 2 == 0:  # tilt moments of the inner film on the journal's slopes
-                    A = m.A_inner[k]
-                    Kt -= A.T @ Jf[3:5, :2] @ E
-                    Ct -= A.T @ Jf[3:5, 2:] @ E
-                elif Jf.shape[0] > 3:  # elastic housing load of the outer film: the
-                    # housing rows of Kt, Ct (until 2026-12-14 written into J and then
-                    # overwritten by the −Kt/M block below; test_full_jacobian.py)
-                    h = slice(m.n_r, m.n_r + m.n_h)
-                    Kt[h] -= Jf[3:, :2] @ E
-                    Ct[h] -= Jf[3:, 2:] @ E
-            J[2 * n_d + k, 2 * n_d + k] = slope[k] / self.J_R[k]
-        J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
-        J[n_d:2 * n_d, n_d:2 * n_d] = -Ct / m.mass[:, None]
+        J = np.empty((n, n))
+        full_jacobian(f.jac_outputs, steps, f.jac_fields[1], f.jac_fields[3], f.E_all, f.A_all,
+                      f.projections[0], f.projections[1], f.coords[0], f.coords[1], m.K, m.D,
+                      m.G, m.mass, self.J_R, f.petroff_torque_slope(), om, m.n_r, J)
         self.stats.n_jac += 1
         return J
 
