@@ -87,4 +87,6 @@ def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> No
     assert len(exc.completed) == 1 and exc.completed[0].speed_rpm == 20000
     assert "150000 rpm" in exc.reason
     assert "touches" in exc.reason
-    assert "eccentricity ratio" in exc.reason  # no journal tilt: the centre eccentricity
+    # no journal tilt: the centre eccentricity is named (it reaches the rupture limit, or the
+    # film's minimum thickness does a step earlier; both messages give it)
+    assert "eccentricity ratio" in exc.reason

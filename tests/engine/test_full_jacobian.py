@@ -10,7 +10,9 @@ the whole right-hand side by ±1e-4 c from the same film state, with the bore de
 (as in a Newton iteration). Measured: rotor and ring rows within 0.3–1.6 %, housing rows
 within 0.7–5 % (forward differences at the perturbed solves' film tol 1e-5); found this way
 (eighth session): the elastic housing rows were overwritten, and the housing rows were then
-72–77 % off (the elastic load is ~¾ of ∂Q_h/∂x_ring).
+72–77 % off (the elastic load is ~¾ of ∂Q_h/∂x_ring). They are still off in the transient by
+default (``transient.ELASTIC_HOUSING_ROWS``: with them a fanned-out demo point failed in
+Newton near contact), so both tests switch them on.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ import numpy as np
 import pytest
 
 from tests.engine.test_full_linear import design
+from worker.engine.full import transient
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
 from worker.engine.full.transient import Integrator
@@ -69,9 +72,10 @@ def _numpy_jacobian(itg: Integrator, jf: list[np.ndarray], om: float) -> np.ndar
 
 
 @pytest.mark.slow
-def test_compiled_jacobian_equals_numpy_statement() -> None:
+def test_compiled_jacobian_equals_numpy_statement(monkeypatch: pytest.MonkeyPatch) -> None:
     """Same differences, two assemblies: equal to rounding in every row block (journal tilt on,
-    so the inner films' moment terms take part)."""
+    so the inner films' moment terms take part; the elastic housing rows on)."""
+    monkeypatch.setattr(transient, "ELASTIC_HOUSING_ROWS", True)
     m = FullModel.build(design(0.5, housing="builtin", journal_tilt=True))
     rpm, dt = 90000.0, 1e-5
     om = rpm * math.pi / 30.0
@@ -94,7 +98,11 @@ def test_compiled_jacobian_equals_numpy_statement() -> None:
 
 
 @pytest.mark.slow
-def test_jacobian_ring_columns_match_central_differences() -> None:
+def test_jacobian_ring_columns_match_central_differences(monkeypatch: pytest.MonkeyPatch
+                                                          ) -> None:
+    """With the elastic housing rows on (``transient.ELASTIC_HOUSING_ROWS``, off by default:
+    see there); without them the housing rows hold the rigid bore-centre load only."""
+    monkeypatch.setattr(transient, "ELASTIC_HOUSING_ROWS", True)
     m = FullModel.build(design(0.5, housing="builtin"))
     assert m.housing is not None
     rpm, dt = 90000.0, 1e-5

@@ -235,8 +235,8 @@ class FilmSet:
         return [self._film_jacobian(f, steps[f]) for f in range(4)]
 
     def perturb(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                ring_angle: np.ndarray, dt: float | None, keep_base: bool = False
-                ) -> np.ndarray:
+                ring_angle: np.ndarray, dt: float | None, keep_base: bool = False,
+                exact: bool = False) -> np.ndarray:
         """The base solve and the four perturbed ones of each film (δe = 1e-3 c,
         δė = δe · max(|Ω_in + Ω_out|/2, 1/s)) into ``jac_outputs`` and ``jac_fields``; returns
         the steps (4 films × 4). The tilt is held at the current value (its derivatives are
@@ -257,7 +257,9 @@ class FilmSet:
             jobs.append((args[f], states[f], steps[f], self.jac_outputs[f], self.jac_fields[f]))
         perturb = perturb_four if self.threaded else perturb_four_serial
         # steady Jacobians (the static equilibrium) keep the films' tolerance
-        perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, JAC_FILM_TOL if dt else 0.0)
+        # (``exact``: the same for all five, as a failed step's retries ask)
+        loose = JAC_FILM_TOL if dt and not exact else 0.0
+        perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, loose)
         self.count(20, time.perf_counter() - t0)
         return steps
 

@@ -247,7 +247,9 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
                 f"film rupture / contact {speed_txt or f'at {speed_rpm:.0f} rpm'}, "
                 f"t = {t1 * 1e3:.3f} ms into the speed point: {model.bearing_names[f // 2]} — "
                 f"{what}, minimum film thickness {out[f, HMIN] * 1e6:.3f} µm = "
-                f"{h_rel[f]:.3f} of the clearance{why}; last state: {_eps_text(model, y)}. The "
+                f"{h_rel[f]:.3f} of the clearance{why} (eccentricity ratio at the film's "
+                f"centre {math.hypot(e[2 * f], e[2 * f + 1]) / c_film[f]:.3f}); last state: "
+                f"{_eps_text(model, y)}. The "
                 "clearance is too small or the unbalance/load too large for a hydrodynamic "
                 "film.")
         ring_angle = ring_angle + 0.5 * dt * (hist[0][2 * n_d:] + y[2 * n_d:])

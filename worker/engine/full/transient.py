@@ -62,6 +62,16 @@ MAX_DE = 0.05
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
 EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
+# The outer films' elastic housing load ∂(Dᵀ p ΔA)/∂(e, ė) in J's housing rows
+# (``newton_matrix.full_jacobian`` has them; until 2026-12-14 they were dropped by accident).
+# With them the 10-point short demo needed 8.8 % fewer Newton evaluations, but the fanned-out
+# demo's 180 krpm point (from the static equilibrium) then failed in Newton at ε_outer 0.98,
+# with or without the looser Jacobian solves, and passes without them. The bore deformation is
+# held over a step and ∂F/∂q through it is left out, so with these rows the elastic coupling
+# enters one way only; off until that is understood (docs/engine_full.md, Numerics).
+ELASTIC_HOUSING_ROWS = False
+_NO_PROJ = np.zeros((1, 0))
+_NO_COORDS = np.zeros((0, 0))
 
 
 
@@ -154,6 +164,8 @@ class Integrator:
         self.gamma_lu = 0.0
         self.age = 0
         self.eta = 1.0  # η = θ/(1 − θ) of the last Newton contraction (stopping criterion)
+        # the Jacobian's perturbed solves at the films' own tolerance (a failed step's retries)
+        self.exact_jacobian = False
         n_d = model.n_d
         self.n_d = n_d
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
@@ -249,13 +261,16 @@ class Integrator:
         t0 = time.perf_counter()
         # the films stay solved at y (the Jacobian's base solves): the Newton iteration's next
         # evaluation, at the same y, skips them (bitwise the same: the same solves)
-        steps = f.perturb(u, v, om, omr, ring_angle, dt_film, keep_base=True)
+        steps = f.perturb(u, v, om, omr, ring_angle, dt_film, keep_base=True,
+                          exact=self.exact_jacobian)
         self.stats.t_jac_films += time.perf_counter() - t0
         n = 2 * n_d + 2
         J = np.empty((n, n))
+        proj, coords = ((f.projections, f.coords) if ELASTIC_HOUSING_ROWS
+                        else ([_NO_PROJ, _NO_PROJ], [_NO_COORDS, _NO_COORDS]))
         full_jacobian(f.jac_outputs, steps, f.jac_fields[1], f.jac_fields[3], f.E_all, f.A_all,
-                      f.projections[0], f.projections[1], f.coords[0], f.coords[1], m.K, m.D,
-                      m.G, m.mass, self.J_R, f.petroff_torque_slope(), om, m.n_r, J)
+                      proj[0], proj[1], coords[0], coords[1], m.K, m.D, m.G, m.mass, self.J_R,
+                      f.petroff_torque_slope(), om, m.n_r, J)
         self.stats.n_jac += 1
         return J
 
@@ -382,6 +397,10 @@ class Integrator:
         except TransientFailure as exc:
             failure = exc
             y = None
+            # the retries take Jacobians from fully converged perturbed solves (near contact
+            # the loose ones can steer a fresh-Jacobian Newton wrong: with the elastic housing
+            # rows on, a fanned-out 160 krpm demo point failed at ε_outer 0.96 with them)
+            self.exact_jacobian = True
             if len(hist) >= 2:
                 # near contact the history has kinks (the stiff housing modes follow the film
                 # load quasi-statically), and the quadratic predictor can land far off:
@@ -414,6 +433,7 @@ class Integrator:
             self.lu = None
             self.films.restart_content_history()
         self.films.frozen_q = None
+        self.exact_jacobian = False
         self.stats.n_steps += 1
         assert y is not None
         if len(hist) >= 3:
