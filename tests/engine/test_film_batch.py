@@ -129,7 +129,7 @@ def test_batched_jacobian_equals_single_differences(threaded: bool, keep_base: b
         jobs.append((s.kernel_args(), _row(f, step), steps, np.zeros((5, ld.NOUT)),
                      np.zeros((5, n))))
     perturb = perturb_four if threaded else perturb_four_serial
-    perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base)
+    perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, 0.0)  # the films' own tolerance
     if keep_base:
         for f in range(4):
             base = _solve(untouched[f], f, step)

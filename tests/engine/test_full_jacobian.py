@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 from tests.engine.test_full_linear import design
+from worker.engine.films import loads as ld
 from worker.engine.full import transient
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
@@ -42,8 +43,22 @@ def _state(m: FullModel, rpm: float) -> np.ndarray:
     return y
 
 
+def _film_differences(films: FilmSet, f: int, steps: np.ndarray) -> np.ndarray:
+    """Film f's ∂(F_x, F_y, T_ring[, M_x, M_y])/∂(e_x, e_y, ė_x, ė_y) from ``FilmSet.perturb``'s
+    solves; outer films with a housing add the rows ∂(deformationᵀ p ΔA)/∂(e, ė)."""
+    o = films.jac_outputs[f]
+    outer = f % 2 == 1
+    rows = [ld.FX, ld.FY, ld.TIN] if outer else [ld.FX, ld.FY, ld.TOUT, ld.MX, ld.MY]
+    J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
+    if outer and films.model.housing is not None:
+        dp = (films.jac_fields[f][1:] - films.jac_fields[f][0]) / steps[:, None]
+        k = f // 2
+        J = np.vstack([J, films.coords[k].T @ (films.projections[k].T @ dp.T)])
+    return J
+
+
 def _numpy_jacobian(itg: Integrator, jf: list[np.ndarray], om: float) -> np.ndarray:
-    """J from the per-film differences (``FilmSet.jacobian``), as matrix products."""
+    """J from the per-film differences (``_film_differences``), as matrix products."""
     m, n_d = itg.m, itg.n_d
     n = 2 * n_d + 2
     J = np.zeros((n, n))
@@ -88,7 +103,8 @@ def test_compiled_jacobian_equals_numpy_statement(monkeypatch: pytest.MonkeyPatc
     J = itg.jacobian(0.0, y, ring_angle, dt)
     films.restore_states(start)
     n_d = m.n_d
-    jf = films.jacobian(y[:n_d], y[n_d:2 * n_d], om, y[2 * n_d:], ring_angle, dt)
+    steps = films.perturb(y[:n_d], y[n_d:2 * n_d], om, y[2 * n_d:], ring_angle, dt)
+    jf = [_film_differences(films, f, steps[f]) for f in range(4)]
     ref = _numpy_jacobian(itg, jf, om)
     for r in (slice(0, n_d), slice(n_d, n_d + m.n_r), slice(n_d + m.n_r, n_d + m.n_r + m.n_h),
               slice(n_d + m.n_r + m.n_h, 2 * n_d), slice(2 * n_d, 2 * n_d + 2)):

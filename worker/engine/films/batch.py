@@ -251,7 +251,7 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
 
 @njit(parallel=True, nogil=True, cache=True)
 def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
-                 tol_perturbed: float = 0.0) -> None:
+                 tol_perturbed: float) -> None:
     """``_perturbed`` on four (args, state, steps, outs, fields) tuples, two films per
     thread."""
     a0, x0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
@@ -269,7 +269,7 @@ def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
 
 @njit(nogil=True, cache=True)
 def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
-                        tol_perturbed: float = 0.0) -> None:
+                        tol_perturbed: float) -> None:
     """``perturb_four`` on the calling thread only."""
     for a, x, s, o, f in (j0, j1, j2, j3):
         _perturbed(a, x, s, o, f, keep_base, tol_perturbed)

@@ -222,24 +222,13 @@ class FilmSet:
         for s in self.solvers:
             s.restart_time_history()
 
-    def jacobian(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
-                 ring_angle: np.ndarray, dt: float | None, keep_base: bool = False
-                 ) -> list[np.ndarray]:
-        """Per film J: ∂(F_x, F_y, T_ring, …)/∂(e_x, e_y, ė_x, ė_y) by forward differences
-        (``perturb``); T_ring is the torque on the ring surface (outer surface of the inner
-        film, inner surface of the outer film). Inner films add rows 3, 4: ∂(M_x, M_y)/∂(e, ė)
-        (tilt moments on the journal); outer films with a housing add n_h rows:
-        ∂(deformationᵀ p A)/∂(e, ė), the elastic housing load. The transient's Newton matrix
-        takes the same differences compiled (``newton_matrix.full_jacobian``)."""
-        steps = self.perturb(u, v, omega, om_r, ring_angle, dt, keep_base)
-        return [self._film_jacobian(f, steps[f]) for f in range(4)]
-
     def perturb(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                 ring_angle: np.ndarray, dt: float | None, keep_base: bool = False,
                 exact: bool = False) -> np.ndarray:
         """The base solve and the four perturbed ones of each film (δe = 1e-3 c,
-        δė = δe · max(|Ω_in + Ω_out|/2, 1/s)) into ``jac_outputs`` and ``jac_fields``; returns
-        the steps (4 films × 4). The tilt is held at the current value (its derivatives are
+        δė = δe · max(|Ω_in + Ω_out|/2, 1/s)) into ``jac_outputs`` and ``jac_fields``, the
+        forward differences ``newton_matrix.full_jacobian`` builds J from; returns the steps
+        (4 films × 4). The tilt is held at the current value (its derivatives are
         left out of the Jacobian). ``keep_base``: leave the films as solved at (u, u̇)
         (``batch._perturbed``), so that an evaluation there next can skip the solves
         (``kernels.full_rhs``'s ``solve_films``)."""
@@ -262,18 +251,6 @@ class FilmSet:
         perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, loose)
         self.count(20, time.perf_counter() - t0)
         return steps
-
-    def _film_jacobian(self, f: int, steps: np.ndarray) -> np.ndarray:
-        """Film f's forward differences from the batched solves (see ``jacobian``)."""
-        o = self.jac_outputs[f]
-        outer = f % 2 == 1
-        rows = [ld.FX, ld.FY, ld.TIN] if outer else [ld.FX, ld.FY, ld.TOUT, ld.MX, ld.MY]
-        J = ((o[1:, rows] - o[0, rows]) / steps[:, None]).T
-        if outer and self.model.housing is not None:
-            dp = (self.jac_fields[f][1:] - self.jac_fields[f][0]) / steps[:, None]
-            k = f // 2
-            J = np.vstack([J, self.coords[k].T @ (self.projections[k].T @ dp.T)])
-        return J
 
     def set_viscosities(self, mu: np.ndarray) -> None:
         """Film viscosities [Pa·s] in film order (a thermal model's result)."""

@@ -13,8 +13,8 @@ H_f = Wᵀ (U ΔA)ᵀ ∂p/∂(e, ė), ``model.low_rank``):
 
 S_h the housing rows (n_r … n_r + n_h), A_f the inner films' tilt maps, ∂T/∂Ω_R = the Petroff
 slope. E_f's rows are sparse (journal rows over the rotor coordinates, bore centre over the
-housing ones, the ring's two), so the updates run over their non-zero entries: ~20 µs per
-Jacobian against ~0.3 ms for the NumPy statement it replaced (``tests/engine/
+housing ones, the ring's two), so the updates run over their non-zero entries: ~65 µs per
+Jacobian against ~195 µs for the NumPy statement it replaced (``tests/engine/
 test_full_jacobian.py`` checks it against central differences of the right-hand side).
 """
 
@@ -36,31 +36,45 @@ def _derivative(outs: np.ndarray, steps: np.ndarray, col: int, c: int) -> float:
 
 
 @njit(cache=True)
-def _subtract_map(Kt: np.ndarray, Ct: np.ndarray, L: np.ndarray, l0: int, n_l: int,
-                  R: np.ndarray, r0: int, G: np.ndarray, row0: int) -> None:
-    """Kt[row0 + i, j] −= Σ_a Σ_b L[l0 + a, i] G[a, b] R[r0 + b, j] (b ∈ {0, 1}, the e
-    columns of G), Ct likewise with G[a, 2 + b] (the ė columns); L rows l0 … l0 + n_l − 1
-    (L = None-like with l0 < 0: the identity on n_l rows from row0)."""
-    n = Kt.shape[1]
+def _film_rows(G: np.ndarray, R: np.ndarray, r0: int) -> tuple[np.ndarray, np.ndarray]:
+    """Σ_b G[a, b] R[r0 + b, :] (the e columns of G) and Σ_b G[a, 2 + b] R[r0 + b, :] (the ė
+    columns), per row a of G: the film derivatives carried to the coordinates u."""
+    n_l, n = G.shape[0], R.shape[1]
     gk = np.empty((n_l, n))
     gc = np.empty((n_l, n))
     for a in range(n_l):
         for j in range(n):
             gk[a, j] = G[a, 0] * R[r0, j] + G[a, 1] * R[r0 + 1, j]
             gc[a, j] = G[a, 2] * R[r0, j] + G[a, 3] * R[r0 + 1, j]
-    if l0 < 0:  # identity: rows row0 + a
-        for a in range(n_l):
-            for j in range(n):
-                Kt[row0 + a, j] -= gk[a, j]
-                Ct[row0 + a, j] -= gc[a, j]
-        return
+    return gk, gc
+
+
+@njit(cache=True)
+def _subtract_map(Kt: np.ndarray, Ct: np.ndarray, L: np.ndarray, l0: int, R: np.ndarray,
+                  r0: int, G: np.ndarray) -> None:
+    """Kt[i, j] −= Σ_a L[l0 + a, i] Σ_b G[a, b] R[r0 + b, j] (a, b ∈ {0, 1}; b the e columns
+    of G), Ct likewise with the ė columns G[a, 2 + b]: Lᵀ G R over L's non-zero entries."""
+    gk, gc = _film_rows(G, R, r0)
+    n = Kt.shape[1]
     for i in range(L.shape[1]):
-        for a in range(n_l):
+        for a in range(2):
             w = L[l0 + a, i]
             if w != 0.0:
                 for j in range(n):
-                    Kt[row0 + i, j] -= w * gk[a, j]
-                    Ct[row0 + i, j] -= w * gc[a, j]
+                    Kt[i, j] -= w * gk[a, j]
+                    Ct[i, j] -= w * gc[a, j]
+
+
+@njit(cache=True)
+def _subtract_rows(Kt: np.ndarray, Ct: np.ndarray, row0: int, R: np.ndarray, r0: int,
+                   G: np.ndarray) -> None:
+    """Kt[row0 + a, j] −= Σ_b G[a, b] R[r0 + b, j], Ct likewise (rows a of G: the housing
+    coordinates' loads)."""
+    gk, gc = _film_rows(G, R, r0)
+    for a in range(G.shape[0]):
+        for j in range(Kt.shape[1]):
+            Kt[row0 + a, j] -= gk[a, j]
+            Ct[row0 + a, j] -= gc[a, j]
 
 
 @njit(cache=True)
@@ -104,9 +118,7 @@ def full_jacobian(outs: np.ndarray, steps: np.ndarray, fields1: np.ndarray,
     Kt = K.copy()
     Ct = D + omega * G
     F = np.empty((3, 4))
-    for i in range(J.shape[0]):
-        for j in range(J.shape[1]):
-            J[i, j] = 0.0
+    J[:, :] = 0.0
     for f in range(4):
         k = f // 2
         inner = f % 2 == 0
@@ -117,19 +129,19 @@ def full_jacobian(outs: np.ndarray, steps: np.ndarray, fields1: np.ndarray,
             F[0, c] = _derivative(o, s, ld.FX, c)
             F[1, c] = _derivative(o, s, ld.FY, c)
             F[2, c] = _derivative(o, s, t_col, c)
-        _subtract_map(Kt, Ct, E_all, 2 * f, 2, E_all, 2 * f, F, 0)
+        _subtract_map(Kt, Ct, E_all, 2 * f, E_all, 2 * f, F)
         if inner:  # tilt moments of the inner film on the journal's slopes
             Mo = np.empty((2, 4))
             for c in range(4):
                 Mo[0, c] = _derivative(o, s, ld.MX, c)
                 Mo[1, c] = _derivative(o, s, ld.MY, c)
-            _subtract_map(Kt, Ct, A_all, 2 * k, 2, E_all, 2 * f, Mo, 0)
+            _subtract_map(Kt, Ct, A_all, 2 * k, E_all, 2 * f, Mo)
         else:  # elastic housing load of the outer film: the housing rows
             proj = proj0 if k == 0 else proj1
             if proj.shape[1] > 0:
                 H = _housing_load_derivative(fields1 if k == 0 else fields3, s, proj,
                                              coords0 if k == 0 else coords1)
-                _subtract_map(Kt, Ct, E_all, -1, H.shape[0], E_all, 2 * f, H, n_r)
+                _subtract_rows(Kt, Ct, n_r, E_all, 2 * f, H)
         ring = 2 * n_d + k
         for j in range(n_d):
             J[ring, j] += (F[2, 0] * E_all[2 * f, j] + F[2, 1] * E_all[2 * f + 1, j]) / J_R[k]
@@ -150,5 +162,6 @@ def _deps() -> list[ModuleType]:
     return [loads]
 
 
-for _f in (full_jacobian, _subtract_map, _housing_load_derivative, _derivative):
+for _f in (full_jacobian, _film_rows, _subtract_map, _subtract_rows,
+           _housing_load_derivative, _derivative):
     guard(_f, _deps())

@@ -96,7 +96,7 @@ def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
         for _ in range(max_iter):
             dy, out, _ = itg.rhs(0.0, y, 0.0, ring_angle, None)
             g = np.concatenate([dy[n_d:2 * n_d], dy[2 * n_d:]])
-            J = _eq_jacobian(itg, y, ring_angle)
+            J = itg.jacobian(0.0, y, ring_angle, None)  # steady films
             Jr = J[np.ix_(np.r_[n_d:2 * n_d, 2 * n_d:2 * n_d + 2], idx)]
             delta = sla.solve(Jr, -g)
             # globalization: no film eccentricity may change by more than 0.2 c in one step
@@ -119,29 +119,6 @@ def static_equilibrium(model: FullModel, films: FilmSet, speed_rpm: float, *,
     films.accept()
     del out
     return FullState(y, speed_rpm, 0.0, ring_angle.copy())
-
-
-def _eq_jacobian(itg: Integrator, y: np.ndarray, ring_angle: np.ndarray) -> np.ndarray:
-    saved = itg.dt
-    try:
-        itg.dt = None  # type: ignore[assignment]
-        m, n_d = itg.m, itg.n_d
-        jf = itg.films.jacobian(y[:n_d], y[n_d:2 * n_d], itg.om0, y[2 * n_d:], ring_angle, None)
-        n = 2 * n_d + 2
-        J = np.zeros((n, n))
-        Kt = m.K.copy()
-        slope = itg.films.petroff_torque_slope()
-        for k in range(2):
-            for f, E in ((2 * k, m.E_inner[k]), (2 * k + 1, m.E_outer[k])):
-                Kt -= E.T @ jf[f][:2, :2] @ E
-                if f % 2 == 0:  # tilt moments of the inner film on the journal's slopes
-                    Kt -= m.A_inner[k].T @ jf[f][3:5, :2] @ E
-                J[2 * n_d + k, :n_d] += jf[f][2, :2] @ E / itg.J_R[k]
-            J[2 * n_d + k, 2 * n_d + k] = slope[k] / itg.J_R[k]
-        J[n_d:2 * n_d, :n_d] = -Kt / m.mass[:, None]
-        return J
-    finally:
-        itg.dt = saved
 
 
 def _eps(model: FullModel, y: np.ndarray) -> list[tuple[float, float]]:

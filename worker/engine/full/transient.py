@@ -253,8 +253,10 @@ class Integrator:
         return self._dy.copy(), f.out.copy(), f.Q.copy()
 
     def jacobian(self, t: float, y: np.ndarray, ring_angle: np.ndarray,
-                 dt_film: float) -> np.ndarray:
-        """J = ∂f/∂y at y from the films' forward differences (``newton_matrix``)."""
+                 dt_film: float | None) -> np.ndarray:
+        """J = ∂f/∂y at y from the films' forward differences (``newton_matrix``); dt_film
+        None: steady films (the static equilibrium, which uses the displacement and ring-speed
+        columns)."""
         m, n_d, f = self.m, self.n_d, self.films
         u, v, omr = y[:n_d], y[n_d:2 * n_d], y[2 * n_d:]
         om = self.omega(t)
