@@ -120,9 +120,8 @@ class FullModel:
         """Reduce the rotor, load/build the housing (cached) and assemble the coupling maps."""
         inputs = from_design(design)
         fo = design.analysis.full
-        spec = design.model_dump()
         jn = tuple(b.node for b in design.bearings)
-        rm = rotor_model_from_spec(spec["rotor"], journal_nodes=jn)
+        rm = rotor_model_from_spec(design.rotor, journal_nodes=jn)  # (validated already)
         rotor = reduce_rotor(rm, f_cut_Hz=fo.rotor_f_cut_Hz, damping_ratio=fo.rotor_damping_ratio)
         if isinstance(housing_part, str):
             rigid = design.housing.model == "rigid"

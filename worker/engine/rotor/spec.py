@@ -53,7 +53,7 @@ def rotor_model_from_spec(
     r = validated_rotor(rotor)
     els = tuple(ShaftElement(e.length_mm * 1e-3, e.outer_diameter_mm * 1e-3,
                              e.inner_diameter_mm * 1e-3) for e in r.shaft_elements)
-    n_nodes = len(els) + 1
+    n_nodes = r.n_nodes
     m = r.material
     E = m.E_GPa * 1e9
     if m.G_GPa is not None:
@@ -80,5 +80,4 @@ def rotor_model_from_spec(
         supports=sups,
         journal_nodes=tuple(journal_nodes),
         shear=shear,
-        name="",
     )
