@@ -250,7 +250,9 @@ class FullOptions(_Strict):
     """Options of fidelity "full" (2D JFO films, flexible rotor and housing).
 
     ``steps_per_revolution`` None uses ``analysis.steps_per_revolution``; ``newton_tol`` is the
-    Newton tolerance relative to the film clearances (and × Ω for velocities);
+    Newton tolerance relative to the film clearances (and × Ω for velocities; 1e-4 converges
+    the 1X amplitudes to < 1 % and the film-pressure maxima to ~5–10 %, 1e-3 is ~12 % cheaper
+    but left inner-film maxima 2–20× too high at 20–40 krpm, docs/engine_full.md);
     ``journal_tilt``: the journal's slopes tilt the inner films (misalignment) and their
     moments load the rotor (off by default: the rings have no tilt DOF, so a tilting journal
     in an untilted ring overstates the edge loading); ``film_time_scheme``: the films' content
@@ -278,7 +280,7 @@ class FullOptions(_Strict):
     cavitation: Literal["jfo", "reynolds", "half_sommerfeld"] = "jfo"
     rotor_f_cut_Hz: Annotated[float, Field(gt=0, le=200_000)] = 25_000.0
     rotor_damping_ratio: Annotated[float, Field(ge=0, le=0.2)] = 0.0
-    newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-3
+    newton_tol: Annotated[float, Field(gt=0, le=1e-2)] = 1e-4
     asperity_contact: bool = True
     roughness_um: Annotated[float, Field(gt=0, le=5)] = 0.3
     journal_tilt: bool = False

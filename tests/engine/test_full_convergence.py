@@ -8,10 +8,13 @@ at least ``STATIONARY_SHARE`` of the strongest; weaker, wandering lines within o
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from backend.spec.design import Design
+from backend.spec.design import Design, FullOptions
 from tests.engine.test_full_linear import design
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
@@ -76,9 +79,38 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
             assert abs(fb - fa) <= f[1] - f[0]
 
 
+DEMO_FULL = Path(__file__).parents[2] / "examples" / "demo_turbocharger_full.json"
+
+
+def test_default_newton_tolerance_converges_1x_and_film_pressures() -> None:
+    """Self-convergence in the Newton tolerance, as the test above is in the step: the demo at
+    20 krpm (settle 50 ms + record 50 ms from the static equilibrium) at the default
+    ``newton_tol`` against a 3× tighter one. 1X at both rotor ends within 1 %, the inner films'
+    99th-percentile pressure within 10 %. Measured (ninth session): 1X 0.2 % / 0.2 %, p99
+    0.1 % / 3.4 %; at the former default 1e-3, 1X 1.2 % / 1.6 % off (the turbine end's 10 %
+    before the elastic housing rows were in the Jacobian), p99 4 % / 11 %, and the turbine-side
+    inner-film maximum 2.7 against 1.1 MPa (docs/engine_full.md, Numerics)."""
+    from worker.engine.runup import run_speed_point
+
+    d = json.loads(DEMO_FULL.read_text())
+    d["operating"]["speeds_rpm"] = [20000.0]
+    default = run_speed_point(Design.model_validate(d), 0)
+    d["analysis"]["full"]["newton_tol"] = FullOptions().newton_tol / 3.0
+    tight = run_speed_point(Design.model_validate(d), 0)
+    for loc in ("compressor", "turbine"):
+        assert default.rotor_velocity_1x_mm_s[loc] == pytest.approx(
+            tight.rotor_velocity_1x_mm_s[loc], rel=0.01), loc
+    key = "peak_pressure_inner_p99_MPa"
+    for a, b in zip(default.extra_per_bearing[key], tight.extra_per_bearing[key], strict=True):
+        assert a == pytest.approx(b, rel=0.10)
+
+
 def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> None:
-    """2 g·mm per wheel, no asperity contact: 20 krpm runs, 150 krpm drives a film to rupture."""
-    des = design(2.0, settle=0.005, record=0.005, asperity_contact=False)
+    """6 g·mm per wheel, no asperity contact: 20 krpm runs, 150 krpm drives a film to rupture
+    (the compressor-side journal at ε_inner 0.98 within 0.4 ms). 2 g·mm sufficed at the former
+    ``newton_tol`` 1e-3, whose looser iterates let the turbine-side ring reach ε_outer 0.985; at
+    1e-4 that case peaks at 0.968 and runs through, 4 g·mm just reaches the limit (0.981)."""
+    des = design(6.0, settle=0.005, record=0.005, asperity_contact=False)
     d = des.model_dump()
     d["operating"] = {"mode": "stepped", "speeds_rpm": [20000, 150000]}
     with pytest.raises(EngineFailure) as ei:

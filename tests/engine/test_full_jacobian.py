@@ -10,9 +10,8 @@ the whole right-hand side by ±1e-4 c from the same film state, with the bore de
 (as in a Newton iteration). Measured: rotor and ring rows within 0.3–1.6 %, housing rows
 within 0.7–5 % (forward differences at the perturbed solves' film tol 1e-5); found this way
 (eighth session): the elastic housing rows were overwritten, and the housing rows were then
-72–77 % off (the elastic load is ~¾ of ∂Q_h/∂x_ring). They are still off in the transient by
-default (``transient.ELASTIC_HOUSING_ROWS``: with them a fanned-out demo point failed in
-Newton near contact), so both tests switch them on.
+72–77 % off (the elastic load is ~¾ of ∂Q_h/∂x_ring). On since the ninth session (the Newton
+failures blamed on them came from modified Newton near contact, ``Integrator._full_newton``).
 """
 
 from __future__ import annotations
@@ -24,7 +23,6 @@ import pytest
 
 from tests.engine.test_full_linear import design
 from worker.engine.films import loads as ld
-from worker.engine.full import transient
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
 from worker.engine.full.transient import Integrator
@@ -87,10 +85,9 @@ def _numpy_jacobian(itg: Integrator, jf: list[np.ndarray], om: float) -> np.ndar
 
 
 @pytest.mark.slow
-def test_compiled_jacobian_equals_numpy_statement(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_compiled_jacobian_equals_numpy_statement() -> None:
     """Same differences, two assemblies: equal to rounding in every row block (journal tilt on,
-    so the inner films' moment terms take part; the elastic housing rows on)."""
-    monkeypatch.setattr(transient, "ELASTIC_HOUSING_ROWS", True)
+    so the inner films' moment terms take part)."""
     m = FullModel.build(design(0.5, housing="builtin", journal_tilt=True))
     rpm, dt = 90000.0, 1e-5
     om = rpm * math.pi / 30.0
@@ -114,11 +111,9 @@ def test_compiled_jacobian_equals_numpy_statement(monkeypatch: pytest.MonkeyPatc
 
 
 @pytest.mark.slow
-def test_jacobian_ring_columns_match_central_differences(monkeypatch: pytest.MonkeyPatch
-                                                          ) -> None:
-    """With the elastic housing rows on (``transient.ELASTIC_HOUSING_ROWS``, off by default:
-    see there); without them the housing rows hold the rigid bore-centre load only."""
-    monkeypatch.setattr(transient, "ELASTIC_HOUSING_ROWS", True)
+def test_jacobian_ring_columns_match_central_differences() -> None:
+    """Rotor, ring and housing rows (the housing's with the elastic bore load; without it they
+    were 72–77 % off)."""
     m = FullModel.build(design(0.5, housing="builtin"))
     assert m.housing is not None
     rpm, dt = 90000.0, 1e-5

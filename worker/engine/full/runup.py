@@ -331,6 +331,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "lte_max_rel": s.lte_max_rel, "n_substepped_steps": float(s.n_substepped),
         "n_damped_iterations": float(s.n_damped),
         "n_repredicted_steps": float(s.n_repredicted),
+        "n_full_newton_steps": float(s.n_full_newton),
         "n_stalled_steps": float(s.n_stalled), "n_split_steps": float(s.n_split),
         # share of the transient film evaluations run on two threads (films.batch.ThreadChoice)
         "threaded_share": _share(films.threads.n_booked, booked0),

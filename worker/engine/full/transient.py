@@ -20,13 +20,15 @@ out), factorized once and reused over steps (modified Newton) until Newton needs
 ‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8), ‖Δ‖ = max_i |Δy_i| / (tol · typ_i)
 (typ from ``FullModel.scales``, velocities on the (sub-)step's scale). Updates moving a film
 by more than ``MAX_DE`` of its clearance are shortened. Failures: re-prediction from y_n, then
-backward-Euler sub-steps (``step``). Accuracy control: the local error estimate
-LTE ≈ (2/9) max_i |y_i − y_pred,i| / typ_i (BDF2 against the quadratic predictor) of every step;
-a step whose estimate exceeds ``lte_tol`` (``analysis.full.step_error_tol``) is redone as two
-half steps (variable-step BDF2, step ratio ½ then 1; the next full step follows at ratio 2,
-inside BDF2's zero-stability bound 1 + √2), so short squeeze events get a finer step while the
-recorded grid stays uniform. Reported per speed point: ``lte_max_rel`` (largest estimate of
-the accepted full steps), ``n_split_steps``.
+full Newton from y_n (a fresh Jacobian at every iterate: next to a near-contact film modified
+Newton can fall into a 2-cycle, ``_full_newton``), then backward-Euler sub-steps (``step``).
+Accuracy control: the local error estimate LTE ≈ (2/9) max_i |y_i − y_pred,i| / typ_i (BDF2
+against the quadratic predictor) of every step; a step whose estimate exceeds ``lte_tol``
+(``analysis.full.step_error_tol``) is redone as two half steps (variable-step BDF2, step ratio
+½ then 1; the next full step follows at ratio 2, inside BDF2's zero-stability bound 1 + √2),
+so short squeeze events get a finer step while the recorded grid stays uniform. Reported per
+speed point: ``lte_max_rel`` (largest estimate of the accepted full steps), ``n_split_steps``,
+``n_full_newton_steps``.
 """
 
 from __future__ import annotations
@@ -59,20 +61,10 @@ SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
 MAX_DE = 0.05
+FULL_NEWTON_ITERS = 12  # a failed step's Newton with a fresh Jacobian at every iterate
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
 EPS_FAIL_CONTACT = 0.995  # with Greenwood-Tripp contact: h below 0.5 % of the clearance
-# The outer films' elastic housing load ∂(Dᵀ p ΔA)/∂(e, ė) in J's housing rows
-# (``newton_matrix.full_jacobian`` has them; until 2026-12-14 they were dropped by accident).
-# With them the 10-point short demo needed 8.8 % fewer Newton evaluations, but the fanned-out
-# demo's 180 krpm point (from the static equilibrium) then failed in Newton at ε_outer 0.98,
-# with or without the looser Jacobian solves, and passes without them. The bore deformation is
-# held over a step and ∂F/∂q through it is left out, so with these rows the elastic coupling
-# enters one way only; off until that is understood (docs/engine_full.md, Numerics).
-ELASTIC_HOUSING_ROWS = False
-_NO_PROJ = np.zeros((1, 0))
-_NO_COORDS = np.zeros((0, 0))
-
 
 
 class TransientFailure(RuntimeError):  # noqa: N818 - mirrors EngineFailure
@@ -108,6 +100,7 @@ class Stats:
     n_substepped: int = 0
     n_damped: int = 0
     n_repredicted: int = 0
+    n_full_newton: int = 0
     n_stalled: int = 0
     n_split: int = 0
     n_settle_steps: int = 0  # settling steps before the recording (runup.integrate)
@@ -268,10 +261,9 @@ class Integrator:
         self.stats.t_jac_films += time.perf_counter() - t0
         n = 2 * n_d + 2
         J = np.empty((n, n))
-        proj, coords = ((f.projections, f.coords) if ELASTIC_HOUSING_ROWS
-                        else ([_NO_PROJ, _NO_PROJ], [_NO_COORDS, _NO_COORDS]))
         full_jacobian(f.jac_outputs, steps, f.jac_fields[1], f.jac_fields[3], f.E_all, f.A_all,
-                      proj[0], proj[1], coords[0], coords[1], m.K, m.D, m.G, m.mass, self.J_R,
+                      f.projections[0], f.projections[1], f.coords[0], f.coords[1], m.K, m.D,
+                      m.G, m.mass, self.J_R,
                       f.petroff_torque_slope(), om, m.n_r, J)
         self.stats.n_jac += 1
         return J
@@ -347,6 +339,40 @@ class Integrator:
             self.lu = None  # refresh at the next step
         return y, out, Q
 
+    def _full_newton(self, t1: float, psi: np.ndarray, y: np.ndarray, gh: float, phi1: float,
+                     ring_angle: np.ndarray, h: float
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Solve y − ψ − γh f(t₁, y) = 0 by Newton with the Jacobian taken afresh at every
+        iterate (``FULL_NEWTON_ITERS`` at most; each costs a Jacobian's film solves), stopping on
+        ‖Δ‖ ≤ 1. For a step whose modified Newton failed with a fresh Jacobian: next to a
+        near-contact film the film stiffness changes by orders of magnitude within the
+        ``MAX_DE`` move, and the modified iteration falls into a 2-cycle between a squeezed film
+        (a large update, damped) and a released one. Seen at 200 krpm: the turbine-side outer
+        film alternated between ε 0.972 (p_max 1200 MPa) and 0.923 (0.4 MPa) for 12
+        iterations, and full Newton converged to ε 0.968 in 8."""
+        f = self.films
+        scale = self.tol * self._typ_for(h)
+        w = self._work
+        y = y.copy()  # iterated in place by the compiled loop
+        for _ in range(FULL_NEWTON_ITERS):
+            self._factor(t1, y, ring_angle, gh, h)  # leaves the films solved at y
+            assert self.lu is not None
+            threaded = f.threaded
+            args = self._rhs_args(t1, y, phi1, ring_angle, h)
+            t0 = time.perf_counter()
+            # one iteration on the base solves; no early stop (η = ∞), no stall accepted
+            status, it, _, _, n_damped, sweeps = newton_iterate(
+                args, True, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all,
+                MAX_DE, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"], w["Q"],
+                w["trace"])
+            self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, threaded)
+            if status == STATUS_CONVERGED:
+                self.eta = 1.0
+                return y, f.out.copy(), f.Q.copy()
+            if status == STATUS_NONFINITE:
+                raise TransientFailure("state became non-finite (the simulation blew up)", t1, y)
+        raise TransientFailure("Newton did not converge", t1, y)
+
     def _book(self, seconds: float, n_eval: int, n_solved: int, n_damped: int, sweeps: float,
               threaded: bool) -> None:
         """Stats and the films' thread choice for ``n_eval`` evaluations of one compiled Newton
@@ -418,6 +444,17 @@ class Integrator:
                 except TransientFailure as exc2:
                     failure = exc2
                     y = None
+        if y is None:
+            # modified Newton with a fresh Jacobian failed: full Newton from y_n
+            start.restore()
+            self._freeze_bore(hist[0])
+            try:
+                y, out, Q = self._full_newton(t1, psi, hist[0], gamma * h, phi1, ring_angle, h)
+                self.films.accept()
+                self.stats.n_full_newton += 1
+            except TransientFailure as exc3:
+                failure = exc3
+                y = None
         if y is None:
             for n_sub in (N_SUB, N_SUB ** 2, N_SUB ** 3):
                 start.restore()

@@ -1,0 +1,62 @@
+"""The step's two Newton solvers against the equation they solve.
+
+``Integrator._newton`` (modified Newton, one Jacobian reused) and ``Integrator._full_newton``
+(a fresh Jacobian at every iterate: the rescue of a step whose modified Newton failed next to
+a near-contact film) both solve the backward-Euler step y − y_n − h f(y) = 0. Reference: that
+equation evaluated independently at the returned y — one more Newton update, from a Jacobian
+taken afresh there and solved densely (``numpy.linalg.solve``), must lie within the tolerance
+(‖Δ‖ ≤ 1 in the solver's scaled norm) — and the two solvers' answers must agree to it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tests.engine.test_full_linear import design
+from worker.engine.full.films import FilmSet
+from worker.engine.full.model import FullModel
+from worker.engine.full.runup import static_equilibrium
+from worker.engine.full.transient import Integrator
+
+
+@pytest.mark.slow
+def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
+    """From the static equilibrium at 90 krpm with the rings kicked outward (0.3 c_o Ω), one
+    step of 10 µs. Measured: the independent update 2e-4 after full Newton (3 Jacobians),
+    0.96 after modified Newton (stopped on its contraction estimate), apart by 0.97."""
+    m = FullModel.build(design(0.5, housing="builtin"))
+    rpm, dt, tol = 90000.0, 1e-5, 1e-4
+    films = FilmSet(m)
+    st = static_equilibrium(m, films, rpm)
+    y_n = st.y.copy()
+    n_d = m.n_d
+    c_o = min(b.c_o for b in m.inputs.bearings)
+    y_n[n_d + m.n_r + m.n_h:2 * n_d] += 0.3 * c_o * rpm * math.pi / 30.0 * np.array(
+        [1.0, 0.0, 0.0, -1.0])
+    ring = st.ring_angle
+    itg = Integrator(m, films, rpm, dt, tol)
+    itg._freeze_bore(y_n)
+    itg.rhs(0.0, y_n, 0.0, ring, dt)  # the films warm at y_n
+    start = films.save_states()
+
+    y_full, _, _ = itg._full_newton(dt, y_n, y_n, dt, 0.0, ring, dt)
+    n_jac = itg.stats.n_jac
+    assert n_jac >= 2  # it iterated, each time on a fresh Jacobian
+
+    films.restore_states(start)
+    itg.lu = None
+    y_mod, _, _ = itg._newton(dt, y_n, y_n.copy(), dt, 0.0, ring, dt)
+    assert itg.stats.n_jac == n_jac + 1  # modified Newton: one Jacobian for all iterations
+
+    scale = tol * itg.typ
+    measured = {"difference": float(np.max(np.abs(y_full - y_mod) / scale))}
+    assert measured["difference"] <= 2.0, measured
+    for name, y in (("full", y_full), ("modified", y_mod)):
+        J = itg.jacobian(dt, y, ring, dt)
+        f = itg.rhs(dt, y, 0.0, ring, dt)[0]
+        delta = np.linalg.solve(np.eye(J.shape[0]) - dt * J, y - y_n - dt * f)
+        measured[name] = float(np.max(np.abs(delta) / scale))
+        assert measured[name] <= 1.0, measured
