@@ -77,16 +77,21 @@ def main() -> None:
             pts = exc.completed
             note = f"\nrun failed: {exc.reason}\n"
         lines.append(f"## Demo run-up ({time.perf_counter() - t0:.0f} s wall)\n{note}")
-        lines.append("| rpm | p_in max MPa (C/T) | p_out max MPa (C/T) | h_min in µm | RSR (C/T) "
+        lines.append("| rpm | p_in max MPa (C/T) | p_in p99 | p_out max MPa (C/T) | p_out p99 "
+                     "| h_min in µm | RSR (C/T) "
                      "| housing 1X mm/s | housing subsync max mm/s | largest housing peak |")
-        lines.append("|---|---|---|---|---|---|---|---|")
+        lines.append("|---|---|---|---|---|---|---|---|---|---|")
         for p in pts:
             hp = [q for q in p.peaks if q["location"] == "housing"]
             top = max(hp, key=lambda q: q["amplitude_mm_s"]) if hp else None
+            p99_in = p.extra_per_bearing["peak_pressure_inner_p99_MPa"]
+            p99_out = p.extra_per_bearing["peak_pressure_outer_p99_MPa"]
             lines.append(
                 f"| {p.speed_rpm:.0f} | {p.peak_pressure_inner_MPa[0]:.2f} / "
-                f"{p.peak_pressure_inner_MPa[1]:.2f} | {p.peak_pressure_outer_MPa[0]:.2f} / "
-                f"{p.peak_pressure_outer_MPa[1]:.2f} | {p.h_min_inner_um[0]:.2f} / "
+                f"{p.peak_pressure_inner_MPa[1]:.2f} | {p99_in[0]:.2f} / {p99_in[1]:.2f} | "
+                f"{p.peak_pressure_outer_MPa[0]:.2f} / "
+                f"{p.peak_pressure_outer_MPa[1]:.2f} | {p99_out[0]:.2f} / {p99_out[1]:.2f} | "
+                f"{p.h_min_inner_um[0]:.2f} / "
                 f"{p.h_min_inner_um[1]:.2f} | {p.ring_speed_ratio[0]:.3f} / "
                 f"{p.ring_speed_ratio[1]:.3f} | {_fmt(p.housing_velocity_1x_mm_s, 3)} | "
                 f"{_fmt(p.housing_velocity_subsync_max_mm_s, 3)} | "
