@@ -5,7 +5,8 @@
 a near-contact film) both solve the backward-Euler step y − y_n − h f(y) = 0. Reference: that
 equation evaluated independently at the returned y — one more Newton update, from a Jacobian
 taken afresh there and solved densely (``numpy.linalg.solve``), must lie within the tolerance
-(‖Δ‖ ≤ 1 in the solver's scaled norm) — and the two solvers' answers must agree to it.
+(‖Δ‖ ≤ 1 in the solver's scaled norm) — and the two solvers' answers must agree to it. And
+``Integrator.step`` hands a step whose modified Newton failed to full Newton, not to sub-steps.
 """
 
 from __future__ import annotations
@@ -16,19 +17,18 @@ import numpy as np
 import pytest
 
 from tests.engine.test_full_linear import design
+from worker.engine.full import transient
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
 from worker.engine.full.runup import static_equilibrium
 from worker.engine.full.transient import Integrator
 
 
-@pytest.mark.slow
-def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
-    """From the static equilibrium at 90 krpm with the rings kicked outward (0.3 c_o Ω), one
-    step of 10 µs. Measured: the independent update 2e-4 after full Newton (3 Jacobians),
-    0.96 after modified Newton (stopped on its contraction estimate), apart by 0.97."""
+def _kicked_step(tol: float = 1e-4) -> tuple[Integrator, np.ndarray, np.ndarray, list]:
+    """(integrator, y_n, ring angles, the films' state at y_n): the static equilibrium at
+    90 krpm with the rings kicked outward (0.3 c_o Ω), for one step of 10 µs."""
     m = FullModel.build(design(0.5, housing="builtin"))
-    rpm, dt, tol = 90000.0, 1e-5, 1e-4
+    rpm, dt = 90000.0, 1e-5
     films = FilmSet(m)
     st = static_equilibrium(m, films, rpm)
     y_n = st.y.copy()
@@ -36,11 +36,20 @@ def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
     c_o = min(b.c_o for b in m.inputs.bearings)
     y_n[n_d + m.n_r + m.n_h:2 * n_d] += 0.3 * c_o * rpm * math.pi / 30.0 * np.array(
         [1.0, 0.0, 0.0, -1.0])
-    ring = st.ring_angle
     itg = Integrator(m, films, rpm, dt, tol)
     itg._freeze_bore(y_n)
-    itg.rhs(0.0, y_n, 0.0, ring, dt)  # the films warm at y_n
-    start = films.save_states()
+    itg.rhs(0.0, y_n, 0.0, st.ring_angle, dt)  # the films warm at y_n
+    itg.films.frozen_q = None
+    return itg, y_n, st.ring_angle, films.save_states()
+
+
+@pytest.mark.slow
+def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
+    """Measured: the independent update 2e-4 after full Newton (3 Jacobians), 0.96 after
+    modified Newton (stopped on its contraction estimate), apart by 0.97."""
+    itg, y_n, ring, start = _kicked_step()
+    films, dt, tol = itg.films, itg.dt, itg.tol
+    itg._freeze_bore(y_n)
 
     y_full, _, _ = itg._full_newton(dt, y_n, y_n, dt, 0.0, ring, dt)
     n_jac = itg.stats.n_jac
@@ -60,3 +69,22 @@ def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
         delta = np.linalg.solve(np.eye(J.shape[0]) - dt * J, y - y_n - dt * f)
         measured[name] = float(np.max(np.abs(delta) / scale))
         assert measured[name] <= 1.0, measured
+
+
+@pytest.mark.slow
+def test_a_step_whose_modified_newton_fails_is_taken_by_full_newton(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """``Integrator.step``'s failure policy: with modified Newton held to one iteration (it
+    then fails from this start, ‖Δ‖ ≈ 190 ≫ the stall limit), the step is taken by full
+    Newton — not by sub-steps — and lands where the unrestricted step does."""
+    itg, y_n, ring, start = _kicked_step()
+    y_ref, _, _ = itg.step(0.0, [y_n], 0.0, ring)
+    assert itg.stats.n_full_newton == 0
+
+    monkeypatch.setattr(transient, "MAX_ITERS", 1)
+    itg.films.restore_states(start)
+    itg2 = Integrator(itg.m, itg.films, 90000.0, itg.dt, itg.tol)
+    y, _, _ = itg2.step(0.0, [y_n], 0.0, ring)
+    assert itg2.stats.n_full_newton == 1
+    assert itg2.stats.n_substepped == 0
+    assert float(np.max(np.abs(y - y_ref) / (itg.tol * itg.typ))) <= 2.0
