@@ -248,6 +248,25 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     return rec, end, itg
 
 
+def _held(model: FullModel, films: FilmSet, st: FullState, rpm: float, n_record: int | None,
+          *, from_equilibrium: bool
+          ) -> tuple[np.ndarray, FullState, Integrator, float, BaseExcitation | None]:
+    """Settle, then record ``n_record`` steps (None: the analysis's record time) at ``rpm``
+    from ``st`` (``integrate``; settle until steady by ``settle_rule``). From the static
+    equilibrium (no unbalance, no mount motion in it) the unbalance and the foundation
+    excitation fade in over half the minimum settle; a continued state already carries its
+    orbit and the engine's crank angle. Returns (rows, end state, integrator, dt, excitation)."""
+    dt, n_settle, n_rec = time_grid(model, rpm)
+    fade = 0.5 * dt * n_settle if from_equilibrium else 0.0
+    fnd = model.design.foundation
+    base = (None if fnd is None else
+            BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade, theta0=st.engine_angle_rad))
+    rec, end, itg = integrate(model, films, st, rpm, dt, n_settle,
+                              n_rec if n_record is None else n_record, base=base,
+                              unbalance_fade_s=fade, settle=settle_rule(model, rpm, dt, n_settle))
+    return rec, end, itg, dt, base
+
+
 def simulate_speed_point_full(model: FullModel, speed_rpm: float,
                               state0: FullState | str | None = None,
                               films: FilmSet | None = None
@@ -283,20 +302,10 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     n0, t0s = films.n_solves, films.t_solve
     booked0 = list(films.threads.n_booked)
     t_eq = time.perf_counter() - t_wall
-    dt, n_settle, n_record = time_grid(model, speed_rpm)
     t_int = time.perf_counter()
-    # from the static equilibrium (no unbalance, no mount motion in it) the unbalance and the
-    # foundation excitation are faded in over half the settling window; a continued state
-    # already carries its orbit and the engine's crank angle
-    fade = 0.5 * dt * n_settle if (state0 is None or isinstance(state0, str)) else 0.0
-    fnd = model.design.foundation
-    base = (None if fnd is None else
-            BaseExcitation.from_spec(fnd, speed_rpm, fade_in_s=fade,
-                                     theta0=st.engine_angle_rad))
-    rec, end, itg = integrate(model, films, st, speed_rpm, dt, n_settle, n_record, base=base,
-                              unbalance_fade_s=fade,
-                              settle=settle_rule(model, speed_rpm, dt, n_settle))
-    n_settle = itg.stats.n_settle_steps
+    rec, end, itg, dt, base = _held(model, films, st, speed_rpm, None,
+                                    from_equilibrium=state0 is None or isinstance(state0, str))
+    n_settle, n_record = itg.stats.n_settle_steps, rec.shape[0]
     if carrier is not None and carrier is not films:
         carrier.restore_states(films.save_states())
     t_red = time.perf_counter()
@@ -430,13 +439,7 @@ def settle_from_equilibrium(model: FullModel, films: FilmSet,
     ``analysis.full.max_settle_time_s`` (a ramp's start), the unbalance and any foundation
     excitation faded in over the first half of settle_time_s; returns (settle [s], state)."""
     st = static_equilibrium(model, films, rpm)
-    dt, n_settle, _ = time_grid(model, rpm)
-    fade = 0.5 * dt * n_settle
-    fnd = model.design.foundation
-    base = None if fnd is None else BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade)
-    _, end, itg = integrate(model, films, st, rpm, dt, n_settle, 1, base=base,
-                            unbalance_fade_s=fade,
-                            settle=settle_rule(model, rpm, dt, n_settle))
+    _, end, itg, dt, _ = _held(model, films, st, rpm, 1, from_equilibrium=True)
     return dt * itg.stats.n_settle_steps, end
 
 
