@@ -36,7 +36,7 @@ def _rows(n: int, amplitude: np.ndarray, ratio: np.ndarray, whirl_Hz: float = 40
         rows[:, vx] = -amplitude * w * np.sin(w * t)
         rows[:, vx + 1] = amplitude * w * np.cos(w * t)
     for k in range(2):
-        rows[:, R.C_B0 + R.B_STRIDE * k + R.B_OMR] = ratio * OM
+        R.bearing_column(rows, k, R.B_OMR)[:] = ratio * OM
     return rows
 
 

@@ -26,6 +26,11 @@ B_STRIDE = 17
 N_COLS = C_B0 + 2 * B_STRIDE
 
 
+def bearing_column(rows: np.ndarray, k: int, col: int) -> np.ndarray:
+    """Column ``col`` (a ``B_*``) of bearing k (0: compressor side) over recorded rows."""
+    return rows[:, C_B0 + B_STRIDE * k + col]
+
+
 @njit(nogil=True, cache=True, inline="always")
 def _dot(a: np.ndarray, b: np.ndarray) -> float:
     s = 0.0

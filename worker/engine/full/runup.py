@@ -314,7 +314,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     # stationarity of the recording (held speed only): relative change of the mean ring speed
     # ratio from its first to its second half
     res.extra_per_bearing["ring_speed_drift"] = [
-        ring_speed_drift(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_OMR] / om) for k in range(2)]
+        ring_speed_drift(R.bearing_column(rec, k, R.B_OMR) / om) for k in range(2)]
     if temps is not None:
         t, mu = temps.temperature_C, temps.viscosity_Pas * 1e3
         res.extra_per_bearing.update(
@@ -377,12 +377,13 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         spec_h[:min(n_f, ah.size)] = ah[:n_f]
     series = []
     for k in range(2):
-        o = R.C_B0 + R.B_STRIDE * k
-        series.append({"rsr": rec[:, o + R.B_OMR] / om,
-                       "p_in": rec[:, o + R.B_PI], "p_out": rec[:, o + R.B_PO],
-                       "h_in": rec[:, o + R.B_HI], "h_out": rec[:, o + R.B_HO],
-                       "power": rec[:, o + R.B_POWI] + rec[:, o + R.B_POWO],
-                       "eps_in": rec[:, o + R.B_EPSI], "eps_out": rec[:, o + R.B_EPSO]})
+        def col(c: int, k: int = k) -> np.ndarray:
+            return R.bearing_column(rec, k, c)
+
+        series.append({"rsr": col(R.B_OMR) / om, "p_in": col(R.B_PI), "p_out": col(R.B_PO),
+                       "h_in": col(R.B_HI), "h_out": col(R.B_HO),
+                       "power": col(R.B_POWI) + col(R.B_POWO),
+                       "eps_in": col(R.B_EPSI), "eps_out": col(R.B_EPSO)})
     per = bearing_statistics(series)
     f1 = om / (2.0 * math.pi)
     locs = [("compressor", spec_c), ("turbine", spec_t)]
@@ -417,10 +418,10 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
             "viscosity_inner_mPas": [oil.viscosity_mPas(b.inner_film_temperature_C) for b in bs],
             "viscosity_outer_mPas": [oil.viscosity_mPas(b.outer_film_temperature_C) for b in bs],
             # share of the recording with asperity contact (Greenwood-Tripp load > 0)
-            "contact_share_inner": [float(np.mean(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_FCI]
-                                                  > 0.0)) for k in range(2)],
-            "contact_share_outer": [float(np.mean(rec[:, R.C_B0 + R.B_STRIDE * k + R.B_FCO]
-                                                  > 0.0)) for k in range(2)],
+            "contact_share_inner": [float(np.mean(R.bearing_column(rec, k, R.B_FCI) > 0.0))
+                                    for k in range(2)],
+            "contact_share_outer": [float(np.mean(R.bearing_column(rec, k, R.B_FCO) > 0.0))
+                                    for k in range(2)],
             # the 99th percentile of the per-step film maximum: the peak without the ~10 µs
             # near-contact squeeze spikes, whose height is not converged in the time step
             "peak_pressure_inner_p99_MPa": [float(np.percentile(s["p_in"], 99)) * 1e-6

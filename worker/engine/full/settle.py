@@ -47,7 +47,7 @@ class SettleRule:
 def window_measures(rows: np.ndarray, om: float) -> np.ndarray:
     """[mean Ω_R/Ω_J of bearing 0, 1; RMS |v| [m/s] at the compressor end, turbine end] of
     recorded rows (``record.py`` columns)."""
-    rsr = [float(np.mean(rows[:, R.C_B0 + R.B_STRIDE * k + R.B_OMR])) / om for k in range(2)]
+    rsr = [float(np.mean(R.bearing_column(rows, k, R.B_OMR))) / om for k in range(2)]
     rms = [float(np.sqrt(np.mean(rows[:, vx] ** 2 + rows[:, vx + 1] ** 2)))
            for vx in (R.C_VX0, R.C_VXN)]
     return np.array(rsr + rms)
