@@ -122,3 +122,22 @@ def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> No
     # no journal tilt: the centre eccentricity is named (it reaches the rupture limit, or the
     # film's minimum thickness does a step earlier; both messages give it)
     assert "eccentricity ratio" in exc.reason
+
+
+def test_failure_reason_tells_a_rupture_from_a_step_that_failed_near_contact() -> None:
+    """The compressor-side ring moved by 0.95 c_i with the journal centred: its inner film at
+    ε 0.95, below the rupture limit (0.995 with asperity contact). A converged state there that
+    was declared ruptured reads "touches"; a step whose iteration failed there reads "nearly
+    touches" and says that the step did not converge (ninth session: such failures at ε_outer
+    0.92–0.97 had been worded as contacts)."""
+    from worker.engine.full.runup import _failure_reason
+    from worker.engine.full.transient import TransientFailure
+
+    m = FullModel.build(design(0.1))
+    y = np.zeros(m.n_state)
+    y[m.n_r + m.n_h] = 0.95 * m.inputs.bearings[0].c_i
+    newton = _failure_reason(m, TransientFailure("Newton did not converge", 1e-3, y), "here", y)
+    rupture = _failure_reason(m, TransientFailure("film rupture", 1e-3, y), "here", y)
+    assert "journal nearly touches the ring bore" in newton, newton
+    assert "did not converge" in newton and "eccentricity ratio 0.950" in newton, newton
+    assert "journal touches the ring bore" in rupture and "nearly" not in rupture, rupture

@@ -144,8 +144,16 @@ def _failure_reason(model: FullModel, exc: TransientFailure, speed_txt: str,
     if emax >= 0.9:
         k, f = max(((k, f) for k in range(2) for f in range(2)),
                    key=lambda kf: max(eps_last[kf[0]][kf[1]], eps_try[kf[0]][kf[1]]))
-        what = ("journal touches the ring bore (inner film)" if f == 0
-                else "ring touches the housing bore (outer film)")
+        limit = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
+                 else T.EPS_FAIL)
+        # a step that failed short of the rupture limit: the film is near contact and the
+        # iteration (modified, then full Newton, then sub-steps) could not follow its squeeze
+        touches = ("touches" if exc.reason == "film rupture" or emax >= limit
+                   else "nearly touches")
+        what = (f"journal {touches} the ring bore (inner film)" if f == 0
+                else f"ring {touches} the housing bore (outer film)")
+        if touches != "touches":
+            what += f" and the time step did not converge there (rupture at {limit})"
         return (f"film rupture / contact {where}: {model.bearing_names[k]} — {what}, "
                 f"eccentricity ratio {emax:.3f} (last converged state: "
                 f"{_eps_text(model, last_y)}). The clearance is too small or the unbalance/load "
