@@ -8,8 +8,9 @@ equilibrium, as a fanned-out point runs (``run_speed_point``), once per ``analys
 newton_tol``; one film thread, so the points time alike. Per run: wall time, Newton
 iterations, film solves, failed steps rescued by full Newton; the rotor 1X at both ends, the
 housing 1X, the inner and outer films' pressure maximum and 99th percentile per bearing
-(compressor / turbine). The tightest tolerance is the reference the others are judged
-against (self-convergence, as the step-halving test is in the step).
+(compressor / turbine). Compare each tolerance's figures with the tightest one's
+(self-convergence, as the step-halving test is in the step); the script prints, it does not
+compute the differences.
 """
 
 from __future__ import annotations

@@ -250,9 +250,10 @@ class FullOptions(_Strict):
     """Options of fidelity "full" (2D JFO films, flexible rotor and housing).
 
     ``steps_per_revolution`` None uses ``analysis.steps_per_revolution``; ``newton_tol`` is the
-    Newton tolerance relative to the film clearances (and × Ω for velocities; 1e-4 converges
-    the 1X amplitudes to < 1 % and the film-pressure maxima to ~5–10 %, 1e-3 is ~12 % cheaper
-    but left inner-film maxima 2–20× too high at 20–40 krpm, docs/engine_full.md);
+    Newton tolerance relative to the film clearances (and × Ω for velocities; at 20–40 krpm
+    1e-4 converges the 1X amplitudes to < 1 % and the 99th-percentile film pressures to ~5 %,
+    while 1e-3, ~11 % fewer film solves, left inner-film maxima 2–20× too high; a maximum, one
+    step's value, can still spike at 1e-4; docs/engine_full.md);
     ``journal_tilt``: the journal's slopes tilt the inner films (misalignment) and their
     moments load the rotor (off by default: the rings have no tilt DOF, so a tilting journal
     in an untilted ring overstates the edge loading); ``film_time_scheme``: the films' content

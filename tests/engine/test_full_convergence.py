@@ -80,22 +80,26 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
 
 
 DEMO_FULL = Path(__file__).parents[2] / "examples" / "demo_turbocharger_full.json"
+REFERENCE_TOL = 3e-5  # the Newton tolerance taken as converged (docs/engine_full.md, Numerics)
 
 
 def test_default_newton_tolerance_converges_1x_and_film_pressures() -> None:
     """Self-convergence in the Newton tolerance, as the test above is in the step: the demo at
     20 krpm (settle 50 ms + record 50 ms from the static equilibrium) at the default
-    ``newton_tol`` against a 3× tighter one. 1X at both rotor ends within 1 %, the inner films'
-    99th-percentile pressure within 10 %. Measured (ninth session): 1X 0.2 % / 0.2 %, p99
-    0.1 % / 3.4 %; at the former default 1e-3, 1X 1.2 % / 1.6 % off (the turbine end's 10 %
-    before the elastic housing rows were in the Jacobian), p99 4 % / 11 %, and the turbine-side
-    inner-film maximum 2.7 against 1.1 MPa (docs/engine_full.md, Numerics)."""
+    ``newton_tol`` against ``REFERENCE_TOL``: 1X at both rotor ends within 1 % and the inner
+    films' 99th-percentile pressure within 10 %. Measured (ninth session, default 1e-4): 1X
+    0.2 % / 0.0 %, p99 0.0 % / 4.1 % with cache-loaded kernels, 0.2 % / 0.1 % and 0.2 % / 4.7 %
+    with kernels compiled in the process (other last bits); the former default 1e-3 fails both
+    (1X 1.2 % / 1.8 %, p99 3.8 % / 11.8 %). The maximum, one step's value, is not asserted: at
+    1e-4 the turbine side's was 1.18 MPa in one trajectory and 1.64 in the other against 1.13
+    (at 1e-3: 2.72; docs/engine_full.md, Numerics)."""
     from worker.engine.runup import run_speed_point
 
     d = json.loads(DEMO_FULL.read_text())
     d["operating"]["speeds_rpm"] = [20000.0]
+    assert FullOptions().newton_tol > REFERENCE_TOL
     default = run_speed_point(Design.model_validate(d), 0)
-    d["analysis"]["full"]["newton_tol"] = FullOptions().newton_tol / 3.0
+    d["analysis"]["full"]["newton_tol"] = REFERENCE_TOL
     tight = run_speed_point(Design.model_validate(d), 0)
     for loc in ("compressor", "turbine"):
         assert default.rotor_velocity_1x_mm_s[loc] == pytest.approx(
@@ -118,7 +122,7 @@ def test_clearance_too_small_fails_with_physical_reason_and_keeps_points() -> No
     exc = ei.value
     assert len(exc.completed) == 1 and exc.completed[0].speed_rpm == 20000
     assert "150000 rpm" in exc.reason
-    assert "touches" in exc.reason
+    assert "touches" in exc.reason and "nearly" not in exc.reason  # a rupture, not a failed step
     # no journal tilt: the centre eccentricity is named (it reaches the rupture limit, or the
     # film's minimum thickness does a step earlier; both messages give it)
     assert "eccentricity ratio" in exc.reason

@@ -3,10 +3,14 @@
 ``Integrator._newton`` (modified Newton, one Jacobian reused) and ``Integrator._full_newton``
 (a fresh Jacobian at every iterate: the rescue of a step whose modified Newton failed next to
 a near-contact film) both solve the backward-Euler step y − y_n − h f(y) = 0. Reference: that
-equation evaluated independently at the returned y — one more Newton update, from a Jacobian
-taken afresh there and solved densely (``numpy.linalg.solve``), must lie within the tolerance
-(‖Δ‖ ≤ 1 in the solver's scaled norm) — and the two solvers' answers must agree to it. And
-``Integrator.step`` hands a step whose modified Newton failed to full Newton, not to sub-steps.
+equation evaluated again at the returned y — one more Newton update, from a Jacobian taken
+afresh there and solved densely (``numpy.linalg.solve`` instead of the solvers' LU) — must be
+within the tolerance (‖Δ‖ ≤ 1 in the solver's scaled norm) for full Newton, which stops on the
+update itself, and within 2 for modified Newton, which stops on its contraction estimate
+η‖Δ‖ ≤ 1; the two answers must agree to 2. This checks the Newton loops, not the model (the
+same right-hand side and Jacobian). And ``Integrator.step`` hands a step whose modified Newton
+failed to full Newton, not to sub-steps (a one-entry history: backward Euler, no
+re-prediction; the BDF2 and split-step paths are not covered here).
 """
 
 from __future__ import annotations
@@ -68,7 +72,7 @@ def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
         f = itg.rhs(dt, y, 0.0, ring, dt)[0]
         delta = np.linalg.solve(np.eye(J.shape[0]) - dt * J, y - y_n - dt * f)
         measured[name] = float(np.max(np.abs(delta) / scale))
-        assert measured[name] <= 1.0, measured
+        assert measured[name] <= (1.0 if name == "full" else 2.0), measured
 
 
 @pytest.mark.slow

@@ -354,6 +354,8 @@ class Integrator:
         scale = self.tol * self._typ_for(h)
         w = self._work
         y = y.copy()  # iterated in place by the compiled loop
+        assert self.m.housing is None or f.frozen_q is not None  # as in ``_newton``
+        # the last iterate's LU stays for the next step (fresh, η reset to 1)
         for _ in range(FULL_NEWTON_ITERS):
             self._factor(t1, y, ring_angle, gh, h)  # leaves the films solved at y
             assert self.lu is not None
@@ -393,9 +395,10 @@ class Integrator:
     def step(self, t: float, hist: list[np.ndarray], phi1: float,
              ring_angle: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance from t to t + dt; ``hist`` = [y_n, y_{n−1}, y_{n−2}] (most recent first,
-        as many as available). Returns (y_{n+1}, film outputs, Q). A BDF2 step whose Newton
-        fails is retried as N_SUB, N_SUB², then N_SUB³ backward-Euler sub-steps (films accepted
-        after each) before :class:`TransientFailure` is raised."""
+        as many as available). Returns (y_{n+1}, film outputs, Q). A step whose Newton fails
+        is retried from y_n with a fresh Jacobian (with ≥ 2 history entries), then by full
+        Newton from y_n (``_full_newton``), then as N_SUB, N_SUB², N_SUB³ backward-Euler
+        sub-steps (films accepted after each) before :class:`TransientFailure` is raised."""
         h = self.dt
         t1 = t + h
         if len(hist) >= 2:
