@@ -9,8 +9,8 @@ within the tolerance (‖Δ‖ ≤ 1 in the solver's scaled norm) for full Newto
 update itself, and within 2 for modified Newton, which stops on its contraction estimate
 η‖Δ‖ ≤ 1; the two answers must agree to 2. This checks the Newton loops, not the model (the
 same right-hand side and Jacobian). And ``Integrator.step`` hands a step whose modified Newton
-failed to full Newton, not to sub-steps (a one-entry history: backward Euler, no
-re-prediction; the BDF2 and split-step paths are not covered here).
+failed to full Newton, not to sub-steps, after backward-Euler and BDF2 steps (the split-step
+path, which a failed step never takes, is not covered here).
 """
 
 from __future__ import annotations
@@ -76,19 +76,23 @@ def test_full_newton_solves_the_step_equation_as_modified_newton_does() -> None:
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("history", [1, 2])
 def test_a_step_whose_modified_newton_fails_is_taken_by_full_newton(
-        monkeypatch: pytest.MonkeyPatch) -> None:
+        monkeypatch: pytest.MonkeyPatch, history: int) -> None:
     """``Integrator.step``'s failure policy: with modified Newton held to one iteration (it
     then fails from this start, ‖Δ‖ ≈ 190 ≫ the stall limit), the step is taken by full
-    Newton — not by sub-steps — and lands where the unrestricted step does."""
+    Newton — not by sub-steps — and lands where the unrestricted step does. One history entry:
+    a backward-Euler step, no re-prediction; two (y_n twice: a BDF2 step from rest): the
+    re-prediction from y_n fails first, then full Newton takes it."""
     itg, y_n, ring, start = _kicked_step()
-    y_ref, _, _ = itg.step(0.0, [y_n], 0.0, ring)
+    hist = [y_n] * history
+    y_ref, _, _ = itg.step(0.0, hist, 0.0, ring)
     assert itg.stats.n_full_newton == 0
 
     monkeypatch.setattr(transient, "MAX_ITERS", 1)
     itg.films.restore_states(start)
     itg2 = Integrator(itg.m, itg.films, 90000.0, itg.dt, itg.tol)
-    y, _, _ = itg2.step(0.0, [y_n], 0.0, ring)
+    y, _, _ = itg2.step(0.0, hist, 0.0, ring)
     assert itg2.stats.n_full_newton == 1
-    assert itg2.stats.n_substepped == 0
+    assert itg2.stats.n_repredicted == 0 and itg2.stats.n_substepped == 0
     assert float(np.max(np.abs(y - y_ref) / (itg.tol * itg.typ))) <= 2.0
