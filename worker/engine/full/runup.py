@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import partial
 
 import numpy as np
 import scipy.linalg as sla
@@ -135,6 +136,11 @@ def _eps_text(model: FullModel, y: np.ndarray) -> str:
                      for n, e in zip(model.bearing_names, _eps(model, y), strict=True))
 
 
+def _rupture_limit(model: FullModel) -> float:
+    """The eccentricity ratio taken as film rupture (``transient.EPS_FAIL*``)."""
+    return T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact else T.EPS_FAIL
+
+
 def _failure_reason(model: FullModel, exc: TransientFailure, speed_txt: str,
                     last_y: np.ndarray) -> str:
     where = f"{speed_txt}, t = {exc.t * 1e3:.3f} ms into the speed point"
@@ -144,15 +150,14 @@ def _failure_reason(model: FullModel, exc: TransientFailure, speed_txt: str,
     if emax >= 0.9:
         k, f = max(((k, f) for k in range(2) for f in range(2)),
                    key=lambda kf: max(eps_last[kf[0]][kf[1]], eps_try[kf[0]][kf[1]]))
-        limit = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
-                 else T.EPS_FAIL)
+        limit = _rupture_limit(model)
         # a step that failed short of the rupture limit: the film is near contact and the
         # iteration (modified, then full Newton, then sub-steps) could not follow its squeeze
-        touches = ("touches" if exc.reason == "film rupture" or emax >= limit
-                   else "nearly touches")
+        short = exc.reason != "film rupture" and emax < limit
+        touches = "nearly touches" if short else "touches"
         what = (f"journal {touches} the ring bore (inner film)" if f == 0
                 else f"ring {touches} the housing bore (outer film)")
-        if touches != "touches":
+        if short:
             what += f" and the time step did not converge there (rupture at {limit})"
         return (f"film rupture / contact {where}: {model.bearing_names[k]} — {what}, "
                 f"eccentricity ratio {emax:.3f} (last converged state: "
@@ -198,8 +203,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     settle_rows = (np.zeros((2 * settle.n_window, R.N_COLS)) if settle is not None
                    and n_max > n_skip and 2 * settle.n_window <= n_skip else None)
     y = st.y
-    eps_fail = (T.EPS_FAIL_CONTACT if model.design.analysis.full.asperity_contact
-                else T.EPS_FAIL)
+    eps_fail = _rupture_limit(model)
     # per step: eccentricity ratios from the stacked film maps (rows 2f, 2f + 1 of film f)
     c_film = itg.c_film
     i = 0
@@ -385,9 +389,7 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
         spec_h[:min(n_f, ah.size)] = ah[:n_f]
     series = []
     for k in range(2):
-        def col(c: int, k: int = k) -> np.ndarray:
-            return R.bearing_column(rec, k, c)
-
+        col = partial(R.bearing_column, rec, k)
         series.append({"rsr": col(R.B_OMR) / om, "p_in": col(R.B_PI), "p_out": col(R.B_PO),
                        "h_in": col(R.B_HI), "h_out": col(R.B_HO),
                        "power": col(R.B_POWI) + col(R.B_POWO),

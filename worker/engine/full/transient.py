@@ -359,7 +359,6 @@ class Integrator:
         for _ in range(FULL_NEWTON_ITERS):
             self._factor(t1, y, ring_angle, gh, h)  # leaves the films solved at y
             assert self.lu is not None
-            threaded = f.threaded
             args = self._rhs_args(t1, y, phi1, ring_angle, h)
             t0 = time.perf_counter()
             # one iteration on the base solves; no early stop (η = ∞), no stall accepted
@@ -367,7 +366,7 @@ class Integrator:
                 args, True, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all,
                 MAX_DE, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"], w["Q"],
                 w["trace"])
-            self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, threaded)
+            self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, f.threaded)
             if status == STATUS_CONVERGED:
                 self.eta = 1.0
                 return y, f.out.copy(), f.Q.copy()
@@ -432,32 +431,26 @@ class Integrator:
             # the loose ones can steer a fresh-Jacobian Newton wrong: with the elastic housing
             # rows on, a fanned-out 160 krpm demo point failed at ε_outer 0.96 with them)
             self.exact_jacobian = True
+            # from y_n: modified Newton with a fresh Jacobian (near contact the history has
+            # kinks — the stiff housing modes follow the film load quasi-statically — and the
+            # quadratic predictor can land far off; needs a history), then full Newton (a
+            # near-contact film can hold modified Newton in a 2-cycle, ``_full_newton``)
+            retries = [(self._full_newton, "n_full_newton")]
             if len(hist) >= 2:
-                # near contact the history has kinks (the stiff housing modes follow the film
-                # load quasi-statically), and the quadratic predictor can land far off:
-                # retry from y_n with a fresh Jacobian before sub-stepping
+                retries.insert(0, (self._newton, "n_repredicted"))
+            for solve, counter in retries:
                 start.restore()
                 self.lu = None
                 self._freeze_bore(hist[0])
                 try:
-                    y, out, Q = self._newton(t1, psi, hist[0].copy(), gamma * h, phi1,
-                                             ring_angle, h)
-                    self.films.accept()
-                    self.stats.n_repredicted += 1
+                    y, out, Q = solve(t1, psi, hist[0].copy(), gamma * h, phi1, ring_angle, h)
                 except TransientFailure as exc2:
                     failure = exc2
                     y = None
-        if y is None:
-            # modified Newton with a fresh Jacobian failed: full Newton from y_n
-            start.restore()
-            self._freeze_bore(hist[0])
-            try:
-                y, out, Q = self._full_newton(t1, psi, hist[0], gamma * h, phi1, ring_angle, h)
+                    continue
                 self.films.accept()
-                self.stats.n_full_newton += 1
-            except TransientFailure as exc3:
-                failure = exc3
-                y = None
+                setattr(self.stats, counter, getattr(self.stats, counter) + 1)
+                break
         if y is None:
             for n_sub in (N_SUB, N_SUB ** 2, N_SUB ** 3):
                 start.restore()
