@@ -9,13 +9,13 @@ at least ``STATIONARY_SHARE`` of the strongest; weaker, wandering lines within o
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from backend.spec.design import Design, FullOptions
 from tests.engine.test_full_linear import design
+from tests.engine.test_settle import DEMO_FULL
 from worker.engine.full.films import FilmSet
 from worker.engine.full.model import FullModel
 from worker.engine.full.runup import simulate_speed_point_full
@@ -79,7 +79,6 @@ def test_halving_the_step_changes_1x_and_whirl_frequencies_below_1_percent() -> 
             assert abs(fb - fa) <= f[1] - f[0]
 
 
-DEMO_FULL = Path(__file__).parents[2] / "examples" / "demo_turbocharger_full.json"
 REFERENCE_TOL = 3e-5  # the Newton tolerance taken as converged (docs/engine_full.md, Numerics)
 
 
