@@ -43,6 +43,30 @@ def wait_for(predicate: Callable[[], bool], timeout_s: float, what: str) -> None
     raise TimeoutError(f"{what} did not come up within {timeout_s:.0f} s")
 
 
+def worker_answers(broker_url: str, worker: subprocess.Popen,
+                   timeout_s: float) -> None:
+    """Wait until a Celery worker on ``broker_url`` answers a ping (``control.ping``): a
+    worker's first start compiles the engine's kernels into the disk cache before it takes
+    tasks (1–3 min on 2 cores), and a run submitted before that waits in the queue. Raises
+    RuntimeError if ``worker`` exits meanwhile, TimeoutError after ``timeout_s``."""
+    from celery import Celery
+
+    app = Celery("ringwhirl-devstack", broker=broker_url)
+    try:
+        def answered() -> bool:
+            if worker.poll() is not None:
+                raise RuntimeError(f"the worker exited with code {worker.returncode} before "
+                                   "it was ready (see var/log/worker.log)")
+            try:
+                return bool(app.control.ping(timeout=1.0))
+            except OSError:  # broker not reachable yet
+                return False
+
+        wait_for(answered, timeout_s, "the worker")
+    finally:
+        app.close()
+
+
 def http_ok(url: str) -> bool:
     try:
         with urllib.request.urlopen(url, timeout=2) as r:
@@ -88,8 +112,10 @@ def _spawn(cmd: list[str], env: dict[str, str], log: Path) -> subprocess.Popen:
 
 def start(var_dir: Path, api_port: int = 8000, redis_port: int = 6379,
           database_url: str = "", own_redis: bool = False, worker_concurrency: int = 1,
-          extra_env: dict[str, str] | None = None) -> Stack:
-    """Start (or reuse) Redis, then a worker and the API; wait until /health says ok."""
+          extra_env: dict[str, str] | None = None,
+          worker_ready_timeout_s: float = 1200.0) -> Stack:
+    """Start (or reuse) Redis, then a worker and the API; wait until /health says ok and the
+    worker answers a ping (after its first-start kernel compilation, ``worker_answers``)."""
     var_dir = var_dir.resolve()
     var_dir.mkdir(parents=True, exist_ok=True)
     procs: list[subprocess.Popen] = []
@@ -112,15 +138,17 @@ def start(var_dir: Path, api_port: int = 8000, redis_port: int = 6379,
     env.update(extra_env or {})
     exe = [sys.executable, "-m", "backend.cli"]
     subprocess.run([*exe, "db", "upgrade"], env=env, cwd=ROOT, check=True)
-    procs.append(_spawn([*exe, "worker", "--concurrency", str(worker_concurrency)], env,
-                        var_dir / "log" / "worker.log"))
+    worker = _spawn([*exe, "worker", "--concurrency", str(worker_concurrency)], env,
+                    var_dir / "log" / "worker.log")
+    procs.append(worker)
     procs.append(_spawn([*exe, "serve", "--port", str(api_port)], env,
                         var_dir / "log" / "api.log"))
     api_url = f"http://127.0.0.1:{api_port}"
     stack = Stack(var_dir, api_url, broker_url, env, procs)
     try:
         wait_for(lambda: http_ok(api_url + "/health"), 60, "the API")
-    except TimeoutError:
+        worker_answers(broker_url, worker, worker_ready_timeout_s)
+    except (TimeoutError, RuntimeError):
         stack.stop()
         raise
     (var_dir / "stack.json").write_text(json.dumps(
@@ -156,6 +184,8 @@ def main() -> int:
         print(f"port {a.port} is taken: run `make stop` first (or another server is there)")
         return 1
     t0 = time.perf_counter()
+    print("starting Redis (if none listens), a worker and the API; a worker's first start "
+          "compiles the engine's kernels (1–3 min on 2 cores) ...", flush=True)
     stack = start(var_dir, api_port=a.port)
     print(f"Ringwhirl is up: API {stack.api_url}/docs, worker and Redis running "
           f"(logs in {var_dir}/log; stop with `make stop`).", flush=True)
