@@ -9,8 +9,9 @@ built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per
 total, split into films (solves incl. Jacobian perturbations, and since the compiled Newton
 loop the iterations' LU back-substitutions, ~10 µs each), Newton linear algebra (the
 factorizations) and the rest (Python step loop, structure, recording), film solves per
-revolution, and the share of the transient film evaluations that ran on two threads
-(``films.batch.ThreadChoice``).
+revolution, the film solves' SOR sweeps (a work count that the host's load does not move:
+compare sweeps, not seconds, across hosts), and the share of the transient film evaluations
+that ran on two threads (``films.batch.ThreadChoice``).
 
 ``--max-settle S`` settles each point until steady, for at most S seconds
 (``analysis.full.max_settle_time_s``; ``worker/engine/full/settle.py``).
@@ -105,17 +106,22 @@ def main() -> None:
     wall = time.perf_counter() - t0
     st = [p.stats for p in points]
     tot = {k: sum(s[k] for s in st) for k in ("films_s", "linalg_s", "rest_s", "integrate_s",
-                                              "equilibrium_s", "n_film_solves", "n_steps")}
+                                              "equilibrium_s", "n_film_solves", "n_film_sweeps",
+                                              "n_steps")}
     other = wall - tot["integrate_s"]
     print(f"total wall {wall:.1f} s for {len(points)} points "
-          f"({tot['n_steps']:.0f} steps, {tot['n_film_solves']:.0f} film solves)")
+          f"({tot['n_steps']:.0f} steps, {tot['n_film_solves']:.0f} film solves, "
+          f"{tot['n_film_sweeps'] / 1e6:.2f} M SOR sweeps)")
     print(f"  films {tot['films_s']:.1f} s | Newton linear algebra {tot['linalg_s']:.1f} s | "
           f"step loop/structure {tot['rest_s']:.1f} s | "
           + (f"equilibrium + build + reduce {other:.1f} s" if args.workers == 0 else
              f"sum over the points {sum(s['wall_time_s'] for s in st):.1f} s on "
              f"{args.workers} processes")
           + f" (equilibrium {tot['equilibrium_s']:.1f} s)")
-    print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs")
+    print(f"  film solve mean {1e6 * tot['films_s'] / max(tot['n_film_solves'], 1):.0f} µs, "
+          f"{tot['n_film_sweeps'] / max(tot['n_film_solves'], 1):.1f} sweeps; per sweep "
+          f"{1e6 * tot['films_s'] / max(tot['n_film_sweeps'], 1):.2f} µs (films' time incl. "
+          "assembly, outputs and Newton back-substitutions)")
     print(f"  load average at the end {os.getloadavg()[0]:.2f}")
 
 

@@ -89,3 +89,39 @@ def test_compiled_rhs_equals_numpy_statement() -> None:
     # every term is present: the film load moves the accelerations by far more than rounding
     assert float(np.abs(Q).max()) > 0.0
     assert np.all(np.abs(out[:, 0]) > 0.0)
+
+
+def test_reduced_newton_update_solves_the_full_newton_system() -> None:
+    """``newton_update`` through the reduced system (δu = r_u + γh δv eliminated) against a
+    dense solve of the full (I − γh J) δ = r (numpy.linalg.solve), for a random J with the
+    model's structure (displacement rows [0, I, 0]); also its norm, the index of the norm and
+    the eccentricity change. A J without that structure is refused."""
+    from worker.engine.dense_lu import lu_factor
+    from worker.engine.full.kernels import newton_update, reduced_newton_matrix
+
+    rng = np.random.default_rng(7)
+    n_d, g = 9, 2e-5
+    n = 2 * n_d + 2
+    J = rng.standard_normal((n, n)) * 1e4
+    J[:n_d] = 0.0
+    J[:n_d, n_d:2 * n_d] = np.eye(n_d)
+    y, psi, dy = rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(n)
+    r = y - psi - g * dy
+    expected = np.linalg.solve(np.eye(n) - g * J, r)
+    S, C = reduced_newton_matrix(J, n_d, g)
+    assert S.shape == (n_d + 2, n_d + 2)
+    piv = np.zeros(S.shape[0], dtype=np.int64)
+    assert lu_factor(S, piv) == 0
+    scale = np.linspace(0.5, 1.5, n)
+    E_all = rng.standard_normal((8, n_d))
+    c_all = np.full(8, 2.0)
+    delta = np.empty(n)
+    nrm, de, worst = newton_update(y, psi, g, dy, S, piv, C, scale, E_all, c_all, delta)
+    assert np.allclose(delta, expected, rtol=1e-10, atol=1e-12 * np.abs(expected).max())
+    w = np.abs(expected) / scale
+    assert nrm == pytest.approx(w.max(), rel=1e-10)
+    assert worst == int(w.argmax())
+    assert de == pytest.approx(np.abs(E_all @ expected[:n_d]).max() / 2.0, rel=1e-10)
+    J[0, 0] = 1.0  # not u' = v
+    with pytest.raises(ValueError, match="displacement rows"):
+        reduced_newton_matrix(J, n_d, g)

@@ -96,6 +96,7 @@ class FilmSet:
             del k
         self.out = np.zeros((4, N_OUT))
         self.n_solves = 0
+        self.n_sweeps = 0.0  # SOR sweeps of those solves: a work count that no host's load moves
         self.t_solve = 0.0
         # housing coordinates held for the bore deformation during a time step's Newton
         # iterations (the transient sets it to the predictor; None: from u)
@@ -167,7 +168,7 @@ class FilmSet:
                    self.projections[1], self.coords[0], self.coords[1], self.model.n_r,
                    self.threaded, True, self.out, self.Q,
                    self.torque)
-        self.count(4, time.perf_counter() - t0)
+        self.count(4, time.perf_counter() - t0, float(np.abs(self.out[:, ITER]).sum()))
         return self.out
 
     @property
@@ -180,9 +181,11 @@ class FilmSet:
         """Batched films on two threads (else serial): ``ThreadChoice``'s current pick."""
         return self.threads.threaded
 
-    def count(self, n: int, seconds: float) -> None:
-        """Book n film solves taking ``seconds`` (stats; also for ``kernels.full_rhs`` calls)."""
+    def count(self, n: int, seconds: float, sweeps: float) -> None:
+        """Book n film solves taking ``seconds`` and ``sweeps`` SOR sweeps in all (stats; also
+        for ``kernels.full_rhs`` calls)."""
         self.n_solves += n
+        self.n_sweeps += sweeps
         self.t_solve += seconds
 
     def time_threads(self, seconds: float) -> None:
@@ -249,7 +252,8 @@ class FilmSet:
         # (``exact``: the same for all five, as a failed step's retries ask)
         loose = JAC_FILM_TOL if dt and not exact else 0.0
         perturb(jobs[0], jobs[1], jobs[2], jobs[3], keep_base, loose)
-        self.count(20, time.perf_counter() - t0)
+        self.count(20, time.perf_counter() - t0,
+                   float(np.abs(self.jac_outputs[:, :, ld.ITERS]).sum()))
         return steps
 
     def set_viscosities(self, mu: np.ndarray) -> None:

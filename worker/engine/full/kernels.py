@@ -206,16 +206,27 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
 
 @njit(nogil=True, cache=True)
 def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray,
-                  lu: np.ndarray, piv: np.ndarray, scale: np.ndarray, E_all: np.ndarray,
-                  c_all: np.ndarray, delta: np.ndarray) -> tuple[float, float, int]:
-    """One modified-Newton update of y − ψ − γh f(y) = 0 (f(y) = dy given): δ = (LU)⁻¹ r into
-    ``delta``; returns (‖δ‖ = max_i |δ_i| / scale_i, the largest film-eccentricity change
-    max_r |(E_all δ_u)_r| / c_r, in clearances; the i of ‖δ‖) for the caller's convergence
-    test, damping and trace."""
+                  lu: np.ndarray, piv: np.ndarray, coupling: np.ndarray, scale: np.ndarray,
+                  E_all: np.ndarray, c_all: np.ndarray, delta: np.ndarray
+                  ) -> tuple[float, float, int]:
+    """One modified-Newton update of y − ψ − γh f(y) = 0 (f(y) = dy given) into ``delta``, by
+    the reduced system of ``reduced_newton_matrix``: with r = (r_u, r_vw) and g = γh,
+    S δ_vw = r_vw + g C r_u (``lu``, ``piv``: the LU of S; C = ``coupling``), then
+    δ_u = r_u + g δ_v. Returns (‖δ‖ = max_i |δ_i| / scale_i, the largest film-eccentricity
+    change max_r |(E_all δ_u)_r| / c_r, in clearances; the i of ‖δ‖) for the caller's
+    convergence test, damping and trace."""
     n = y.shape[0]
+    n_d = coupling.shape[1]
     for i in range(n):
         delta[i] = y[i] - psi[i] - gamma_h * dy[i]
-    lu_solve(lu, piv, delta)
+    for i in range(coupling.shape[0]):
+        acc = 0.0
+        for j in range(n_d):
+            acc += coupling[i, j] * delta[j]
+        delta[n_d + i] += gamma_h * acc
+    lu_solve(lu, piv, delta[n_d:])
+    for i in range(n_d):
+        delta[i] += gamma_h * delta[n_d + i]
     nrm = 0.0
     worst = 0
     for i in range(n):
@@ -224,13 +235,30 @@ def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray
             nrm = w
             worst = i
     de = 0.0
-    n_d = E_all.shape[1]
     for r in range(E_all.shape[0]):
         acc = 0.0
         for i in range(n_d):
             acc += E_all[r, i] * delta[i]
         de = max(de, abs(acc) / c_all[r])
     return nrm, de, worst
+
+
+def reduced_newton_matrix(J: np.ndarray, n_d: int, gamma_h: float
+                          ) -> tuple[np.ndarray, np.ndarray]:
+    """The Newton matrix I − gJ (g = γh) reduced to the velocity and ring-speed unknowns.
+
+    The displacement rows of J are [0, I, 0] (u̇ = v), so δ_u = r_u + g δ_v eliminates δ_u:
+    S = I − g J_{vw,vw} − g² [J_{vw,u}, 0] with the right-hand side r_vw + g J_{vw,u} r_u.
+    Returns (S, C = J_{vw,u}); the LU of S (n_d + 2 unknowns) costs ~1/8 of the full one and
+    its back-substitution ~1/4. ValueError if the displacement rows are not [0, I, 0]."""
+    if (J[:n_d, :n_d].any() or J[:n_d, 2 * n_d:].any()
+            or not np.array_equal(J[:n_d, n_d:2 * n_d], np.eye(n_d))):
+        raise ValueError("reduced_newton_matrix: the displacement rows of J are not u' = v")
+    m = J.shape[0] - n_d
+    C = np.ascontiguousarray(J[n_d:, :n_d])
+    S = np.eye(m) - gamma_h * J[n_d:, n_d:]
+    S[:, :n_d] -= gamma_h * gamma_h * C
+    return np.ascontiguousarray(S), C
 
 
 def _deps() -> list[ModuleType]:

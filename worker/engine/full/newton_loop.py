@@ -2,7 +2,8 @@
 
 Solves y − ψ − γh f(y) = 0 from the predictor in ``rhs_args[0]`` (updated in place) with a
 fixed factorized Newton matrix: per iteration f(y) by ``kernels.full_rhs`` (the four films and
-the structure), δ = (LU)⁻¹(y − ψ − γh f) by ``kernels.newton_update``, an update that would move
+the structure), δ = (I − γhJ)⁻¹(y − ψ − γh f) by ``kernels.newton_update`` (through the LU
+of the reduced system, ``kernels.reduced_newton_matrix``), an update that would move
 a film eccentricity by more than ``max_de`` clearances shortened to that, y ← y − δ. Stops
 (Hairer & Wanner, Solving ODEs II, IV.8) when ‖δ‖ ≤ 1 or η‖δ‖ ≤ 1, η = θ/(1 − θ) with θ the
 contraction rate; a damped iteration neither stops nor gives a rate. The policy around it —
@@ -33,9 +34,9 @@ STATUS_NONFINITE = 4
 
 @njit(nogil=True, cache=True)
 def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
-                   gamma_h: float, lu: np.ndarray, piv: np.ndarray, scale: np.ndarray,
-                   E_all: np.ndarray, c_all: np.ndarray, max_de: float, max_iters: int,
-                   stall_accept: float, refreshed: bool, eta: float, rate: float,
+                   gamma_h: float, lu: np.ndarray, piv: np.ndarray, coupling: np.ndarray,
+                   scale: np.ndarray, E_all: np.ndarray, c_all: np.ndarray, max_de: float,
+                   max_iters: int, stall_accept: float, refreshed: bool, eta: float, rate: float,
                    delta: np.ndarray, best_y: np.ndarray, best_out: np.ndarray,
                    best_q: np.ndarray, trace: np.ndarray
                    ) -> tuple[int, int, float, float, int, float]:
@@ -65,8 +66,8 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
         else:
             full_rhs(*(rhs_args + (True,)))
             sweeps += out[0, ITER] + out[1, ITER] + out[2, ITER] + out[3, ITER]
-        nrm, de, worst = newton_update(y, psi, gamma_h, dy, lu, piv, scale, E_all, c_all,
-                                       delta)
+        nrm, de, worst = newton_update(y, psi, gamma_h, dy, lu, piv, coupling, scale, E_all,
+                                       c_all, delta)
         damped = de > max_de
         if damped:
             f = max_de / de

@@ -311,7 +311,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     if temps is not None:
         films.set_viscosities(temps.viscosity_Pas)
     st = _start(model, films, speed_rpm, state0)
-    n0, t0s = films.n_solves, films.t_solve
+    n0, t0s, sw0 = films.n_solves, films.t_solve, films.n_sweeps
     booked0 = list(films.threads.n_booked)
     t_eq = time.perf_counter() - t_wall
     t_int = time.perf_counter()
@@ -348,6 +348,7 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
         "dt_s": dt, "n_steps": float(s.n_steps), "n_rhs": float(s.n_f),
         "n_jacobians": float(s.n_jac), "n_newton_iterations": float(s.n_newton),
         "n_film_solves": float(films.n_solves - n0),
+        "n_film_sweeps": float(films.n_sweeps - sw0),
         "film_solves_per_revolution": float((films.n_solves - n0) / max(n_rev, 1e-12)),
         "lte_max_rel": s.lte_max_rel, "n_substepped_steps": float(s.n_substepped),
         "n_damped_iterations": float(s.n_damped),

@@ -14,7 +14,9 @@ factorization and failure policy here). Newton matrix A = I − γ h J with
 (K_f, C_f = −∂(F, M)/∂(e, ė) of each film by forward differences in the transient film, the
 tilt-moment rows through A for inner films, H the outer films' elastic housing loads
 ∂(Dᵀ p ΔA)/∂(e, ė); ∂T/∂Ω_R from Petroff; tilt and bore-deformation derivatives are left
-out), factorized once and reused over steps (modified Newton) until Newton needs more than
+out), reduced to the velocity and ring-speed unknowns (u̇ = v eliminates δu:
+``kernels.reduced_newton_matrix``, n_d + 2 instead of 2 n_d + 2 unknowns), factorized once
+and reused over steps (modified Newton) until Newton needs more than
 ``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older than
 ``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Stop when
 ‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8), ‖Δ‖ = max_i |Δy_i| / (tol · typ_i)
@@ -42,7 +44,7 @@ import numpy as np
 from worker.engine.dense_lu import lu_factor
 from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import N_OUT, full_rhs
+from worker.engine.full.kernels import ITER, N_OUT, full_rhs, reduced_newton_matrix
 from worker.engine.full.model import FullModel
 from worker.engine.full.newton_loop import (
     STATUS_CONVERGED,
@@ -153,7 +155,7 @@ class Integrator:
         self.typ[n_d0:2 * n_d0] = np.maximum(self.typ[n_d0:2 * n_d0], self.typ[:n_d0] / dt)
         self.tol = tol
         self.stats = Stats()
-        self.lu: tuple[np.ndarray, np.ndarray] | None = None
+        self.lu: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self.gamma_lu = 0.0
         self.age = 0
         self.eta = 1.0  # η = θ/(1 − θ) of the last Newton contraction (stopping criterion)
@@ -239,7 +241,7 @@ class Integrator:
         t0 = time.perf_counter()
         full_rhs(*(args + (True,)))
         seconds = time.perf_counter() - t0
-        f.count(4, seconds)
+        f.count(4, seconds, float(np.abs(f.out[:, ITER]).sum()))
         if dt_film:  # transient steps time the thread choice (not the equilibrium's solves)
             f.time_threads(seconds)
         self.stats.n_f += 1
@@ -273,11 +275,11 @@ class Integrator:
         """Film Jacobian at y with the films' (sub-)step h, Newton matrix I − γh J, its LU."""
         J = self.jacobian(t, y, ring_angle, h)
         t0 = time.perf_counter()
-        A = np.ascontiguousarray(np.eye(J.shape[0]) - gamma_h * J)
-        piv = np.zeros(A.shape[0], dtype=np.int64)
-        if lu_factor(A, piv) != 0:
+        S, C = reduced_newton_matrix(J, self.m.n_d, gamma_h)
+        piv = np.zeros(S.shape[0], dtype=np.int64)
+        if lu_factor(S, piv) != 0:
             raise TransientFailure("singular Newton matrix", t, y)
-        self.lu = (A, piv)  # Numba LU: no BLAS threads (LAPACK via OpenBLAS thrashed here)
+        self.lu = (S, piv, C)  # Numba LU: no BLAS threads (LAPACK via OpenBLAS thrashed here)
         self.gamma_lu = gamma_h
         self.stats.t_linalg += time.perf_counter() - t0
         self.age = 0
@@ -308,7 +310,7 @@ class Integrator:
             args = self._rhs_args(t1, y, phi1, ring_angle, h)
             t0 = time.perf_counter()
             status, it, rate, eta, n_damped, sweeps = newton_iterate(
-                args, given, psi, gh, self.lu[0], self.lu[1], scale, f.E_all,
+                args, given, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
                 self.c_all, MAX_DE, MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"],
                 w["y"], w["out"], w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, it - int(given), n_damped, sweeps,
@@ -363,9 +365,9 @@ class Integrator:
             t0 = time.perf_counter()
             # one iteration on the base solves; no early stop (η = ∞), no stall accepted
             status, it, _, _, n_damped, sweeps = newton_iterate(
-                args, True, psi, gh, self.lu[0], self.lu[1], scale, f.E_all, self.c_all,
-                MAX_DE, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"], w["Q"],
-                w["trace"])
+                args, True, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
+                self.c_all, MAX_DE, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"],
+                w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, f.threaded)
             if status == STATUS_CONVERGED:
                 self.eta = 1.0
@@ -382,7 +384,7 @@ class Integrator:
         films). The choice is booked solve by solve (averages) until it switches: the rest ran
         in the old mode and would spoil the new mode's timing."""
         f = self.films
-        f.count(4 * n_solved, seconds)
+        f.count(4 * n_solved, seconds, abs(sweeps))
         for _ in range(n_solved):
             if f.threads.threaded != threaded:
                 break
