@@ -9,8 +9,8 @@ within the tolerance (‖Δ‖ ≤ 1 in the solver's scaled norm) for full Newto
 update itself, and within 2 for modified Newton, which stops on its contraction estimate
 η‖Δ‖ ≤ 1; the two answers must agree to 2. This checks the Newton loops, not the model (the
 same right-hand side and Jacobian). And ``Integrator.step`` hands a step whose modified Newton
-failed to full Newton, not to sub-steps, after backward-Euler and BDF2 steps (the split-step
-path, which a failed step never takes, is not covered here).
+failed to full Newton, not to sub-steps, after backward-Euler and BDF2 steps (a failed step is
+never split; a split whose half step fails is tested in ``test_full_step_control.py``).
 """
 
 from __future__ import annotations

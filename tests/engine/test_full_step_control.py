@@ -56,3 +56,54 @@ def test_film_tol_reaches_the_four_films_and_is_validated() -> None:
     with pytest.raises(ValidationError) as ei:
         design(0.1, film_tol=1e-2)
     assert describe_errors(ei.value)[0]["field"] == "analysis.full.film_tol"
+
+
+def test_a_split_whose_half_step_fails_keeps_the_full_step() -> None:
+    """``Integrator._split`` falls back to the full step when a half step's Newton fails.
+    Reference: the same step taken without accuracy control — the fallback must return it and
+    leave the films as that step left them, bitwise, and count no split."""
+    import numpy as np
+
+    from worker.engine.full.films import FilmSet
+    from worker.engine.full.model import FullModel
+    from worker.engine.full.runup import static_equilibrium
+    from worker.engine.full.transient import Integrator, TransientFailure
+
+    m = FullModel.build(design(0.1, housing="builtin"))  # (coarse mesh)
+    rpm, dt = 30000.0, 2e-5
+    films = FilmSet(m)
+    st = static_equilibrium(m, films, rpm)
+    itg = Integrator(m, films, rpm, dt, 1e-4)
+    om = rpm * np.pi / 30.0
+    hist = [st.y.copy()]
+    for k in range(2):  # a history of three levels (the split needs it)
+        y, _, _ = itg.step(k * dt, hist, om * (k + 1) * dt, st.ring_angle)
+        hist = [y, *hist[:2]]
+    t, phi = 2 * dt, om * 3 * dt
+    start = films.save_states()
+    newton = (itg.lu, itg.gamma_lu, itg.age, itg.eta)
+
+    y_ref, out_ref, _ = itg.step(t, hist, phi, st.ring_angle)
+    films_ref = films.save_states()
+
+    films.restore_states(start)
+    itg.lu, itg.gamma_lu, itg.age, itg.eta = newton
+    itg.lte_tol = 1e-12  # every step above it is split
+    full_newton = itg._newton
+    half_steps = []
+
+    def failing_half_steps(t1, psi, y0, gh, phi1, ring_angle, h):
+        if h < dt:
+            half_steps.append(h)
+            raise TransientFailure("half step fails (test)", t1, y0)
+        return full_newton(t1, psi, y0, gh, phi1, ring_angle, h)
+
+    itg._newton = failing_half_steps  # type: ignore[method-assign]
+    n_split = itg.stats.n_split
+    y, out, _ = itg.step(t, hist, phi, st.ring_angle)
+    assert half_steps == [0.5 * dt]  # the split was tried and its first half step failed
+    assert itg.stats.n_split == n_split
+    assert np.array_equal(y, y_ref) and np.array_equal(out, out_ref)
+    for a, b in zip(films.save_states(), films_ref, strict=True):
+        for xa, xb in zip(a, b, strict=True):
+            assert np.array_equal(np.asarray(xa), np.asarray(xb))
