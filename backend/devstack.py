@@ -45,10 +45,12 @@ def wait_for(predicate: Callable[[], bool], timeout_s: float, what: str) -> None
 
 def worker_answers(broker_url: str, worker: subprocess.Popen,
                    timeout_s: float) -> None:
-    """Wait until a Celery worker on ``broker_url`` answers a ping (``control.ping``): a
-    worker's first start compiles the engine's kernels into the disk cache before it takes
-    tasks (1–3 min on 2 cores), and a run submitted before that waits in the queue. Raises
-    RuntimeError if ``worker`` exits meanwhile, TimeoutError after ``timeout_s``."""
+    """Wait until the Celery worker process ``worker`` answers on ``broker_url`` (its
+    ``inspect().stats()`` reply, matched by the process id, so another worker on the same
+    broker does not count): a worker's first start compiles the engine's kernels into the disk
+    cache before it takes tasks (1–3 min on 2 cores), and a run submitted before that waits in
+    the queue. Raises RuntimeError if ``worker`` exits meanwhile, TimeoutError after
+    ``timeout_s``."""
     from celery import Celery
 
     app = Celery("ringwhirl-devstack", broker=broker_url)
@@ -58,9 +60,10 @@ def worker_answers(broker_url: str, worker: subprocess.Popen,
                 raise RuntimeError(f"the worker exited with code {worker.returncode} before "
                                    "it was ready (see var/log/worker.log)")
             try:
-                return bool(app.control.ping(timeout=1.0))
-            except OSError:  # broker not reachable yet
+                replies = app.control.inspect(timeout=1.0).stats() or {}
+            except Exception:  # broker not reachable (kombu OperationalError, redis errors)
                 return False
+            return any(r.get("pid") == worker.pid for r in replies.values())
 
         wait_for(answered, timeout_s, "the worker")
     finally:
@@ -144,11 +147,11 @@ def start(var_dir: Path, api_port: int = 8000, redis_port: int = 6379,
     procs.append(_spawn([*exe, "serve", "--port", str(api_port)], env,
                         var_dir / "log" / "api.log"))
     api_url = f"http://127.0.0.1:{api_port}"
-    stack = Stack(var_dir, api_url, broker_url, env, procs)
+    stack = Stack(var_dir, api_url, env["RINGWHIRL_BROKER_URL"], env, procs)
     try:
         wait_for(lambda: http_ok(api_url + "/health"), 60, "the API")
-        worker_answers(broker_url, worker, worker_ready_timeout_s)
-    except (TimeoutError, RuntimeError):
+        worker_answers(env["RINGWHIRL_BROKER_URL"], worker, worker_ready_timeout_s)
+    except BaseException:  # (also Ctrl-C: the processes run in sessions of their own)
         stack.stop()
         raise
     (var_dir / "stack.json").write_text(json.dumps(
