@@ -7,11 +7,11 @@
 Default: examples/demo_turbocharger_full.json (10 points, four 64×16 JFO films, reduced
 built-in housing, settle 0.05 s + record 0.05 s per point). Prints wall time per point and in
 total, split into films (solves incl. Jacobian perturbations, and since the compiled Newton
-loop the iterations' LU back-substitutions, ~10 µs each), Newton linear algebra (the
-factorizations) and the rest (Python step loop, structure, recording), film solves per
-revolution, the film solves' SOR sweeps (a work count that the host's load does not move:
-compare sweeps, not seconds, across hosts), and the share of the transient film evaluations
-that ran on two threads (``films.batch.ThreadChoice``).
+loop the iterations' back-substitutions of the reduced Newton matrix, a few µs each), Newton
+linear algebra (the factorizations) and the rest (Python step loop, structure, recording),
+film solves per revolution, the film solves' SOR sweeps (a work count that the host's load
+does not move: compare sweeps, not seconds, across hosts), and the share of the transient film
+evaluations that ran on two threads (``films.batch.ThreadChoice``).
 
 ``--max-settle S`` settles each point until steady, for at most S seconds
 (``analysis.full.max_settle_time_s``; ``worker/engine/full/settle.py``).

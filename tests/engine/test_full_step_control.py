@@ -58,10 +58,12 @@ def test_film_tol_reaches_the_four_films_and_is_validated() -> None:
     assert describe_errors(ei.value)[0]["field"] == "analysis.full.film_tol"
 
 
-def test_a_split_whose_half_step_fails_keeps_the_full_step() -> None:
-    """``Integrator._split`` falls back to the full step when a half step's Newton fails.
-    Reference: the same step taken without accuracy control — the fallback must return it and
-    leave the films as that step left them, bitwise, and count no split."""
+@pytest.mark.parametrize("failing", [1, 2])
+def test_a_split_whose_half_step_fails_keeps_the_full_step(failing: int) -> None:
+    """``Integrator._split`` falls back to the full step when its first or its second half
+    step's Newton fails (the second after the films accepted the first). Reference: the same
+    step taken without accuracy control — the fallback must return it and leave the films as
+    that step left them, bitwise, and count no split."""
     import numpy as np
 
     from worker.engine.full.films import FilmSet
@@ -95,13 +97,14 @@ def test_a_split_whose_half_step_fails_keeps_the_full_step() -> None:
     def failing_half_steps(t1, psi, y0, gh, phi1, ring_angle, h):
         if h < dt:
             half_steps.append(h)
-            raise TransientFailure("half step fails (test)", t1, y0)
+            if len(half_steps) == failing:
+                raise TransientFailure("half step fails (test)", t1, y0)
         return full_newton(t1, psi, y0, gh, phi1, ring_angle, h)
 
     itg._newton = failing_half_steps  # type: ignore[method-assign]
     n_split = itg.stats.n_split
     y, out, _ = itg.step(t, hist, phi, st.ring_angle)
-    assert half_steps == [0.5 * dt]  # the split was tried and its first half step failed
+    assert half_steps == [0.5 * dt] * failing  # the split was tried and that half step failed
     assert itg.stats.n_split == n_split
     assert np.array_equal(y, y_ref) and np.array_equal(out, out_ref)
     for a, b in zip(films.save_states(), films_ref, strict=True):

@@ -250,7 +250,8 @@ def reduced_newton_matrix(J: np.ndarray, n_d: int, gamma_h: float
     The displacement rows of J are [0, I, 0] (u̇ = v), so δ_u = r_u + g δ_v eliminates δ_u:
     S = I − g J_{vw,vw} − g² [J_{vw,u}, 0] with the right-hand side r_vw + g J_{vw,u} r_u.
     Returns (S, C = J_{vw,u}); the LU of S (n_d + 2 unknowns) costs ~1/8 of the full one and
-    its back-substitution ~1/4. ValueError if the displacement rows are not [0, I, 0]."""
+    its back-substitution with the coupling product ~1/2. ValueError if the displacement rows
+    are not [0, I, 0]."""
     if (J[:n_d, :n_d].any() or J[:n_d, 2 * n_d:].any()
             or not np.array_equal(J[:n_d, n_d:2 * n_d], np.eye(n_d))):
         raise ValueError("reduced_newton_matrix: the displacement rows of J are not u' = v")

@@ -65,7 +65,9 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
             full_rhs(*(rhs_args + (False,)))
         else:
             full_rhs(*(rhs_args + (True,)))
-            sweeps += out[0, ITER] + out[1, ITER] + out[2, ITER] + out[3, ITER]
+            # (a film that hit its sweep limit reports its sweeps negative)
+            sweeps += (abs(out[0, ITER]) + abs(out[1, ITER]) + abs(out[2, ITER])
+                       + abs(out[3, ITER]))
         nrm, de, worst = newton_update(y, psi, gamma_h, dy, lu, piv, coupling, scale, E_all,
                                        c_all, delta)
         damped = de > max_de

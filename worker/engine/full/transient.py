@@ -272,7 +272,8 @@ class Integrator:
 
     def _factor(self, t: float, y: np.ndarray, ring_angle: np.ndarray, gamma_h: float,
                 h: float) -> None:
-        """Film Jacobian at y with the films' (sub-)step h, Newton matrix I − γh J, its LU."""
+        """Film Jacobian at y with the films' (sub-)step h, the Newton matrix I − γh J reduced
+        to the velocity and ring-speed unknowns (``reduced_newton_matrix``), its LU."""
         J = self.jacobian(t, y, ring_angle, h)
         t0 = time.perf_counter()
         S, C = reduced_newton_matrix(J, self.m.n_d, gamma_h)
@@ -380,11 +381,11 @@ class Integrator:
               threaded: bool) -> None:
         """Stats and the films' thread choice for ``n_eval`` evaluations of one compiled Newton
         loop that ran ``threaded``, ``n_solved`` of them with film solves (the first may reuse
-        the Jacobian's base solves; its LU back-substitutions, ~10 µs each, are booked with the
+        the Jacobian's base solves; its back-substitutions, a few µs each, are booked with the
         films). The choice is booked solve by solve (averages) until it switches: the rest ran
         in the old mode and would spoil the new mode's timing."""
         f = self.films
-        f.count(4 * n_solved, seconds, abs(sweeps))
+        f.count(4 * n_solved, seconds, sweeps)
         for _ in range(n_solved):
             if f.threads.threaded != threaded:
                 break
