@@ -119,6 +119,18 @@ def test_bore_maps_consistent(cb) -> None:  # type: ignore[no-untyped-def]
     np.testing.assert_allclose(phys.centre() @ u, [2e-6, -1e-6])
 
 
+def test_uncompressed_npz_holds_the_same_bits(cb, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    """The cache writes its ``.npz`` uncompressed (faster to read); both forms load to the
+    same arrays, bit for bit (lossless storage is the reference)."""
+    a = load_npz(save_npz(cb, tmp_path / "c.npz"))
+    b = load_npz(save_npz(cb, tmp_path / "u.npz", compressed=False))
+    for name in ("M", "K", "output_rows", "output_xyz", "output_direction"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    for name in ("theta", "z", "radius"):
+        assert np.array_equal(getattr(a.grid, name), getattr(b.grid, name)), name
+    assert np.array_equal(b.K, cb.K) and np.array_equal(b.M, cb.M)
+
+
 @pytest.mark.parametrize("fmt", ["npz-SI", "npz-mm", "mtx"])
 def test_import_round_trip(cb, tmp_path: Path, fmt: str) -> None:  # type: ignore[no-untyped-def]
     """Export the built-in housing in the documented format and import it back: the same

@@ -47,7 +47,7 @@ def cb_cached(
     _write_atomic(meta, json.dumps({"cb_info": cb.info,
                                     "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}))
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-    save_npz(cb, tmp)
+    save_npz(cb, tmp, compressed=False)  # read by every run and fanned-out point
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
     # run on what later runs load (the file's grid is recomputed from the node coordinates,
     # which differs from the built one in the last bits)

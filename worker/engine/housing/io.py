@@ -113,11 +113,15 @@ def _from_fields(d: dict) -> CraigBamptonModel:
     )
 
 
-def save_npz(cb: CraigBamptonModel, path: str | Path, units: str = "SI") -> Path:
-    """Write ``cb`` in the documented ``.npz`` format (``units`` 'SI' or 'mm-t-s')."""
+def save_npz(cb: CraigBamptonModel, path: str | Path, units: str = "SI",
+             compressed: bool = True) -> Path:
+    """Write ``cb`` in the documented ``.npz`` format (``units`` 'SI' or 'mm-t-s');
+    ``compressed`` False stores the arrays as they are (``numpy.savez``: float matrices hardly
+    compress, and reading the standard housing's 1470² M and K then takes ~0.04 s instead of
+    ~0.29 s; ``load_npz`` reads both)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(path, **_fields(cb, units))
+    (np.savez_compressed if compressed else np.savez)(path, **_fields(cb, units))
     return path
 
 
