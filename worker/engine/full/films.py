@@ -168,7 +168,7 @@ class FilmSet:
                    self.projections[1], self.coords[0], self.coords[1], self.model.n_r,
                    self.threaded, True, self.out, self.Q,
                    self.torque)
-        self.count(4, time.perf_counter() - t0, float(np.abs(self.out[:, ITER]).sum()))
+        self.count(4, time.perf_counter() - t0, self.last_sweeps())
         return self.out
 
     @property
@@ -188,11 +188,15 @@ class FilmSet:
         self.n_sweeps += sweeps
         self.t_solve += seconds
 
+    def last_sweeps(self) -> float:
+        """SOR sweeps of the last four-film evaluation (``out``; a film that hit its sweep
+        limit reports them negative)."""
+        return float(np.abs(self.out[:, ITER]).sum())
+
     def time_threads(self, seconds: float) -> None:
         """Book a transient evaluation of the four films with the thread choice (steady
         solves, slower per sweep, would skew its timing)."""
-        o = self.out
-        self.threads.record(seconds, o[0, ITER] + o[1, ITER] + o[2, ITER] + o[3, ITER])
+        self.threads.record(seconds, self.last_sweeps())
 
     def save_states(self) -> list:
         """The four solvers' states (fields and content history), for ``restore_states``."""

@@ -44,7 +44,7 @@ import numpy as np
 from worker.engine.dense_lu import lu_factor
 from worker.engine.full.films import FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import ITER, N_OUT, full_rhs, reduced_newton_matrix
+from worker.engine.full.kernels import N_OUT, full_rhs, reduced_newton_matrix
 from worker.engine.full.model import FullModel
 from worker.engine.full.newton_loop import (
     STATUS_CONVERGED,
@@ -241,7 +241,7 @@ class Integrator:
         t0 = time.perf_counter()
         full_rhs(*(args + (True,)))
         seconds = time.perf_counter() - t0
-        f.count(4, seconds, float(np.abs(f.out[:, ITER]).sum()))
+        f.count(4, seconds, f.last_sweeps())
         if dt_film:  # transient steps time the thread choice (not the equilibrium's solves)
             f.time_threads(seconds)
         self.stats.n_f += 1
