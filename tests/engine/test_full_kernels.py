@@ -125,3 +125,26 @@ def test_reduced_newton_update_solves_the_full_newton_system() -> None:
     J[0, 0] = 1.0  # not u' = v
     with pytest.raises(ValueError, match="displacement rows"):
         reduced_newton_matrix(J, n_d, g)
+
+
+def test_newton_update_reports_a_non_finite_state() -> None:
+    """The kernels may reassociate sums (``kernels.SUMS``) but must not assume finite values:
+    a NaN in f(y) gives a NaN norm (the Newton loop's STATUS_NONFINITE: "the simulation blew
+    up"), an infinity an infinite one — with LLVM's nnan/ninf flags both tests would fold away."""
+    from worker.engine.dense_lu import lu_factor
+    from worker.engine.full.kernels import newton_update, reduced_newton_matrix
+
+    n_d = 3
+    n = 2 * n_d + 2
+    J = np.zeros((n, n))
+    J[:n_d, n_d:2 * n_d] = np.eye(n_d)
+    S, C = reduced_newton_matrix(J, n_d, 1e-5)
+    piv = np.zeros(S.shape[0], dtype=np.int64)
+    assert lu_factor(S, piv) == 0
+    for bad in (math.nan, math.inf):
+        dy = np.ones(n)
+        dy[n_d + 1] = bad
+        delta = np.empty(n)
+        nrm, _, _ = newton_update(np.zeros(n), np.zeros(n), 1e-5, dy, S, piv, C, np.ones(n),
+                                  np.ones((8, n_d)), np.ones(8), delta)
+        assert not math.isfinite(nrm), bad

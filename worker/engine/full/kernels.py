@@ -45,6 +45,10 @@ from worker.engine.films.batch import (
 from worker.engine.films.cache_guard import guard
 from worker.engine.films.fast import POWER
 
+# LLVM may reassociate and contract floating-point sums here (so the dot products and the
+# housing projection vectorise) but not assume finite values: the Newton loop tests for NaN
+SUMS = {"nsz", "arcp", "contract", "reassoc"}
+
 # outputs per film (row of FilmSet.out)
 FX, FY, T_IN, T_OUT, PMAX, HMIN, POW, ITER, FC, MX, MY = range(11)
 N_OUT = 11
@@ -66,7 +70,7 @@ def _copy_out(raw: np.ndarray, o: np.ndarray) -> None:
     o[MY] = raw[ld.MY]
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always", fastmath=SUMS)
 def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray,
              q0: int) -> None:
     """q[q0 + m] += Σ_k coords[k, m] Σ_c p_c proj[c, k] over the pressurised cells
@@ -80,9 +84,9 @@ def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray
         for j in range(nz):
             p = st[i, j + 1, 0]
             if p != 0.0:
-                row = proj[i * nz + j]
+                c = i * nz + j
                 for k in range(r_n):
-                    acc[k] += p * row[k]
+                    acc[k] += p * proj[c, k]
     for m in range(coords.shape[1]):
         s = 0.0
         for k in range(r_n):
@@ -90,7 +94,7 @@ def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray
         q[q0 + m] += s
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath=SUMS)
 def film_states(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                 ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
                 states: np.ndarray) -> None:
@@ -116,7 +120,7 @@ def film_states(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
         states[fi + 1, S_ROT] = 0.0
 
 
-@njit(nogil=True, cache=True, inline="always")
+@njit(nogil=True, cache=True, inline="always", fastmath=SUMS)
 def _pair_dot(M: np.ndarray, r: int, u: np.ndarray, v: np.ndarray
               ) -> tuple[float, float, float, float]:
     """(M[2r] u, M[2r + 1] u, M[2r] v, M[2r + 1] v)."""
@@ -129,7 +133,7 @@ def _pair_dot(M: np.ndarray, r: int, u: np.ndarray, v: np.ndarray
     return x, y, dx, dy
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath=SUMS)
 def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
                states: np.ndarray, a0: tuple, a1: tuple, a2: tuple, a3: tuple,
@@ -168,7 +172,7 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
         torque[k] = out[2 * k, T_OUT] + out[2 * k + 1, T_IN]
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath=SUMS)
 def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, alpha: float,
              base_acc: np.ndarray, ring_angle: np.ndarray, dt: float,
              E_all: np.ndarray, A_all: np.ndarray, states: np.ndarray,
@@ -204,7 +208,7 @@ def full_rhs(y: np.ndarray, omega: float, phi: float, unbalance_scale: float, al
         dy[2 * n_d + k] = torque[k] / J_R[k]
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True, cache=True, fastmath=SUMS)
 def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray,
                   lu: np.ndarray, piv: np.ndarray, coupling: np.ndarray, scale: np.ndarray,
                   E_all: np.ndarray, c_all: np.ndarray, delta: np.ndarray
