@@ -96,3 +96,73 @@ def test_a_step_whose_modified_newton_fails_is_taken_by_full_newton(
     assert itg2.stats.n_full_newton == 1
     assert itg2.stats.n_repredicted == 0 and itg2.stats.n_substepped == 0
     assert float(np.max(np.abs(y - y_ref) / (itg.tol * itg.typ))) <= 2.0
+
+
+def _tolerances(films: FilmSet) -> list[tuple[float, float]]:
+    from worker.engine.films.step import P_TOL, P_TOL32
+
+    return [(float(s._P[P_TOL]), float(s._P[P_TOL32])) for s in films.solvers]
+
+
+@pytest.mark.slow
+def test_a_loose_predictor_evaluation_never_ends_newton() -> None:
+    """``newton_iterate`` with ``first_tol``: the first evaluation (at the predictor, when it
+    solves the films) stops the films at that looser tolerance — fewer sweeps than the films'
+    own from the same start — cannot end the iteration however small its update, and every
+    film's tolerance (and float32 stage) is as before afterwards."""
+    from worker.engine.full.newton_loop import STATUS_CONVERGED, newton_iterate
+
+    itg, y_n, ring, start = _kicked_step()
+    films, dt = itg.films, itg.dt
+    itg._freeze_bore(y_n)
+    itg._factor(dt, y_n, ring, dt, dt)
+    assert itg.lu is not None
+    y0 = y_n + dt * itg.rhs(0.0, y_n, 0.0, ring, dt)[0]  # an explicit-Euler predictor
+    before = _tolerances(films)
+    runs = {}
+    for first_tol in (0.0, 1e-4):
+        films.restore_states(start)
+        w = {k: v.copy() for k, v in itg._work.items()}
+        args = itg._rhs_args(dt, y0.copy(), 0.0, ring, dt)
+        # a huge scale and no damping: the first update "converges" unless the loose rule holds it
+        status, it, _, _, _, sweeps = newton_iterate(
+            args, False, y_n, dt, itg.lu[0], itg.lu[1], itg.lu[2], np.full(y_n.size, 1e30),
+            films.E_all, itg.c_all, 1e9, first_tol, 1, transient.STALL_ACCEPT,
+            False, 1.0, 0.0, w["delta"], w["y"], w["out"], w["Q"], w["trace"])
+        runs[first_tol] = (status, it, sweeps)
+        assert _tolerances(films) == before
+    assert runs[0.0][0] == STATUS_CONVERGED and runs[0.0][1] == 1
+    assert runs[1e-4][0] != STATUS_CONVERGED and runs[1e-4][1] == 1
+    assert runs[1e-4][2] < runs[0.0][2], runs
+
+
+@pytest.mark.slow
+def test_newton_from_a_loose_predictor_evaluation_solves_the_step_equation(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """Modified Newton whose first evaluation solves the films at ``PREDICTOR_FILM_TOL``
+    (1e-2 here, far looser than the default) against the equation it solves: reference as in
+    the first test — an independent dense Newton update at the returned y, from a fresh
+    Jacobian — within 2 in the solver's scaled norm, and within 2 of the same step taken with
+    every evaluation at the films' own tolerance."""
+    itg, y_n, ring, start = _kicked_step()
+    films, dt, tol = itg.films, itg.dt, itg.tol
+    itg._freeze_bore(y_n)
+    itg._factor(dt, y_n, ring, dt, dt)  # so that the first evaluation solves the films
+    lu = itg.lu
+    y0 = y_n + dt * itg.rhs(0.0, y_n, 0.0, ring, dt)[0]  # an explicit-Euler predictor
+    answers = {}
+    for first_tol in (0.0, 1e-2):
+        monkeypatch.setattr(transient, "PREDICTOR_FILM_TOL", first_tol)
+        films.restore_states(start)
+        itg.lu, itg.age, itg.eta = lu, 0, 1.0
+        answers[first_tol] = itg._newton(dt, y_n, y0.copy(), dt, 0.0, ring, dt)[0]
+    scale = tol * itg.typ
+    apart = float(np.max(np.abs(answers[0.0] - answers[1e-2]) / scale))
+    assert apart <= 2.0, apart
+    y = answers[1e-2]
+    films.restore_states(start)
+    J = itg.jacobian(dt, y, ring, dt)
+    f = itg.rhs(dt, y, 0.0, ring, dt)[0]
+    delta = np.linalg.solve(np.eye(J.shape[0]) - dt * J, y - y_n - dt * f)
+    residual = float(np.max(np.abs(delta) / scale))
+    assert residual <= 2.0, residual

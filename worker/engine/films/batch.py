@@ -201,6 +201,16 @@ def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.nda
     _solve_pair(a2, a3, states, 2)
 
 
+@njit(nogil=True, cache=True, inline="always")
+def loosen(P: np.ndarray, tol: float) -> None:
+    """Raise a solver's tolerance P[P_TOL] to ``tol`` if that is looser, its float32 stage (if
+    any) to just above it, so that the float32 sweeps still do the work."""
+    if tol > P[P_TOL]:
+        if P[P_TOL32] > P[P_TOL]:
+            P[P_TOL32] = max(P[P_TOL32], 1.01 * tol)
+        P[P_TOL] = tol
+
+
 @njit(nogil=True, cache=True)
 def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarray,
                fields: np.ndarray, keep_base: bool, tol_perturbed: float) -> None:
@@ -221,10 +231,8 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
     for j in range(5):
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]] + steps[j - 1]
-            if j == 1 and tol_perturbed > P1[P_TOL]:
-                P[P_TOL] = tol_perturbed
-                if P1[P_TOL32] > P1[P_TOL]:
-                    P[P_TOL32] = max(P1[P_TOL32], 1.01 * tol_perturbed)
+            if j == 1:
+                loosen(P, tol_perturbed)
         fast_step(*args)
         if j > 0:
             P[slots[j - 1]] = P1[slots[j - 1]]
@@ -288,5 +296,5 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (solve_four, solve_four_serial, perturb_four, perturb_four_serial, _perturbed,
-           _solve_pair, load_state):
+           _solve_pair, load_state, loosen):
     guard(_f, _deps())

@@ -61,6 +61,14 @@ JAC_REL_STEP = 1e-3  # forward-difference step of the film Jacobian, relative to
 # and all film sweeps by 5.5 %, with 2 % fewer Newton evaluations and 4 % fewer Jacobians; 3e-5
 # needed as many sweeps in all (more Newton iterations), 1e-4 broke the static equilibrium
 JAC_FILM_TOL = 1e-5
+# film tolerance of a Newton solve's first evaluation when it solves the films (at the step's
+# predictor; ``newton_loop.newton_iterate``'s first_tol). That evaluation is hardly ever the
+# last: its update moves the films further than this tolerance, and a loose evaluation may
+# not end the iteration, so the converged state and the accepted films rest on solves at the
+# films' own tolerance. Demo (10 points, 0.05 + 0.05 s, eleventh session): SOR sweeps
+# 22.75 M → 19.37 M (−15 %), film solves +0.8 %, wall −4 … −5 % (alternating runs); 1e-5 cut
+# the sweeps to 20.44 M
+PREDICTOR_FILM_TOL = 1e-4
 
 
 class FilmSet:

@@ -22,7 +22,9 @@ from types import ModuleType
 import numpy as np
 from numba import njit
 
+from worker.engine.films.batch import loosen
 from worker.engine.films.cache_guard import guard
+from worker.engine.films.step import P_TOL, P_TOL32
 from worker.engine.full.kernels import ITER, full_rhs, newton_update
 
 STATUS_CONVERGED = 0
@@ -36,7 +38,8 @@ STATUS_NONFINITE = 4
 def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
                    gamma_h: float, lu: np.ndarray, piv: np.ndarray, coupling: np.ndarray,
                    scale: np.ndarray, E_all: np.ndarray, c_all: np.ndarray, max_de: float,
-                   max_iters: int, stall_accept: float, refreshed: bool, eta: float, rate: float,
+                   first_tol: float, max_iters: int, stall_accept: float, refreshed: bool,
+                   eta: float, rate: float,
                    delta: np.ndarray, best_y: np.ndarray, best_out: np.ndarray,
                    best_q: np.ndarray, trace: np.ndarray
                    ) -> tuple[int, int, float, float, int, float]:
@@ -46,7 +49,10 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
     evaluation does not solve the films (``solve_films`` off: the Jacobian just left them
     solved at y; one tuple from Python, as a second one cost ~9 µs of unboxing per call).
     ``eta``, ``rate``: the stopping criterion's η and the last contraction rate, carried in
-    (and across a refactorization). ``trace[k]`` = (index of the largest scaled update, ‖δ‖)
+    (and across a refactorization). ``first_tol`` > 0: a first evaluation that solves the
+    films (at the predictor) stops them at this looser tolerance (``loosen``; put back after)
+    and can neither end the iteration nor be its best iterate, so what is returned rests on
+    solves at the films' own tolerance. ``trace[k]`` = (index of the largest scaled update, ‖δ‖)
     of iteration k.
     Returns (status, iterations, rate, η, damped iterations, film sweeps summed over the
     evaluations that solved); after STATUS_STALLED best_y/out/q hold the best undamped iterate."""
@@ -60,11 +66,18 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
     best = math.inf
     n_damped = 0
     sweeps = 0.0
+    films_p = (rhs_args[11][0], rhs_args[12][0], rhs_args[13][0], rhs_args[14][0])
+    kept = np.empty((4, 2))
     while True:
+        loose = it == 0 and not films_given and first_tol > 0.0
         if it == 0 and films_given:
             full_rhs(*(rhs_args + (False,)))
         else:
+            if loose:
+                _loosen_four(films_p, first_tol, kept)
             full_rhs(*(rhs_args + (True,)))
+            if loose:
+                _restore_four(films_p, kept)
             # (a film that hit its sweep limit reports its sweeps negative)
             sweeps += (abs(out[0, ITER]) + abs(out[1, ITER]) + abs(out[2, ITER])
                        + abs(out[3, ITER]))
@@ -93,12 +106,12 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
             rate = nrm / prev
             eta = rate / (1.0 - rate) if rate < 1.0 else math.inf
         prev = nrm
-        if not damped and nrm < best:
+        if not damped and not loose and nrm < best:
             best = nrm
             best_y[:] = y
             best_out[:, :] = out
             best_q[:] = q
-        if not damped and (nrm <= 1.0 or eta * nrm <= 1.0):
+        if not damped and not loose and (nrm <= 1.0 or eta * nrm <= 1.0):
             return STATUS_CONVERGED, it, rate, eta, n_damped, sweeps
         if it >= max_iters or (it >= 3 and rate > 0.9):
             if refreshed and best <= stall_accept and rate <= 1.1:
@@ -107,10 +120,30 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
                 sweeps
 
 
+@njit(nogil=True, cache=True)
+def _loosen_four(films_p: tuple, tol: float, kept: np.ndarray) -> None:
+    """Keep the four films' (P_TOL, P_TOL32) in ``kept`` and ``loosen`` them to tol."""
+    for k in range(4):
+        P = films_p[k]
+        kept[k, 0] = P[P_TOL]
+        kept[k, 1] = P[P_TOL32]
+        loosen(P, tol)
+
+
+@njit(nogil=True, cache=True)
+def _restore_four(films_p: tuple, kept: np.ndarray) -> None:
+    """The four films' (P_TOL, P_TOL32) back from ``kept``."""
+    for k in range(4):
+        P = films_p[k]
+        P[P_TOL] = kept[k, 0]
+        P[P_TOL32] = kept[k, 1]
+
+
 def _deps() -> list[ModuleType]:
     from worker.engine.full import kernels
 
     return [kernels, *kernels._deps()]
 
 
-guard(newton_iterate, _deps())
+for _f in (newton_iterate, _loosen_four, _restore_four):
+    guard(_f, _deps())

@@ -18,9 +18,11 @@ out), reduced to the velocity and ring-speed unknowns (u̇ = v eliminates δu:
 ``kernels.reduced_newton_matrix``, n_d + 2 instead of 2 n_d + 2 unknowns), factorized once
 and reused over steps (modified Newton) until Newton needs more than
 ``SLOW_ITERS`` iterations or contracts worse than ``SLOW_RATE``, or the Jacobian is older than
-``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps. Stop when
-‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8), ‖Δ‖ = max_i |Δy_i| / (tol · typ_i)
-(typ from ``FullModel.scales``, velocities on the (sub-)step's scale). Updates moving a film
+``MAX_AGE`` steps. Predictor: quadratic extrapolation of the last three steps; Newton's first
+evaluation there solves the films only to ``films.PREDICTOR_FILM_TOL`` and may not end the
+iteration. Stop when ‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8),
+‖Δ‖ = max_i |Δy_i| / (tol · typ_i) (typ from ``FullModel.scales``, velocities on the
+(sub-)step's scale). Updates moving a film
 by more than ``MAX_DE`` of its clearance are shortened. Failures: re-prediction from y_n, then
 full Newton from y_n (a fresh Jacobian at every iterate: next to a near-contact film modified
 Newton can fall into a 2-cycle, ``_full_newton``), then backward-Euler sub-steps (``step``).
@@ -42,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from worker.engine.dense_lu import lu_factor
-from worker.engine.full.films import FilmSet
+from worker.engine.full.films import PREDICTOR_FILM_TOL, FilmSet
 from worker.engine.full.foundation import BaseExcitation
 from worker.engine.full.kernels import N_OUT, full_rhs, reduced_newton_matrix
 from worker.engine.full.model import FullModel
@@ -312,8 +314,8 @@ class Integrator:
             t0 = time.perf_counter()
             status, it, rate, eta, n_damped, sweeps = newton_iterate(
                 args, given, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
-                self.c_all, MAX_DE, MAX_ITERS, STALL_ACCEPT, refreshed, eta, rate, w["delta"],
-                w["y"], w["out"], w["Q"], w["trace"])
+                self.c_all, MAX_DE, PREDICTOR_FILM_TOL, MAX_ITERS, STALL_ACCEPT, refreshed, eta,
+                rate, w["delta"], w["y"], w["out"], w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, it - int(given), n_damped, sweeps,
                        threaded)
             if DEBUG is not None:
@@ -367,7 +369,7 @@ class Integrator:
             # one iteration on the base solves; no early stop (η = ∞), no stall accepted
             status, it, _, _, n_damped, sweeps = newton_iterate(
                 args, True, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
-                self.c_all, MAX_DE, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"],
+                self.c_all, MAX_DE, 0.0, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"],
                 w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, f.threaded)
             if status == STATUS_CONVERGED:
