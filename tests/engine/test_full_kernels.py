@@ -148,3 +148,17 @@ def test_newton_update_reports_a_non_finite_state() -> None:
         nrm, _, _ = newton_update(np.zeros(n), np.zeros(n), 1e-5, dy, S, piv, C, np.ones(n),
                                   np.ones((8, n_d)), np.ones(8), delta)
         assert not math.isfinite(nrm), bad
+
+
+def test_bore_deformation_is_the_low_rank_product() -> None:
+    """``kernels.bore_deformation`` (compiled, in place) against the NumPy statement
+    δ = U (W q) reshaped to the film grid, on a random low-rank map."""
+    from worker.engine.full.kernels import bore_deformation
+
+    rng = np.random.default_rng(3)
+    nt, nz, r, n_h = 8, 5, 4, 11
+    U, W = rng.standard_normal((nt * nz, r)), rng.standard_normal((r, n_h))
+    q = rng.standard_normal(n_h)
+    out = np.full((nt, nz), np.nan)
+    bore_deformation(U, W, q, out)
+    assert np.allclose(out, (U @ (W @ q)).reshape(nt, nz), rtol=1e-12, atol=1e-14)

@@ -84,6 +84,13 @@ def run_tiny(full: bool = True) -> None:
         else:
             os.environ[THREADS_ENV] = before
     run_runup(Design.model_validate(_TINY_FULL))
+    # kernels that only a modal housing calls (the tiny design's housing is rigid), on arrays
+    # of the types the full model passes (C-contiguous float64)
+    import numpy as np
+
+    from worker.engine.full.kernels import bore_deformation
+
+    bore_deformation(np.zeros((6, 2)), np.zeros((2, 3)), np.zeros(3), np.zeros((3, 2)))
 
 
 def cache_dir() -> str:

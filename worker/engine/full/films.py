@@ -49,6 +49,7 @@ from worker.engine.full.kernels import (  # noqa: F401 - the out columns, re-exp
     POW,
     T_IN,
     T_OUT,
+    bore_deformation,
     film_loads,
     film_states,
 )
@@ -109,7 +110,7 @@ class FilmSet:
         # housing coordinates held for the bore deformation during a time step's Newton
         # iterations (the transient sets it to the predictor; None: from u)
         self.frozen_q: np.ndarray | None = None
-        self._args_cache: tuple[np.ndarray, list[tuple[np.ndarray, ...]]] | None = None
+        self._bore_from: np.ndarray | None = None  # the frozen_q the bore buffers hold
         m = model
         # coupling maps stacked in film order (e of film r = rows 2r, 2r + 1), film state rows
         self.E_all = np.vstack([m.E_inner[0], m.E_outer[0], m.E_inner[1], m.E_outer[1]])
@@ -134,19 +135,30 @@ class FilmSet:
                        else [np.zeros((0, 0)), np.zeros((0, 0))])
         self.Q = np.zeros(model.n_d)
         self.torque = np.zeros(2)
+        # the outer films' bore deformation (m), filled in place (``kernel_args``), and the four
+        # films' kernel arguments on the solvers' arrays and these buffers
+        self._bore = [np.zeros((s.grid.n_theta, s.grid.n_z)) for s in self.solvers[1::2]]
+        self._bore_maps = ([(np.ascontiguousarray(hp.deformation_basis[k]),
+                             np.ascontiguousarray(hp.deformation_coords[k])) for k in range(2)]
+                           if hp is not None else [])
+        self._args = [s.kernel_args(self._bore[k // 2] if k % 2 and hp is not None else None)
+                      for k, s in enumerate(self.solvers)]
 
     # ----------------------------------------------------------------------- evaluation
     def kernel_args(self, u: np.ndarray) -> list[tuple[np.ndarray, ...]]:
-        """The four films' kernel arguments (the outer films with the bore deformation); the
-        same list again while ``frozen_q`` is the same array (a time step's Newton iterations
-        and Jacobian: the arguments are the solvers' arrays, updated in place)."""
+        """The four films' kernel arguments (always the same list: the solvers' arrays and the
+        outer films' bore-deformation buffers, updated in place). The buffers are filled from
+        ``frozen_q`` (the step's predicted housing coordinates) or, when it is None, from u;
+        not again while ``frozen_q`` is the array they were filled from (a time step's Newton
+        iterations and Jacobian)."""
+        m = self.model
         q = self.frozen_q
-        if q is not None and self._args_cache is not None and self._args_cache[0] is q:
-            return self._args_cache[1]
-        args = [self.solvers[0].kernel_args(), self.solvers[1].kernel_args(self.extra_gap(0, u)),
-                self.solvers[2].kernel_args(), self.solvers[3].kernel_args(self.extra_gap(1, u))]
-        self._args_cache = (q, args) if q is not None else None
-        return args
+        if m.housing is not None and (q is None or q is not self._bore_from):
+            qh = np.ascontiguousarray(u[m.n_r:m.n_r + m.n_h] if q is None else q)
+            for k in range(2):
+                bore_deformation(*self._bore_maps[k], qh, self._bore[k])
+            self._bore_from = q
+        return self._args
 
     def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
         """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from

@@ -95,6 +95,27 @@ def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray
 
 
 @njit(nogil=True, cache=True, fastmath=SUMS)
+def bore_deformation(basis: np.ndarray, coords: np.ndarray, q: np.ndarray,
+                     out: np.ndarray) -> None:
+    """out (n_θ, n_z, C order) ← the outer film's elastic bore deformation δ = U (W q) [m] from
+    the housing coordinates q, with D = U W (``model.low_rank``: basis U (n_cells × r), coords
+    W (r × n_h))."""
+    r = coords.shape[0]
+    w = np.zeros(r)
+    for k in range(r):
+        s = 0.0
+        for h in range(q.shape[0]):
+            s += coords[k, h] * q[h]
+        w[k] = s
+    flat = out.reshape(-1)
+    for c in range(basis.shape[0]):
+        s = 0.0
+        for k in range(r):
+            s += basis[c, k] * w[k]
+        flat[c] = s
+
+
+@njit(nogil=True, cache=True, fastmath=SUMS)
 def film_states(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                 ring_angle: np.ndarray, dt: float, E_all: np.ndarray, A_all: np.ndarray,
                 states: np.ndarray) -> None:
@@ -273,5 +294,6 @@ def _deps() -> list[ModuleType]:
     return [batch, fast, loads, dense_lu, *fast._deps()]
 
 
-for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update):
+for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update,
+           bore_deformation):
     guard(_f, _deps())
