@@ -160,5 +160,5 @@ def test_bore_deformation_is_the_low_rank_product() -> None:
     U, W = rng.standard_normal((nt * nz, r)), rng.standard_normal((r, n_h))
     q = rng.standard_normal(n_h)
     out = np.full((nt, nz), np.nan)
-    bore_deformation(U, W, q, out)
+    bore_deformation(np.ascontiguousarray(U.T), W, q, out)
     assert np.allclose(out, (U @ (W @ q)).reshape(nt, nz), rtol=1e-12, atol=1e-14)

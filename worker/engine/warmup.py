@@ -90,7 +90,7 @@ def run_tiny(full: bool = True) -> None:
 
     from worker.engine.full.kernels import bore_deformation
 
-    bore_deformation(np.zeros((6, 2)), np.zeros((2, 3)), np.zeros(3), np.zeros((3, 2)))
+    bore_deformation(np.zeros((2, 6)), np.zeros((2, 3)), np.zeros(3), np.zeros((3, 2)))
 
 
 def cache_dir() -> str:

@@ -138,7 +138,7 @@ class FilmSet:
         # the outer films' bore deformation (m), filled in place (``kernel_args``), and the four
         # films' kernel arguments on the solvers' arrays and these buffers
         self._bore = [np.zeros((s.grid.n_theta, s.grid.n_z)) for s in self.solvers[1::2]]
-        self._bore_maps = ([(np.ascontiguousarray(hp.deformation_basis[k]),
+        self._bore_maps = ([(np.ascontiguousarray(hp.deformation_basis[k].T),
                              np.ascontiguousarray(hp.deformation_coords[k])) for k in range(2)]
                            if hp is not None else [])
         self._args = [s.kernel_args(self._bore[k // 2] if k % 2 and hp is not None else None)

@@ -95,24 +95,20 @@ def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray
 
 
 @njit(nogil=True, cache=True, fastmath=SUMS)
-def bore_deformation(basis: np.ndarray, coords: np.ndarray, q: np.ndarray,
+def bore_deformation(basis_t: np.ndarray, coords: np.ndarray, q: np.ndarray,
                      out: np.ndarray) -> None:
     """out (n_θ, n_z, C order) ← the outer film's elastic bore deformation δ = U (W q) [m] from
-    the housing coordinates q, with D = U W (``model.low_rank``: basis U (n_cells × r), coords
-    W (r × n_h))."""
+    the housing coordinates q, with D = U W (``model.low_rank``: basis_t = Uᵀ (r × n_cells, C
+    order, so that each mode is one unit-stride pass over the cells), coords W (r × n_h))."""
     r = coords.shape[0]
-    w = np.zeros(r)
-    for k in range(r):
-        s = 0.0
-        for h in range(q.shape[0]):
-            s += coords[k, h] * q[h]
-        w[k] = s
     flat = out.reshape(-1)
-    for c in range(basis.shape[0]):
-        s = 0.0
-        for k in range(r):
-            s += basis[c, k] * w[k]
-        flat[c] = s
+    flat[:] = 0.0
+    for k in range(r):
+        w = 0.0
+        for h in range(q.shape[0]):
+            w += coords[k, h] * q[h]
+        for c in range(flat.shape[0]):
+            flat[c] += basis_t[k, c] * w
 
 
 @njit(nogil=True, cache=True, fastmath=SUMS)
