@@ -162,3 +162,38 @@ def test_bore_deformation_is_the_low_rank_product() -> None:
     out = np.full((nt, nz), np.nan)
     bore_deformation(np.ascontiguousarray(U.T), W, q, out)
     assert np.allclose(out, (U @ (W @ q)).reshape(nt, nz), rtol=1e-12, atol=1e-14)
+
+
+def test_step_start_and_checks_equal_their_numpy_statements() -> None:
+    """``bdf2_start`` (ψ, predictor, γ), ``scaled_max_difference`` and ``film_closure`` against
+    the NumPy statements the step loop used before they were compiled: bitwise for the first
+    two (the same IEEE operations in the same order), to rounding for the dot products."""
+    from worker.engine.full.kernels import (
+        HMIN,
+        bdf2_start,
+        film_closure,
+        scaled_max_difference,
+    )
+
+    rng = np.random.default_rng(5)
+    hist = [rng.standard_normal(12) for _ in range(3)]
+    for n in (1, 2, 3):
+        psi, y0 = np.empty(12), np.empty(12)
+        gamma = bdf2_start(hist[0], hist[min(1, n - 1)], hist[min(2, n - 1)], n, psi, y0)
+        h = hist[:n]
+        ref_psi = (4.0 * h[0] - h[1]) / 3.0 if n >= 2 else h[0]
+        ref_y0 = (3.0 * h[0] - 3.0 * h[1] + h[2] if n == 3 else
+                  2.0 * h[0] - h[1] if n == 2 else h[0])
+        assert gamma == (2.0 / 3.0 if n >= 2 else 1.0)
+        assert np.array_equal(psi, ref_psi) and np.array_equal(y0, ref_y0), n
+    typ = rng.uniform(0.5, 2.0, 12)
+    assert scaled_max_difference(hist[0], hist[1], typ) == float(
+        np.max(np.abs(hist[0] - hist[1]) / typ))
+    E_all, y = rng.standard_normal((8, 12)), rng.standard_normal(12)
+    out = rng.uniform(0.1, 1.0, (4, 11))
+    c = rng.uniform(0.5, 2.0, 4)
+    emax, f, h_rel = film_closure(E_all, y, out, c)
+    e = E_all @ y
+    assert emax == pytest.approx(float(np.max(np.hypot(e[0::2], e[1::2]) / c)), rel=1e-12)
+    assert f == int(np.argmin(out[:, HMIN] / c))
+    assert h_rel == float(np.min(out[:, HMIN] / c))

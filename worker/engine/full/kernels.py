@@ -264,6 +264,56 @@ def newton_update(y: np.ndarray, psi: np.ndarray, gamma_h: float, dy: np.ndarray
     return nrm, de, worst
 
 
+@njit(nogil=True, cache=True)
+def bdf2_start(y_n: np.ndarray, y_1: np.ndarray, y_2: np.ndarray, n_hist: int,
+               psi: np.ndarray, y0: np.ndarray) -> float:
+    """A step's BDF2 history term ψ and predictor y0 from the last states (y_n most recent;
+    ``n_hist`` of them given): ψ = (4 y_n − y_{n−1})/3 and γ = 2/3 with two or more (else
+    ψ = y_n, γ = 1: backward Euler); y0 = 3 y_n − 3 y_{n−1} + y_{n−2} (quadratic), 2 y_n −
+    y_{n−1} (linear) or y_n. Returns γ. (The same operations as the NumPy statement.)"""
+    for i in range(y_n.shape[0]):
+        a = y_n[i]
+        if n_hist >= 2:
+            b = y_1[i]
+            psi[i] = (4.0 * a - b) / 3.0
+            y0[i] = 3.0 * a - 3.0 * b + y_2[i] if n_hist >= 3 else 2.0 * a - b
+        else:
+            psi[i] = a
+            y0[i] = a
+    return 2.0 / 3.0 if n_hist >= 2 else 1.0
+
+
+@njit(nogil=True, cache=True)
+def scaled_max_difference(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
+    """max_i |a_i − b_i| / scale_i (the step's local error estimate, before its factor)."""
+    m = 0.0
+    for i in range(a.shape[0]):
+        m = max(m, abs(a[i] - b[i]) / scale[i])
+    return m
+
+
+@njit(nogil=True, cache=True)
+def film_closure(E_all: np.ndarray, y: np.ndarray, out: np.ndarray, c_film: np.ndarray
+                 ) -> tuple[float, int, float]:
+    """The run-up's rupture checks after a step: (max_r |e_r| / c_r over the four films'
+    centre eccentricities e = E_all u, the film r with the smallest h_min / c_r, that ratio)."""
+    emax = 0.0
+    f_min = 0
+    h_min = math.inf
+    for r in range(E_all.shape[0] // 2):
+        ex = 0.0
+        ey = 0.0
+        for i in range(E_all.shape[1]):
+            ex += E_all[2 * r, i] * y[i]
+            ey += E_all[2 * r + 1, i] * y[i]
+        emax = max(emax, math.hypot(ex, ey) / c_film[r])
+        h = out[r, HMIN] / c_film[r]
+        if h < h_min:
+            h_min = h
+            f_min = r
+    return emax, f_min, h_min
+
+
 def reduced_newton_matrix(J: np.ndarray, n_d: int, gamma_h: float
                           ) -> tuple[np.ndarray, np.ndarray]:
     """The Newton matrix I − gJ (g = γh) reduced to the velocity and ring-speed unknowns.
@@ -291,5 +341,5 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update,
-           bore_deformation):
+           bore_deformation, bdf2_start, scaled_max_difference, film_closure):
     guard(_f, _deps())

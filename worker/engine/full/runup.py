@@ -23,6 +23,7 @@ from worker.engine.full import record as R  # noqa: N812
 from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
 from worker.engine.full.foundation import BaseExcitation
+from worker.engine.full.kernels import film_closure
 from worker.engine.full.model import FullModel
 from worker.engine.full.settle import SettleRule, ring_speed_drift, settled_after
 from worker.engine.full.thermal import (
@@ -216,15 +217,13 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
         except TransientFailure as exc:
             raise FullFailure(_failure_reason(model, exc, speed_txt or f"at {speed_rpm:.0f} rpm",
                                               hist[0])) from None
-        e = films.E_all @ y[:n_d]
-        emax = float(np.max(np.hypot(e[0::2], e[1::2]) / c_film))
-        h_rel = out[:, HMIN] / c_film
+        emax, f, h_rel_min = film_closure(films.E_all, y, out, c_film)
         if emax >= eps_fail:
             raise FullFailure(_failure_reason(
                 model, TransientFailure("film rupture", t1, y),
                 speed_txt or f"at {speed_rpm:.0f} rpm", y))
-        if float(np.min(h_rel)) <= 1.0 - eps_fail:  # the film closes locally, not at its centre
-            f = int(np.argmin(h_rel))
+        if h_rel_min <= 1.0 - eps_fail:  # the film closes locally, not at its centre
+            e = films.E_all @ y[:n_d]
             if f % 2 == 0:
                 what = "journal touches the ring bore (inner film)"
                 why = (" with the journal tilted (misalignment)"
@@ -236,7 +235,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
                 f"film rupture / contact {speed_txt or f'at {speed_rpm:.0f} rpm'}, "
                 f"t = {t1 * 1e3:.3f} ms into the speed point: {model.bearing_names[f // 2]} — "
                 f"{what}, minimum film thickness {out[f, HMIN] * 1e6:.3f} µm = "
-                f"{h_rel[f]:.3f} of the clearance{why} (eccentricity ratio at the film's "
+                f"{h_rel_min:.3f} of the clearance{why} (eccentricity ratio at the film's "
                 f"centre {math.hypot(e[2 * f], e[2 * f + 1]) / c_film[f]:.3f}); last state: "
                 f"{_eps_text(model, y)}. The "
                 "clearance is too small or the unbalance/load too large for a hydrodynamic "

@@ -46,7 +46,13 @@ import numpy as np
 from worker.engine.dense_lu import lu_factor
 from worker.engine.full.films import PREDICTOR_FILM_TOL, FilmSet
 from worker.engine.full.foundation import BaseExcitation
-from worker.engine.full.kernels import N_OUT, full_rhs, reduced_newton_matrix
+from worker.engine.full.kernels import (
+    N_OUT,
+    bdf2_start,
+    full_rhs,
+    reduced_newton_matrix,
+    scaled_max_difference,
+)
 from worker.engine.full.model import FullModel
 from worker.engine.full.newton_loop import (
     STATUS_CONVERGED,
@@ -405,18 +411,9 @@ class Integrator:
         sub-steps (films accepted after each) before :class:`TransientFailure` is raised."""
         h = self.dt
         t1 = t + h
-        if len(hist) >= 2:
-            gamma = 2.0 / 3.0
-            psi = (4.0 * hist[0] - hist[1]) / 3.0
-        else:
-            gamma = 1.0
-            psi = hist[0].copy()
-        if len(hist) >= 3:
-            y0 = 3.0 * hist[0] - 3.0 * hist[1] + hist[2]
-        elif len(hist) == 2:
-            y0 = 2.0 * hist[0] - hist[1]
-        else:
-            y0 = hist[0].copy()
+        psi, y0 = np.empty_like(hist[0]), np.empty_like(hist[0])
+        gamma = bdf2_start(hist[0], hist[min(1, len(hist) - 1)], hist[min(2, len(hist) - 1)],
+                           len(hist), psi, y0)
         # the films' state at t: a light checkpoint, made a full copy (``_films_at_start``)
         # once a retry needs it (sub-steps accept) or up front when the step may be split
         start = _FilmsAtStart(self.films, full=self.lte_tol is not None)
@@ -477,7 +474,7 @@ class Integrator:
         self.stats.n_steps += 1
         assert y is not None
         if len(hist) >= 3:
-            lte = float(np.max(np.abs(y - y0) / self.typ)) * 2.0 / 9.0
+            lte = scaled_max_difference(y, y0, self.typ) * 2.0 / 9.0
             if self.lte_tol is not None and lte > self.lte_tol and failure is None:
                 split = self._split(t, hist, phi1, ring_angle, start.states())
                 if split is not None:
