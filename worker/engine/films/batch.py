@@ -283,6 +283,15 @@ def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: b
         _perturbed(a, x, s, o, f, keep_base, tol_perturbed)
 
 
+@njit(nogil=True, cache=True)
+def accept_four(f0: np.ndarray, f1: np.ndarray, f2: np.ndarray, f3: np.ndarray) -> None:
+    """The field copies of ``FilmSolver.accept`` for four films (``FilmSolver.fields``:
+    level 2 ← level 1 ← level 0, the current solve)."""
+    for f in (f0, f1, f2, f3):
+        f[2] = f[1]
+        f[1] = f[0]
+
+
 def check_four(solvers: Sequence[object]) -> None:
     """ValueError unless there are four solvers, all on the fast kernel."""
     if len(solvers) != 4 or not all(getattr(s, "batchable", False) for s in solvers):
@@ -296,5 +305,5 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (solve_four, solve_four_serial, perturb_four, perturb_four_serial, _perturbed,
-           _solve_pair, load_state, loosen):
+           _solve_pair, load_state, loosen, accept_four):
     guard(_f, _deps())

@@ -410,13 +410,23 @@ class FilmSolver:
         solve then starts from the linear extrapolation of the last two accepted levels; with
         ``time_scheme='bdf2'`` its film content is BDF2 over these two levels (step sizes: the
         last solve's dt and the one accepted before; implicit Euler if that one was steady)."""
-        P = self._P
         self._acc2[:] = self._acc
         self._acc[:] = self._st
+        self.accepted_fields()
+
+    def accepted_fields(self) -> None:
+        """``accept``'s bookkeeping after the field copies (θ_prev2 ← θ_prev ← θ), for a caller
+        that copies several films' fields in one compiled call (``batch.accept_four``)."""
+        P = self._P
         self._n_accepted += 1
         P[P_EXTRAP] = 1.0 if self._n_accepted >= 2 else 0.0
         P[P_DTPREV] = P[P_DTLAST]
         P[P_BDF] = 1.0 if (self.time_scheme == "bdf2" and P[P_DTLAST] > 0.0) else 0.0
+
+    @property
+    def fields(self) -> np.ndarray:
+        """The current and the two accepted levels' (p, θ) stacked, (3, n_θ, n_z + 2, 2)."""
+        return self._stall
 
     def restart_time_history(self) -> None:
         """Take the next transient step by implicit Euler from the last accepted level (for

@@ -30,6 +30,7 @@ from worker.engine.films.batch import (
     S_OMIN,
     S_OMOUT,
     ThreadChoice,
+    accept_four,
     check_four,
     perturb_four,
     perturb_four_serial,
@@ -137,6 +138,7 @@ class FilmSet:
         self.torque = np.zeros(2)
         # the outer films' bore deformation (m), filled in place (``kernel_args``), and the four
         # films' kernel arguments on the solvers' arrays and these buffers
+        self._fields = [s.fields for s in self.solvers]
         self._bore = [np.zeros((s.grid.n_theta, s.grid.n_z)) for s in self.solvers[1::2]]
         self._bore_maps = ([(np.ascontiguousarray(hp.deformation_basis[k].T),
                              np.ascontiguousarray(hp.deformation_coords[k])) for k in range(2)]
@@ -236,8 +238,11 @@ class FilmSet:
             s.set_state(st)
 
     def accept(self) -> None:
+        """Accept the last evaluation as the films' new time level (``FilmSolver.accept``; the
+        four films' field copies in one compiled call)."""
+        accept_four(*self._fields)
         for s in self.solvers:
-            s.accept()
+            s.accepted_fields()
 
     def reset(self) -> None:
         for s in self.solvers:
