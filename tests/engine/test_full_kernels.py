@@ -130,7 +130,8 @@ def test_reduced_newton_update_solves_the_full_newton_system() -> None:
 def test_newton_update_reports_a_non_finite_state() -> None:
     """The kernels may reassociate sums (``kernels.SUMS``) but must not assume finite values:
     a NaN in f(y) gives a NaN norm (the Newton loop's STATUS_NONFINITE: "the simulation blew
-    up"), an infinity an infinite one — with LLVM's nnan/ninf flags both tests would fold away."""
+    up"; with LLVM's nnan flag the NaN test in ``newton_update`` would fold away), an infinity
+    an infinite one."""
     from worker.engine.dense_lu import lu_factor
     from worker.engine.full.kernels import newton_update, reduced_newton_matrix
 
@@ -197,3 +198,10 @@ def test_step_start_and_checks_equal_their_numpy_statements() -> None:
     assert emax == pytest.approx(float(np.max(np.hypot(e[0::2], e[1::2]) / c)), rel=1e-12)
     assert f == int(np.argmin(out[:, HMIN] / c))
     assert h_rel == float(np.min(out[:, HMIN] / c))
+    # a NaN passes through as in NumPy
+    a = hist[0].copy()
+    a[4] = math.nan
+    assert math.isnan(scaled_max_difference(a, hist[1], typ))
+    out[2, HMIN] = math.nan
+    emax, f, h_rel = film_closure(E_all, np.where(np.arange(12) == 3, math.nan, y), out, c)
+    assert math.isnan(emax) and math.isnan(h_rel) and f == 2

@@ -109,7 +109,8 @@ def test_a_loose_predictor_evaluation_never_ends_newton() -> None:
     """``newton_iterate`` with ``first_tol``: the first evaluation (at the predictor, when it
     solves the films) stops the films at that looser tolerance — fewer sweeps than the films'
     own from the same start — cannot end the iteration however small its update, and every
-    film's tolerance (and float32 stage) is as before afterwards."""
+    film's tolerance (and float32 stage) is as before afterwards; a first_tol that loosens
+    nothing (the films' own is looser) changes nothing."""
     from worker.engine.full.newton_loop import STATUS_CONVERGED, newton_iterate
 
     itg, y_n, ring, start = _kicked_step()
@@ -120,7 +121,7 @@ def test_a_loose_predictor_evaluation_never_ends_newton() -> None:
     y0 = y_n + dt * itg.rhs(0.0, y_n, 0.0, ring, dt)[0]  # an explicit-Euler predictor
     before = _tolerances(films)
     runs = {}
-    for first_tol in (0.0, 1e-4):
+    for first_tol in (0.0, 1e-4, 1e-9):  # 1e-9: tighter than the films' own, nothing loosened
         films.restore_states(start)
         w = {k: v.copy() for k, v in itg._work.items()}
         args = itg._rhs_args(dt, y0.copy(), 0.0, ring, dt)
@@ -134,6 +135,7 @@ def test_a_loose_predictor_evaluation_never_ends_newton() -> None:
     assert runs[0.0][0] == STATUS_CONVERGED and runs[0.0][1] == 1
     assert runs[1e-4][0] != STATUS_CONVERGED and runs[1e-4][1] == 1
     assert runs[1e-4][2] < runs[0.0][2], runs
+    assert runs[1e-9] == runs[0.0], runs
 
 
 @pytest.mark.slow

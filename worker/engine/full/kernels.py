@@ -285,10 +285,14 @@ def bdf2_start(y_n: np.ndarray, y_1: np.ndarray, y_2: np.ndarray, n_hist: int,
 
 @njit(nogil=True, cache=True)
 def scaled_max_difference(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> float:
-    """max_i |a_i − b_i| / scale_i (the step's local error estimate, before its factor)."""
+    """max_i |a_i − b_i| / scale_i (the step's local error estimate, before its factor); NaN
+    if any term is NaN, as ``np.max``."""
     m = 0.0
     for i in range(a.shape[0]):
-        m = max(m, abs(a[i] - b[i]) / scale[i])
+        d = abs(a[i] - b[i]) / scale[i]
+        if d != d:
+            return d
+        m = max(m, d)
     return m
 
 
@@ -296,9 +300,10 @@ def scaled_max_difference(a: np.ndarray, b: np.ndarray, scale: np.ndarray) -> fl
 def film_closure(E_all: np.ndarray, y: np.ndarray, out: np.ndarray, c_film: np.ndarray
                  ) -> tuple[float, int, float]:
     """The run-up's rupture checks after a step: (max_r |e_r| / c_r over the four films'
-    centre eccentricities e = E_all u, the film r with the smallest h_min / c_r, that ratio)."""
+    centre eccentricities e = E_all u, the film r with the smallest h_min / c_r, that ratio);
+    a NaN passes through as in ``np.max`` / ``np.min`` / ``np.argmin`` (the first NaN)."""
     emax = 0.0
-    f_min = 0
+    f_min = -1
     h_min = math.inf
     for r in range(E_all.shape[0] // 2):
         ex = 0.0
@@ -306,12 +311,13 @@ def film_closure(E_all: np.ndarray, y: np.ndarray, out: np.ndarray, c_film: np.n
         for i in range(E_all.shape[1]):
             ex += E_all[2 * r, i] * y[i]
             ey += E_all[2 * r + 1, i] * y[i]
-        emax = max(emax, math.hypot(ex, ey) / c_film[r])
+        er = math.hypot(ex, ey) / c_film[r]
+        emax = er if (er != er or er > emax) else emax
         h = out[r, HMIN] / c_film[r]
-        if h < h_min:
+        if h_min == h_min and (h != h or h < h_min):  # (a NaN found first stays)
             h_min = h
             f_min = r
-    return emax, f_min, h_min
+    return emax, max(f_min, 0), h_min
 
 
 def reduced_newton_matrix(J: np.ndarray, n_d: int, gamma_h: float

@@ -50,9 +50,11 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
     solved at y; one tuple from Python, as a second one cost ~9 µs of unboxing per call).
     ``eta``, ``rate``: the stopping criterion's η and the last contraction rate, carried in
     (and across a refactorization). ``first_tol`` > 0: a first evaluation that solves the
-    films (at the predictor) stops them at this looser tolerance (``loosen``; put back after)
-    and can neither end the iteration nor be its best iterate, so what is returned rests on
-    solves at the films' own tolerance. ``trace[k]`` = (index of the largest scaled update, ‖δ‖)
+    films (at the predictor) stops them at this looser tolerance (``loosen``; put back after;
+    if the films' own are as loose, nothing changes) and then can neither end the iteration
+    nor be its best iterate, so what is returned rests on solves at the films' own tolerance.
+    (Should ``full_rhs`` raise in between, the films keep the loose tolerance: the run fails
+    then anyway.) ``trace[k]`` = (index of the largest scaled update, ‖δ‖)
     of iteration k.
     Returns (status, iterations, rate, η, damped iterations, film sweeps summed over the
     evaluations that solved); after STATUS_STALLED best_y/out/q hold the best undamped iterate."""
@@ -69,12 +71,12 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
     films_p = (rhs_args[11][0], rhs_args[12][0], rhs_args[13][0], rhs_args[14][0])
     kept = np.empty((4, 2))
     while True:
-        loose = it == 0 and not films_given and first_tol > 0.0
+        loose = False
         if it == 0 and films_given:
             full_rhs(*(rhs_args + (False,)))
         else:
-            if loose:
-                _loosen_four(films_p, first_tol, kept)
+            if it == 0 and first_tol > 0.0:
+                loose = _loosen_four(films_p, first_tol, kept)
             full_rhs(*(rhs_args + (True,)))
             if loose:
                 _restore_four(films_p, kept)
@@ -121,13 +123,17 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
 
 
 @njit(nogil=True, cache=True)
-def _loosen_four(films_p: tuple, tol: float, kept: np.ndarray) -> None:
-    """Keep the four films' (P_TOL, P_TOL32) in ``kept`` and ``loosen`` them to tol."""
+def _loosen_four(films_p: tuple, tol: float, kept: np.ndarray) -> bool:
+    """Keep the four films' (P_TOL, P_TOL32) in ``kept`` and ``loosen`` them to tol; whether
+    any tolerance was raised (not when the films' own are as loose already)."""
+    raised = False
     for k in range(4):
         P = films_p[k]
         kept[k, 0] = P[P_TOL]
         kept[k, 1] = P[P_TOL32]
         loosen(P, tol)
+        raised = raised or P[P_TOL] != kept[k, 0]
+    return raised
 
 
 @njit(nogil=True, cache=True)
