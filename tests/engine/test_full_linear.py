@@ -56,7 +56,9 @@ def linearized_matrices(model: FullModel, films: FilmSet, y_eq: np.ndarray,
             e = E @ u
             kw: dict[str, Any] = {}
             if f % 2 == 1 and model.housing is not None:
-                kw["extra_gap"] = films.extra_gap(k, u)
+                hp, q = model.housing, u[model.n_r:model.n_r + model.n_h]
+                kw["extra_gap"] = (hp.deformation_basis[k] @ (hp.deformation_coords[k] @ q)
+                                   ).reshape(films.solvers[f].grid.n_theta, -1)
             kc = films.solvers[f].stiffness_damping(e[0], e[1], oi, oo, films.mu[f], **kw)
             Kt += E.T @ kc.K @ E
             Ct += E.T @ kc.C @ E

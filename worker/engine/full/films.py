@@ -132,17 +132,16 @@ class FilmSet:
         self.projections = ([np.ascontiguousarray(hp.deformation_basis[k] * self.cell_area[k])
                              for k in range(2)] if hp is not None
                             else [np.zeros((1, 0)), np.zeros((1, 0))])
-        self.coords = ([hp.deformation_coords[k] for k in range(2)] if hp is not None
-                       else [np.zeros((0, 0)), np.zeros((0, 0))])
+        self.coords = ([np.ascontiguousarray(hp.deformation_coords[k]) for k in range(2)]
+                       if hp is not None else [np.zeros((0, 0)), np.zeros((0, 0))])
         self.Q = np.zeros(model.n_d)
         self.torque = np.zeros(2)
         # the outer films' bore deformation (m), filled in place (``kernel_args``), and the four
         # films' kernel arguments on the solvers' arrays and these buffers
         self._fields = [s.fields for s in self.solvers]
         self._bore = [np.zeros((s.grid.n_theta, s.grid.n_z)) for s in self.solvers[1::2]]
-        self._bore_maps = ([(np.ascontiguousarray(hp.deformation_basis[k].T),
-                             np.ascontiguousarray(hp.deformation_coords[k])) for k in range(2)]
-                           if hp is not None else [])
+        self._basis_t = ([np.ascontiguousarray(hp.deformation_basis[k].T) for k in range(2)]
+                         if hp is not None else [])
         self._args = [s.kernel_args(self._bore[k // 2] if k % 2 and hp is not None else None)
                       for k, s in enumerate(self.solvers)]
 
@@ -158,21 +157,9 @@ class FilmSet:
         if m.housing is not None and (q is None or q is not self._bore_from):
             qh = np.ascontiguousarray(u[m.n_r:m.n_r + m.n_h] if q is None else q)
             for k in range(2):
-                bore_deformation(*self._bore_maps[k], qh, self._bore[k])
+                bore_deformation(self._basis_t[k], self.coords[k], qh, self._bore[k])
             self._bore_from = q
         return self._args
-
-    def extra_gap(self, k: int, u: np.ndarray) -> np.ndarray | None:
-        """Elastic bore deformation δ(θ, z) (m) of bearing k's outer film, or None; from
-        ``frozen_q`` (the step's predicted housing coordinates) when set."""
-        m = self.model
-        if m.housing is None:
-            return None
-        q = u[m.n_r:m.n_r + m.n_h] if self.frozen_q is None else self.frozen_q
-        s = self.solvers[2 * k + 1]
-        hp = m.housing
-        return (hp.deformation_basis[k] @ (hp.deformation_coords[k] @ q)).reshape(
-            s.grid.n_theta, s.grid.n_z)
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:

@@ -305,12 +305,9 @@ def film_closure(E_all: np.ndarray, y: np.ndarray, out: np.ndarray, c_film: np.n
     emax = 0.0
     f_min = -1
     h_min = math.inf
+    u = y[:E_all.shape[1]]
     for r in range(E_all.shape[0] // 2):
-        ex = 0.0
-        ey = 0.0
-        for i in range(E_all.shape[1]):
-            ex += E_all[2 * r, i] * y[i]
-            ey += E_all[2 * r + 1, i] * y[i]
+        ex, ey, _, _ = _pair_dot(E_all, r, u, u)
         er = math.hypot(ex, ey) / c_film[r]
         emax = er if (er != er or er > emax) else emax
         h = out[r, HMIN] / c_film[r]

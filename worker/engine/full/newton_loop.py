@@ -44,8 +44,8 @@ def newton_iterate(rhs_args: tuple, films_given: bool, psi: np.ndarray,
                    best_q: np.ndarray, trace: np.ndarray
                    ) -> tuple[int, int, float, float, int, float]:
     """Newton iterations on ``rhs_args`` (the arguments of ``full_rhs`` but the last,
-    ``solve_films``; its y, out, Q, dy are
-    rhs_args[0], [-4], [-3], [-1]) until a ``STATUS_*`` point; with ``films_given`` the first
+    ``solve_films``; its y, out, Q, dy are rhs_args[0], [-4], [-3], [-1], the four films'
+    kernel arguments [11] … [14]) until a ``STATUS_*`` point; with ``films_given`` the first
     evaluation does not solve the films (``solve_films`` off: the Jacobian just left them
     solved at y; one tuple from Python, as a second one cost ~9 µs of unboxing per call).
     ``eta``, ``rate``: the stopping criterion's η and the last contraction rate, carried in
