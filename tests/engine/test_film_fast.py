@@ -198,3 +198,66 @@ def test_single_precision_stage_skipped_where_surfaces_overlap() -> None:
     s = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(64, 16), "jfo", Supply(feeds=FEEDS))
     r = s.solve(1.05 * C, 0.0, 0.0, 0.3 * C * OJ, OJ, OR, MU, dt=2 * math.pi / OJ / 50)
     assert r.converged and r.single_precision_sweeps == 0
+
+
+def test_extra_gap_changes_reach_the_fast_kernel() -> None:
+    """The fast kernel keeps the extra gap in its own (slot) layout: a solve with an extra
+    gap array written in place since the last solve (``solve`` repacks whenever it is given
+    one; a ``kernel_args`` caller says ``extra_gap_changed``) and a solve without one after
+    solves with one each equal the reference kernel's solve of the same sequence."""
+    from worker.engine.films.batch import load_state, state_row
+    from worker.engine.films.fast import fast_step
+
+    rng = np.random.default_rng(7)
+    sa, sb = _pair("jfo")
+    buf = 3e-7 * rng.standard_normal((32, 8))
+    args = (5e-6, 3e-6, 0.01, -0.02, OJ, OR, MU)
+    _close(sa.solve(*args, extra_gap=buf), sb.solve(*args, extra_gap=buf))
+    buf *= -2.0  # in place
+    _close(sa.solve(*args, extra_gap=buf), sb.solve(*args, extra_gap=buf))
+    _close(sa.solve(*args), sb.solve(*args))
+    kargs = sb.kernel_args(buf)
+    buf[:] = 2e-7 * rng.standard_normal((32, 8))
+    sb.extra_gap_changed()
+    load_state(kargs[0], state_row(args[:4], args[4:6], MU, extra_gap_given=True))
+    fast_step(*kargs)
+    _close(sa.solve(*args, extra_gap=buf), sb.kernel_result(copy_fields=True))
+
+
+def test_accepted_levels_reach_the_fast_kernel_after_set_state() -> None:
+    """A fresh fast solver given another's state (``set_state``: fields and accepted levels)
+    solves the next transient step exactly as the original does (the kernel regathers the
+    levels' θ into its slot layout)."""
+    sa = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(32, 8), "jfo", Supply(feeds=FEEDS))
+    sb = FilmSolver(FilmGeometry(R, C, LEN), FilmGrid(32, 8), "jfo", Supply(feeds=FEEDS))
+    dt = 2 * math.pi / OJ / 50
+    for k in range(6):  # a whirling journal: a cavitated zone with θ < 1 in the levels
+        ex, ey = 8e-6 * math.cos(0.4 * k), 8e-6 * math.sin(0.4 * k)
+        sa.solve(ex, ey, -0.4 / dt * ey, 0.4 / dt * ex, OJ, OR, MU, dt=dt)
+        sa.accept()
+    assert sa.fluid_fraction_prev.min() < 0.9
+    sb.set_state(sa.get_state())
+    step = (8e-6, -1e-6, 0.02, 0.03, OJ, OR, MU)
+    a = sa.solve(*step, dt=dt, copy_fields=True)
+    b = sb.solve(*step, dt=dt, copy_fields=True)
+    assert a.force == b.force and a.iterations == b.iterations
+    assert np.array_equal(a.fluid_fraction, b.fluid_fraction)
+
+
+def test_fast_equals_reference_with_asperity_contact() -> None:
+    """Greenwood–Tripp contact engaged (ε 0.97, h_min ≈ 0.45 µm ≈ σ): the fast kernel's
+    contact pressure, forces and boundary friction equal the reference kernel's (both from
+    the same cell gaps: to rounding)."""
+    from worker.engine.contact import GreenwoodTripp
+
+    sg = 0.5e-6
+    gt = GreenwoodTripp(sigma=sg, beta=100 * sg, eta=0.04 / (sg * 100 * sg))
+    sa, sb = _pair("jfo", contact=gt)
+    args = (0.97 * C * math.cos(0.3), 0.97 * C * math.sin(0.3), 0.0, 0.0, OJ, OR, MU)
+    ra, rb = sa.solve(*args), sb.solve(*args)
+    assert rb.p_contact_max > 0.0
+    _close(ra, rb)
+    f = math.hypot(ra.contact_force_x, ra.contact_force_y)
+    assert math.hypot(ra.contact_force_x - rb.contact_force_x,
+                      ra.contact_force_y - rb.contact_force_y) < 1e-9 * f
+    assert rb.p_contact_max == pytest.approx(ra.p_contact_max, rel=1e-12)

@@ -167,20 +167,32 @@ def journal_outputs(
                     - _qz(wk, st, i, j, nz, bc)
                     + s
                 )
+    write_outputs(out, fx, fy, mx, my, fcx, fcy, radius * (tc + tp + tb),
+                  radius * (-tc + tp - tb), pmax, hmin, qside, feed, store, ncav / (nx * nz),
+                  pcmax, qend_in)
+
+
+@njit(cache=True, inline="always")
+def write_outputs(
+    out: np.ndarray, fx: float, fy: float, mx: float, my: float, fcx: float, fcy: float,
+    tin: float, tout: float, pmax: float, hmin: float, qside: float, feed: float,
+    store: float, cavf: float, pcmax: float, qend_in: float,
+) -> None:
+    """The out slots of a periodic film (QX0, QXN: 0, no x-ends)."""
     out[FX] = fx
     out[FY] = fy
     out[MX] = mx
     out[MY] = my
     out[FCX] = fcx
     out[FCY] = fcy
-    out[TIN] = radius * (tc + tp + tb)
-    out[TOUT] = radius * (-tc + tp - tb)
+    out[TIN] = tin
+    out[TOUT] = tout
     out[PMAX] = pmax
     out[HMIN] = hmin
     out[QSIDE] = qside
     out[QFEED] = feed
     out[STORE] = store
-    out[CAVF] = ncav / (nx * nz)
+    out[CAVF] = cavf
     out[QX0] = 0.0
     out[QXN] = 0.0
     out[PCMAX] = pcmax
@@ -196,3 +208,4 @@ def reference_pressure(
 
 
 guard(journal_outputs, [_contact, _fv, _relaxation])
+guard(write_outputs, [_contact, _fv, _relaxation])

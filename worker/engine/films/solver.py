@@ -27,12 +27,14 @@ half-Sommerfeld; solved by Numba SOR / Gauss–Seidel sweeps warm-started from t
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..contact import GreenwoodTripp, gt_table
 from . import loads as ld
+from .assembly import C_H, new_inputs, slot_cells
 from .batch import load_state, state_row
 from .fast import POWER as _POWER
 from .fast import fast_step, packed_shapes
@@ -52,6 +54,7 @@ from .step import (
     P_KX,
     P_KZ,
     P_LEN,
+    P_LEVELS,
     P_MAXIT,
     P_MODE,
     P_OMEGA,
@@ -59,6 +62,8 @@ from .step import (
     P_ROTLAST,
     P_TOL,
     P_TOL32,
+    P_XPACK,
+    gaps_and_coefficients,
     journal_step,
 )
 
@@ -129,16 +134,24 @@ class FilmResult:
     and ``gap`` are views of the solver's arrays (valid until its next solve) unless the solve
     was called with ``copy_fields=True``."""
 
-    __slots__ = ("out", "pressure", "fluid_fraction", "gap", "power_loss")
+    __slots__ = ("out", "pressure", "fluid_fraction", "_gap", "power_loss")
 
     def __init__(
-        self, out: np.ndarray, p: np.ndarray, th: np.ndarray, h: np.ndarray, power: float
+        self, out: np.ndarray, p: np.ndarray, th: np.ndarray,
+        h: np.ndarray | Callable[[], np.ndarray], power: float
     ) -> None:
         self.out = out
         self.pressure = p
         self.fluid_fraction = th
-        self.gap = h
+        self._gap = h  # the fast path's is unpacked on first read (a function)
         self.power_loss = power
+
+    @property
+    def gap(self) -> np.ndarray:
+        """Film thickness h[θ_i, z_j] [m]."""
+        if callable(self._gap):
+            self._gap = self._gap()
+        return self._gap
 
     force_x = property(lambda s: float(s.out[ld.FX]), doc="F_x on the inner surface [N]")
     force_y = property(lambda s: float(s.out[ld.FY]), doc="F_y on the inner surface [N]")
@@ -287,7 +300,14 @@ class FilmSolver:
         self._accw = np.zeros(2 * qs[1] * qs[2])
         self._w32 = np.zeros(self._c8.size + self._qp.size + self._accw.size, dtype=np.float32)
         self._flist = np.zeros(nx * nz, dtype=np.int64)
-        self._gapv = self._wk[0, :nx, :nz]
+        self._gapv = self._wk[0, :nx, :nz]  # the reference path's gap (fv plane H)
+        # the fast path's per-slot inputs (``assembly``) and the slot of each cell (i·n_z + j)
+        self._inputs = new_inputs(self.theta, self.z) if self._fast else np.zeros((0, 0))
+        ii, jj = slot_cells(nx, nz) if self._fast else (np.zeros(0, int), np.zeros(0, int))
+        on = jj < nz
+        self._slot_of_cell = np.zeros(nx * nz, dtype=np.int64)
+        self._slot_of_cell[ii[on] * nz + jj[on]] = np.nonzero(on)[0]
+        self._last_extra: np.ndarray | None = None
         self._n_accepted = 0
         self._p = self._st[:, 1 : nz + 1, 0]
         self._th = self._st[:, 1 : nz + 1, 1]
@@ -351,7 +371,7 @@ class FilmSolver:
         # fast_step's arguments (the extra gap, slot 4, is swapped in per call)
         self._kargs = (
             P, self._bc, self._trig, self._zz, self._extra0, self._feeds, self._fixed,
-            self._pfix, self._flist, self._stall, self._wk, self._c8, self._qp, self._accw,
+            self._pfix, self._flist, self._stall, self._inputs, self._c8, self._qp, self._accw,
             self._cp, self._logf52, self._out, self._w32,
         )  # fmt: skip
 
@@ -378,13 +398,22 @@ class FilmSolver:
 
     @property
     def gap(self) -> np.ndarray:
-        """Film thickness of the last solve h[θ_i, z_j] [m] (view)."""
+        """Film thickness of the last solve h[θ_i, z_j] [m] (reference path: a view; fast
+        path: unpacked from the slot layout)."""
+        if self._fast:
+            nx, nz = self.grid.n_theta, self.grid.n_z
+            return self._c8[C_H, self._slot_of_cell].reshape(nx, nz)
         return self._gapv
 
     def circumferential_flow(self, face: int) -> float:
         """Volume flow [m³/s] along +θ through θ-face ``face`` (between cells face − 1 and
-        face, θ = (face − ½)Δθ) in the last solve."""
+        face, θ = (face − ½)Δθ) in the last solve (on the fast path the face coefficients are
+        recomputed by the reference stages first)."""
         nx, nz = self.grid.n_theta, self.grid.n_z
+        if self._fast:
+            extra = self._extra0 if self._last_extra is None else self._last_extra
+            gaps_and_coefficients(self._P, self._bc, self._trig, self._zz, extra, self._fixed,
+                                  self._pfix, self._acc, self._acc2, self._wk, self._co)
         qx = self._wk[QX, : nx + 1, :nz]
         qz = self._wk[QZ, :nx, : nz + 1]
         face_fluxes(self._wk, nx, nz, self._bc, self._p, self._th, qx, qz)
@@ -404,6 +433,7 @@ class FilmSolver:
         self._P[P_EXTRAP] = 0.0
         self._P[P_BDF] = 0.0
         self._P[P_DTPREV] = 0.0
+        self._P[P_LEVELS] = 0.0
 
     def accept(self) -> None:
         """Accept the last solve as the new time level (θ_prev ← θ) of a transient. The next
@@ -419,13 +449,15 @@ class FilmSolver:
         that copies several films' fields in one compiled call (``batch.accept_four``)."""
         P = self._P
         self._n_accepted += 1
+        P[P_LEVELS] = 0.0  # the fast path regathers the levels' θ
         P[P_EXTRAP] = 1.0 if self._n_accepted >= 2 else 0.0
         P[P_DTPREV] = P[P_DTLAST]
         P[P_BDF] = 1.0 if (self.time_scheme == "bdf2" and P[P_DTLAST] > 0.0) else 0.0
 
     @property
     def fields(self) -> np.ndarray:
-        """The current and the two accepted levels' (p, θ) stacked, (3, n_θ, n_z + 2, 2)."""
+        """The current and the two accepted levels' (p, θ) stacked, (3, n_θ, n_z + 2, 2). A
+        caller that writes the accepted levels calls ``accepted_fields`` afterwards."""
         return self._stall
 
     def restart_time_history(self) -> None:
@@ -474,6 +506,7 @@ class FilmSolver:
         self._st[:], self._acc[:], self._acc2[:] = state[0], state[1], state[2]
         self._n_accepted = state[3]
         self._P[P_EXTRAP] = state[4]
+        self._P[P_LEVELS] = 0.0
         if len(state) > 5:  # (a 5-tuple from an older checkpoint: no BDF2 history)
             self._P[P_BDF], self._P[P_DTPREV], self._P[P_DTLAST] = state[5]
 
@@ -510,6 +543,9 @@ class FilmSolver:
         load_state(P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out), viscosity,
                                 (tilt, tilt_rate), extra_gap is not None, dt, feed_rotation))
         if self._fast:
+            self._last_extra = extra_gap
+            if extra_gap is not None:
+                self.extra_gap_changed()
             fast_step(*self.kernel_args(extra_gap))
             return self.kernel_result(copy_fields)
         out = self._out
@@ -536,19 +572,29 @@ class FilmSolver:
     def kernel_args(self, extra_gap: np.ndarray | None = None) -> tuple[np.ndarray, ...]:
         """The arguments of ``fast.fast_step`` on this solver's arrays (the state is loaded into
         the first one, P, by ``batch.load_state``), for a caller that runs several films in one
-        compiled call (``batch``); read the result with ``kernel_result``. Fast path only."""
+        compiled call (``batch``); read the result with ``kernel_result``. Fast path only.
+        The kernel keeps the extra gap in its own layout: after writing into ``extra_gap``
+        (here or later, in place), call ``extra_gap_changed`` before the next solve."""
         if not self._fast:
             raise ValueError("kernel_args: this solver uses the reference kernel")
         if extra_gap is None:
             return self._kargs
+        self.extra_gap_changed()
         return (*self._kargs[:4], extra_gap, *self._kargs[5:])
+
+    def extra_gap_changed(self) -> None:
+        """The extra gap array of ``kernel_args`` was written: the next solve repacks it."""
+        self._P[P_XPACK] = -1.0
 
     def kernel_result(self, copy_fields: bool = False) -> FilmResult:
         """The result of the last fast-kernel run on this solver's arguments."""
         o = self._out.copy()
         if copy_fields:
-            return FilmResult(o, self._p.copy(), self._th.copy(), self._gapv.copy(), o[_POWER])
-        return FilmResult(o, self._p, self._th, self._gapv, o[_POWER])
+            return FilmResult(o, self._p.copy(), self._th.copy(), self.gap, o[_POWER])
+        return FilmResult(o, self._p, self._th, self._gap_of_last_solve, o[_POWER])
+
+    def _gap_of_last_solve(self) -> np.ndarray:
+        return self.gap
 
     def stiffness_damping(
         self,

@@ -30,15 +30,17 @@ from .thickness import journal_thickness
     P_C, P_EX, P_EY, P_AX, P_AY, P_DEX, P_DEY, P_DAX, P_DAY, P_MU, P_R, P_DX, P_DZ, P_UIN,
     P_UOUT, P_DT, P_KX, P_KZ, P_OMEGA, P_TOL, P_MAXIT, P_MODE, P_HFLOOR, P_FULLSHEAR, P_LEN,
     P_ROT, P_EXTRAP, P_ACM, P_HASX, P_OMIN, P_OMOUT, P_BDF, P_DTPREV, P_DTLAST, P_ROTLAST,
-    P_NFIX, P_TOL32,
-) = range(37)  # fmt: skip
-NP = 37  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
+    P_NFIX, P_TOL32, P_XPACK, P_LEVELS,
+) = range(39)  # fmt: skip
+NP = 39  # P_HASX (extra gap given), P_OMIN, P_OMOUT (Ω_in, Ω_out): used by ``fast`` only
 # P_BDF: BDF2 film content for the next transient solve (set by ``FilmSolver.accept``);
 # P_DTPREV: the step of the last accepted level; P_DTLAST: dt of the last solve (written by
 # the kernels); P_ROTLAST, P_NFIX: feed rotation and fixed-cell count of the last solve
 # (``fast`` skips the feed-cell search when the rotation is unchanged; NaN: unknown);
 # P_TOL32: tolerance of ``fast``'s single-precision sweeps before the double-precision ones
-# (0: none)
+# (0: none); P_XPACK: what ``fast``'s inputs planes hold of the extra gap (0: zeros, 1: the
+# extra gap array of the last solve, −1: stale, repack: set by whoever changes that array);
+# P_LEVELS: 1 while they hold θ of the accepted levels (0: stale, set when the levels change)
 
 
 @njit(cache=True, fastmath=True)
@@ -123,15 +125,7 @@ def journal_step(
     h_floor = P[P_HFLOOR]
     if feeds.shape[0] > 0:
         feed_cells(feeds, P[P_ROT], nx, nz, zz, fixed, pfix)
-    journal_thickness(
-        c, P[P_EX], P[P_EY], P[P_AX], P[P_AY], P[P_DEX], P[P_DEY], P[P_DAX], P[P_DAY],
-        trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], h_floor, nx, nz, wk[HAVG],
-    )  # fmt: skip
-    theta_prev = acc[:, 1 : nz + 1, 1]
-    assemble(
-        wk, co, nx, nz, mu, dx, dz, u_mean, P[P_KX], P[P_KZ], bc, P[P_DT], theta_prev, fixed,
-        pfix, acc2[:, 1 : nz + 1, 1], P[P_DTPREV], P[P_BDF] != 0.0,
-    )  # fmt: skip
+    gaps_and_coefficients(P, bc, trig, zz, extra, fixed, pfix, acc, acc2, wk, co)
     P[P_DTLAST] = P[P_DT]
     if P[P_EXTRAP] != 0.0:
         for i in range(nx):
@@ -163,6 +157,35 @@ def journal_step(
     return its
 
 
+@njit(cache=True, fastmath=True)
+def gaps_and_coefficients(
+    P: np.ndarray,
+    bc: np.ndarray,
+    trig: np.ndarray,
+    zz: np.ndarray,
+    extra: np.ndarray,
+    fixed: np.ndarray,
+    pfix: np.ndarray,
+    acc: np.ndarray,
+    acc2: np.ndarray,
+    wk: np.ndarray,
+    co: np.ndarray,
+) -> None:
+    """The reference path's gaps (``thickness.journal_thickness``) and cell coefficients
+    (``fv.assemble``) for the state in P into wk and co (fixed cells as in ``fixed``)."""
+    nx = acc.shape[0]
+    nz = acc.shape[1] - 2
+    journal_thickness(
+        P[P_C], P[P_EX], P[P_EY], P[P_AX], P[P_AY], P[P_DEX], P[P_DEY], P[P_DAX], P[P_DAY],
+        trig, zz, extra, wk[H], wk[HDOT], wk[HX], wk[HZ], P[P_HFLOOR], nx, nz, wk[HAVG],
+    )  # fmt: skip
+    assemble(
+        wk, co, nx, nz, P[P_MU], P[P_DX], P[P_DZ], 0.5 * (P[P_UIN] + P[P_UOUT]), P[P_KX],
+        P[P_KZ], bc, P[P_DT], acc[:, 1 : nz + 1, 1], fixed, pfix, acc2[:, 1 : nz + 1, 1],
+        P[P_DTPREV], P[P_BDF] != 0.0,
+    )  # fmt: skip
+
+
 def _deps() -> list[ModuleType]:
     from .. import contact
     from . import fv, loads, relaxation, thickness
@@ -171,4 +194,5 @@ def _deps() -> list[ModuleType]:
 
 
 guard(journal_step, _deps())
+guard(gaps_and_coefficients, _deps())
 guard(feed_cells, _deps())

@@ -158,6 +158,7 @@ class FilmSet:
             qh = np.ascontiguousarray(u[m.n_r:m.n_r + m.n_h] if q is None else q)
             for k in range(2):
                 bore_deformation(self._basis_t[k], self.coords[k], qh, self._bore[k])
+                self.solvers[2 * k + 1].extra_gap_changed()
             self._bore_from = q
         return self._args
 
