@@ -55,6 +55,8 @@ def _close(ra: FilmResult, rb: FilmResult) -> None:
     for k in ("side_flow", "feed_inflow", "storage", "end_inflow"):
         assert abs(getattr(ra, k) - getattr(rb, k)) < 1e-5 * q, k
     assert abs(ra.power_loss - rb.power_loss) < 1e-6 * abs(ra.power_loss)
+    # cells with p = 0 at the cavitation boundary may fall either way at tol 1e-10
+    assert abs(ra.cavitated_fraction - rb.cavitated_fraction) <= 2.0 / ra.pressure.size
     assert ra.converged and rb.converged
 
 
@@ -261,3 +263,41 @@ def test_fast_equals_reference_with_asperity_contact() -> None:
     assert math.hypot(ra.contact_force_x - rb.contact_force_x,
                       ra.contact_force_y - rb.contact_force_y) < 1e-9 * f
     assert rb.p_contact_max == pytest.approx(ra.p_contact_max, rel=1e-12)
+
+
+@pytest.mark.parametrize("model", ["jfo", "reynolds", "half_sommerfeld", "full_film"])
+@pytest.mark.parametrize("nz", [7, 1])
+def test_fast_equals_reference_odd_nz(model: str, nz: int) -> None:
+    """Odd n_z leaves one unused slot per column in the packed layout: it must not enter the
+    forces, torques, flows, storage or the cavitated fraction (every model counts its p ≤ 0
+    cells differently)."""
+    sa, sb = _pair(model, nx=16, nz=nz)
+    dt = 2 * math.pi / OJ / 50
+    for k in range(4):
+        args = (6e-6 * math.cos(0.3 * k), 6e-6 * math.sin(0.3 * k), 0.02, -0.01, OJ, OR, MU)
+        _close(sa.solve(*args, dt=dt), sb.solve(*args, dt=dt))
+        sa.accept()
+        sb.accept()
+
+
+def test_perturbed_solves_keep_the_extra_gap_state() -> None:
+    """``batch._perturbed`` restores the solver's parameters afterwards: what the kernel's
+    inputs planes hold of the extra gap must follow the planes, not the saved parameters
+    (perturbed solves without the extra gap, then a solve with it)."""
+    from worker.engine.films.batch import _perturbed, load_state, state_row
+    from worker.engine.films.fast import fast_step
+    from worker.engine.films.loads import NOUT
+
+    rng = np.random.default_rng(11)
+    sa, sb = _pair("jfo")
+    buf = 4e-7 * rng.standard_normal((32, 8))
+    args = (5e-6, 3e-6, 0.01, -0.02, OJ, OR, MU)
+    kargs = sb.kernel_args(buf)
+    with_gap = state_row(args[:4], args[4:6], MU, extra_gap_given=True)
+    load_state(kargs[0], with_gap)
+    fast_step(*kargs)  # the planes now hold buf
+    _perturbed(kargs, state_row(args[:4], args[4:6], MU), np.full(4, 1e-9), np.zeros((5, NOUT)),
+               np.zeros((5, 32 * 8)), False, 0.0)  # without: the planes are cleared
+    load_state(kargs[0], with_gap)
+    fast_step(*kargs)
+    _close(sa.solve(*args, extra_gap=buf), sb.kernel_result(copy_fields=True))

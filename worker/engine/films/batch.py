@@ -38,6 +38,7 @@ from .step import (
     P_EX,
     P_EY,
     P_HASX,
+    P_LEVELS,
     P_MU,
     P_NFIX,
     P_OMIN,
@@ -49,6 +50,7 @@ from .step import (
     P_TOL32,
     P_UIN,
     P_UOUT,
+    P_XPACK,
 )
 
 THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
@@ -245,16 +247,19 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
             for m in range(1, nz + 1):
                 fields[j, n] = st[i, m, 0]
                 n += 1
-    rot_last, n_fix = P[P_ROTLAST], P[P_NFIX]  # the feed-cell cache follows the arrays
+    # the feed-cell cache and what the inputs planes hold follow the arrays
+    rot_last, n_fix, xpack, levels = P[P_ROTLAST], P[P_NFIX], P[P_XPACK], P[P_LEVELS]
     if keep_base:
-        st[:] = st_base
+        copy_into(st, st_base)
         P[:] = P_base
         out[:] = outs[0]
     else:
-        st[:] = st0
+        copy_into(st, st0)
         P[:] = P0
     P[P_ROTLAST] = rot_last
     P[P_NFIX] = n_fix
+    P[P_XPACK] = xpack
+    P[P_LEVELS] = levels
 
 
 @njit(parallel=True, nogil=True, cache=True)
@@ -286,10 +291,23 @@ def perturb_four_serial(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: b
 @njit(nogil=True, cache=True)
 def accept_four(f0: np.ndarray, f1: np.ndarray, f2: np.ndarray, f3: np.ndarray) -> None:
     """The field copies of ``FilmSolver.accept`` for four films (``FilmSolver.fields``:
-    level 2 ← level 1 ← level 0, the current solve)."""
+    level 2 ← level 1 ← level 0, the current solve), as flat unit-stride copies (the
+    sliced assignment ``f[2] = f[1]`` took ~40 µs for the four 64×16 films, these ~7)."""
     for f in (f0, f1, f2, f3):
-        f[2] = f[1]
-        f[1] = f[0]
+        n = f[0].size
+        flat = f.reshape(-1)
+        for k in range(n):
+            flat[2 * n + k] = flat[n + k]
+            flat[n + k] = flat[k]
+
+
+@njit(nogil=True, cache=True, inline="always")
+def copy_into(dst: np.ndarray, src: np.ndarray) -> None:
+    """dst[...] = src for C-contiguous arrays of one size, as one flat loop."""
+    d = dst.reshape(-1)
+    s = src.reshape(-1)
+    for k in range(d.size):
+        d[k] = s[k]
 
 
 def check_four(solvers: Sequence[object]) -> None:
@@ -305,5 +323,5 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (solve_four, solve_four_serial, perturb_four, perturb_four_serial, _perturbed,
-           _solve_pair, load_state, loosen, accept_four):
+           _solve_pair, load_state, loosen, accept_four, copy_into):
     guard(_f, _deps())

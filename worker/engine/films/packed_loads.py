@@ -161,9 +161,11 @@ def packed_outputs(
                 ncav += 1.0 if ((praw <= 0.0) & (th < th_cav)) else 0.0
                 s1, s0 = _slot_storage(inputs, x, d, c, sig, dex, dey, dtx, dty, sk)
                 store += s1 * th - s0
-    if nz % 2 == 1:  # the unused slots (p = 0, θ = 1) added to the shear and storage sums
+    if nz % 2 == 1:  # the unused slots (p = 0, θ = 1) added to the shear, storage and (for
+        # th_cav > 1: every p ≤ 0 counts) cavitation sums
         for g in range(nx):
             xu = (nx + g) * w + w - 1
+            ncav -= 1.0 if th_cav > 1.0 else 0.0
             sphi -= 1.0 / max(c8[C_H, xu], hf)
             s1, s0 = _slot_storage(inputs, xu, _faces(inputs, xu, geo)[1], c, sig, dex, dey,
                                    dtx, dty, sk)

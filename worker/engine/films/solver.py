@@ -543,7 +543,6 @@ class FilmSolver:
         load_state(P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out), viscosity,
                                 (tilt, tilt_rate), extra_gap is not None, dt, feed_rotation))
         if self._fast:
-            self._last_extra = extra_gap
             if extra_gap is not None:
                 self.extra_gap_changed()
             fast_step(*self.kernel_args(extra_gap))
@@ -577,6 +576,7 @@ class FilmSolver:
         (here or later, in place), call ``extra_gap_changed`` before the next solve."""
         if not self._fast:
             raise ValueError("kernel_args: this solver uses the reference kernel")
+        self._last_extra = extra_gap  # (for ``circumferential_flow``)
         if extra_gap is None:
             return self._kargs
         self.extra_gap_changed()
