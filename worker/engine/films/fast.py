@@ -427,8 +427,9 @@ def single_precision_sweeps(
     qpf = w32[n8:n8 + nq].reshape(qp.shape)
     accf = w32[n8 + nq:n8 + nq + acc_w.size]
     qpl = qp.reshape(-1)
+    qfl = w32[n8:n8 + nq]  # (a view: w32[n8 + k] with a signed offset would not vectorise)
     for k in range(nq):
-        w32[n8 + k] = qpl[k]
+        qfl[k] = qpl[k]
     one = np.float32(1.0)
     its = relax_rb(
         c8f, qpf, accf, nx, nz, mode, np.float32(omega), tol32, p_scale, max_sweeps, reverse,
@@ -437,14 +438,14 @@ def single_precision_sweeps(
     # a float32 stage that did not converge, or a non-finite float32 value (exponent bits all
     # set; fastmath folds isfinite away), leaves qp at its start: the float64 sweeps then do
     # all the work
-    bits = qpf.reshape(-1).view(np.int32)
+    bits = qfl.view(np.int32)
     n_bad = 0  # (an integer sum: a boolean or-reduction does not vectorise)
     for k in range(nq):
         n_bad += 1 if (bits[k] & EXP32) == EXP32 else 0
     if its < 0 or n_bad > 0:
         return -abs(its)
     for k in range(nq):
-        qpl[k] = w32[n8 + k]
+        qpl[k] = qfl[k]
     return abs(its)
 
 
