@@ -1,11 +1,14 @@
 """Four films in one compiled call, two at a time on two threads (a floating ring bearing pair).
 
 A full-model evaluation solves four films (inner and outer at two bearings) that do not depend
-on each other within one evaluation. ``solve_four`` runs film pairs (0, 1) and (2, 3) as the
-two iterations of a ``prange``, so with two Numba threads each bearing's films go to one
-thread; ``perturb_four`` does the same for the forward-difference Jacobian (a base solve and
-four perturbed solves per film). Each film is the same ``fast.fast_step`` call on the same
-state as ``FilmSolver.solve``, so results do not depend on the thread count.
+on each other within one evaluation. ``solve_four`` runs film pairs (0, 3) and (1, 2) as the
+two iterations of a ``prange`` (one bearing's inner film with the other's outer film: the
+pair's sweeps are closer to half the total than a bearing's two films; demo, settle and
+record 10 ms, max/mean of the two threads' sweeps at 60 / 120 / 200 krpm: 1.028 / 1.027 /
+1.037 against 1.074 / 1.044 / 1.076 by bearing); ``perturb_four`` does the same for the
+forward-difference Jacobian (a base solve and four perturbed solves per film). Each film is
+the same ``fast.fast_step`` call on the same state as ``FilmSolver.solve``, so results do not
+depend on the thread count or the pairing.
 
 Threads: ``engine_threads()`` — $RINGWHIRL_ENGINE_THREADS, else min(2, cores); Celery workers
 set 1 (one worker process per core already uses the machine). More than two never helps. With
@@ -177,30 +180,30 @@ class ThreadChoice:
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _solve_pair(a: tuple, b: tuple, states: np.ndarray, f: int) -> None:
-    """Films f, f + 1 (one bearing) in states[f], states[f + 1]."""
-    load_state(a[0], states[f])
+def _solve_pair(a: tuple, b: tuple, states: np.ndarray, fa: int, fb: int) -> None:
+    """Films fa, fb in states[fa], states[fb]."""
+    load_state(a[0], states[fa])
     fast_step(*a)
-    load_state(b[0], states[f + 1])
+    load_state(b[0], states[fb])
     fast_step(*b)
 
 
 @njit(parallel=True, nogil=True, cache=True)
 def solve_four(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
     """Film f in state ``states[f]`` by fast_step on its arguments (``FilmSolver.kernel_args``):
-    films 0, 1 on one thread, 2, 3 on the other."""
+    films 0, 3 on one thread, 1, 2 on the other."""
     for k in prange(2):
         if k == 0:
-            _solve_pair(a0, a1, states, 0)
+            _solve_pair(a0, a3, states, 0, 3)
         else:
-            _solve_pair(a2, a3, states, 2)
+            _solve_pair(a1, a2, states, 1, 2)
 
 
 @njit(nogil=True, cache=True)
 def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
     """``solve_four`` on the calling thread only (no threading layer: one engine thread)."""
-    _solve_pair(a0, a1, states, 0)
-    _solve_pair(a2, a3, states, 2)
+    _solve_pair(a0, a1, states, 0, 1)
+    _solve_pair(a2, a3, states, 2, 3)
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -266,7 +269,7 @@ def _perturbed(args: tuple, state: np.ndarray, steps: np.ndarray, outs: np.ndarr
 def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
                  tol_perturbed: float) -> None:
     """``_perturbed`` on four (args, state, steps, outs, fields) tuples, two films per
-    thread."""
+    thread (0, 3 and 1, 2, as ``solve_four``)."""
     a0, x0, s0, o0, f0 = j0  # (unpacked here: the parallel region takes no nested tuples)
     a1, x1, s1, o1, f1 = j1
     a2, x2, s2, o2, f2 = j2
@@ -274,10 +277,10 @@ def perturb_four(j0: tuple, j1: tuple, j2: tuple, j3: tuple, keep_base: bool,
     for k in prange(2):
         if k == 0:
             _perturbed(a0, x0, s0, o0, f0, keep_base, tol_perturbed)
-            _perturbed(a1, x1, s1, o1, f1, keep_base, tol_perturbed)
-        else:
-            _perturbed(a2, x2, s2, o2, f2, keep_base, tol_perturbed)
             _perturbed(a3, x3, s3, o3, f3, keep_base, tol_perturbed)
+        else:
+            _perturbed(a1, x1, s1, o1, f1, keep_base, tol_perturbed)
+            _perturbed(a2, x2, s2, o2, f2, keep_base, tol_perturbed)
 
 
 @njit(nogil=True, cache=True)

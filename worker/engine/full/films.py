@@ -164,8 +164,8 @@ class FilmSet:
 
     def evaluate(self, u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
                  ring_angle: np.ndarray, dt: float | None) -> np.ndarray:
-        """Solve the four films in one compiled call (``films.batch.solve_four``: each bearing's
-        two films on one Numba thread, ``kernels.film_loads``); fills and returns ``out``
+        """Solve the four films in one compiled call (``films.batch.solve_four``: two films
+        per Numba thread, ``kernels.film_loads``); fills and returns ``out``
         (4 × N_OUT), and ``Q``, ``torque``.
 
         (Tried and dropped: reusing a barely moved film with F + J Δx — with the Jacobian

@@ -2,7 +2,7 @@
 
 ``film_loads``: the four films' state rows from the coupling maps (``film_states``: e = E u,
 ė = E u̇, the journal's slopes a = A u as inner-film tilt, surface speeds, the ring angle as
-the inner films' feed rotation), the films (``films.batch.solve_four``: each bearing on a
+the inner films' feed rotation), the films (``films.batch.solve_four``: two films per
 Numba thread), their outputs (columns below), the generalized film load
 
     Q = E_allᵀ F + A_allᵀ M_inner + [0, Σ_c p_c ΔA_c D_k[c, :], 0]   (outer films, housing rows)
