@@ -207,7 +207,12 @@ def end_flags(zc: float, zlo: float, zhi: float) -> tuple[float, float]:
 @njit(cache=True, fastmath=True, inline="always")
 def _constants(P: np.ndarray, bc: np.ndarray, nx: int, zc0: float, zc1: float,
                nz: int) -> tuple:
-    """The per-solve constants of ``assemble_packed``'s loop besides ``geometry``."""
+    """The per-solve constants of ``assemble_packed``'s loop besides ``geometry``, in this
+    order (``packed_loads`` indexes them): 0–3 ė_x, ė_y, ȧ_x, ȧ_y; 4, 5 the z below / above
+    which a cell touches a film end (midpoints of the first and last two cell centres; zc0,
+    zc1 the first and last); 6, 7 the Poiseuille factors k_x Δz/(12 μ R Δθ), k_z R Δθ/(12 μ
+    Δz); 8 the end-face factor (2 for a pressure end, 0 sealed); 9 U_m Δz; 10 U_m ≥ 0; 11
+    sin(Δθ/2)/(Δθ/2) (cell averages of cos, sin); 12, 13 the end pressures."""
     mu = P[P_MU]
     dx = P[P_DX]
     dz = P[P_DZ]
