@@ -23,7 +23,8 @@ evaluation there solves the films only to ``films.PREDICTOR_FILM_TOL`` and may n
 iteration. Stop when ‖Δ‖ ≤ 1 or η‖Δ‖ ≤ 1 (η = θ/(1 − θ), Hairer & Wanner IV.8),
 ‖Δ‖ = max_i |Δy_i| / (tol · typ_i) (typ from ``FullModel.scales``, velocities on the
 (sub-)step's scale). Updates moving a film
-by more than ``MAX_DE`` of its clearance are shortened. Failures: re-prediction from y_n, then
+by more than ``MAX_DE`` of its clearance are shortened (``MAX_DE_RETRY`` in a failed step's
+retries). Failures: re-prediction from y_n, then
 full Newton from y_n (a fresh Jacobian at every iterate: next to a near-contact film modified
 Newton can fall into a 2-cycle, ``_full_newton``), then backward-Euler sub-steps (``step``).
 Accuracy control: the local error estimate LTE ≈ (2/9) max_i |y_i − y_pred,i| / typ_i (BDF2
@@ -71,6 +72,12 @@ SLOW_RATE = 0.6
 MAX_AGE = 200
 N_SUB = 4
 MAX_DE = 0.05
+# the same limit in a failed step's retries (re-prediction, full Newton, sub-steps): next to
+# a near-contact inner film with the elastic housing, the iteration at 0.05 cycled with period
+# three (housing modal velocities the worst rows) down to 1/64 sub-steps; at 0.02 the
+# outer-clearance-15 µm study's 20 krpm point runs through (twelfth session). Normal steps
+# keep 0.05, so runs without failed steps are unchanged
+MAX_DE_RETRY = 0.02
 FULL_NEWTON_ITERS = 12  # a failed step's Newton with a fresh Jacobian at every iterate
 DEBUG: list | None = None  # set to a list to collect (iteration, worst index, norm)
 EPS_FAIL = 0.98  # eccentricity ratio treated as film rupture (no asperity-contact model)
@@ -169,6 +176,7 @@ class Integrator:
         self.eta = 1.0  # η = θ/(1 − θ) of the last Newton contraction (stopping criterion)
         # the Jacobian's perturbed solves at the films' own tolerance (a failed step's retries)
         self.exact_jacobian = False
+        self.max_de = MAX_DE  # the Newton update limit (``MAX_DE_RETRY`` in retries)
         n_d = model.n_d
         self.n_d = n_d
         self.J_R = np.array([b.ring_J_kgm2 for b in model.inputs.bearings])
@@ -320,8 +328,8 @@ class Integrator:
             t0 = time.perf_counter()
             status, it, rate, eta, n_damped, sweeps = newton_iterate(
                 args, given, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
-                self.c_all, MAX_DE, PREDICTOR_FILM_TOL, MAX_ITERS, STALL_ACCEPT, refreshed, eta,
-                rate, w["delta"], w["y"], w["out"], w["Q"], w["trace"])
+                self.c_all, self.max_de, PREDICTOR_FILM_TOL, MAX_ITERS, STALL_ACCEPT, refreshed,
+                eta, rate, w["delta"], w["y"], w["out"], w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, it - int(given), n_damped, sweeps,
                        threaded)
             if DEBUG is not None:
@@ -375,7 +383,8 @@ class Integrator:
             # one iteration on the base solves; no early stop (η = ∞), no stall accepted
             status, it, _, _, n_damped, sweeps = newton_iterate(
                 args, True, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
-                self.c_all, MAX_DE, 0.0, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"], w["out"],
+                self.c_all, self.max_de, 0.0, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"],
+                w["out"],
                 w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, f.threaded)
             if status == STATUS_CONVERGED:
@@ -433,6 +442,7 @@ class Integrator:
             # the loose ones can steer a fresh-Jacobian Newton wrong: with the elastic housing
             # rows on, a fanned-out 160 krpm demo point failed at ε_outer 0.96 with them)
             self.exact_jacobian = True
+            self.max_de = MAX_DE_RETRY
             # from y_n: modified Newton with a fresh Jacobian (near contact the history has
             # kinks — the stiff housing modes follow the film load quasi-statically — and the
             # quadratic predictor can land far off; needs a history), then full Newton (a
@@ -464,6 +474,7 @@ class Integrator:
                     failure = exc2
             if y is None:
                 self.films.frozen_q = None
+                self.max_de = MAX_DE
                 assert failure is not None
                 raise failure from None
             self.stats.n_substepped += 1
@@ -471,6 +482,7 @@ class Integrator:
             self.films.restart_content_history()
         self.films.frozen_q = None
         self.exact_jacobian = False
+        self.max_de = MAX_DE
         self.stats.n_steps += 1
         assert y is not None
         if len(hist) >= 3:
