@@ -1,7 +1,7 @@
 """The fast path's gap, storage and sweep coefficients, computed slot by slot in one pass.
 
 Slot x = (par·n_θ + g)·W + m of the packed layout (``fast.relax_rb``: W = ⌈n_z/2⌉, g =
-``fast.column_position(i)`` − 1) holds cell (i, j = 2m + par). ``assemble_packed`` computes
+``column_position(i)`` − 1) holds cell (i, j = 2m + par). ``assemble_packed`` computes
 all of a slot's coefficients from the analytic geometry of its own cell and four faces (each
 face gap twice, once for each cell it bounds): the same discretisation as
 ``thickness.journal_thickness`` + ``fv.assemble`` (docs/films.md),
@@ -61,6 +61,21 @@ R32_CAP = 1e20  # cap of the θ coefficient C_R in float32 (|p*| up to 1e15 Pa w
 # overlap: C_R·p* must stay finite; clamped to [0, 1] the θ is the same unless |p*| < 1e-20)
 
 
+@njit(cache=True, inline="always")
+def column_position(i: int, nb: int) -> int:
+    """Position of θ-column i in the packed state (1 … n_θ; 0 and n_θ + 1 are ghosts); nb =
+    n_θ/2. The column's slots sit at ``column_position`` − 1."""
+    if i % 2 == 0:
+        return 1 + i // 2
+    return 1 + nb + ((i + 1) // 2) % nb
+
+
+@njit(cache=True, inline="always")
+def slot_of(i: int, j: int, nx: int, w: int) -> int:
+    """Slot of cell (i, j) in the packed layout (w = ⌈n_z/2⌉)."""
+    return ((j & 1) * nx + column_position(i, nx // 2) - 1) * w + (j >> 1)
+
+
 def slot_count(nx: int, nz: int) -> int:
     """Slots of the packed layout: 2·n_θ·⌈n_z/2⌉ (one unused slot per column for odd n_z)."""
     return 2 * nx * ((nz + 1) // 2)
@@ -69,15 +84,14 @@ def slot_count(nx: int, nz: int) -> int:
 def slot_cells(nx: int, nz: int) -> tuple[np.ndarray, np.ndarray]:
     """(i, j) of every slot; j = n_z marks an unused slot (odd n_z)."""
     w = (nz + 1) // 2
-    nb = nx // 2
     ii = np.zeros(slot_count(nx, nz), dtype=np.int64)
-    jj = np.zeros_like(ii)
+    jj = np.full_like(ii, nz)
     for i in range(nx):
-        g = i // 2 if i % 2 == 0 else nb + ((i + 1) // 2) % nb
-        for par in range(2):
-            for m in range(w):
-                ii[(par * nx + g) * w + m] = i
-                jj[(par * nx + g) * w + m] = 2 * m + par
+        for j in range(nz):
+            ii[slot_of(i, j, nx, w)] = i
+            jj[slot_of(i, j, nx, w)] = j
+        if nz % 2 == 1:  # the column's unused slot (parity 1, slot W − 1)
+            ii[slot_of(i, nz, nx, w)] = i
     return ii, jj
 
 
@@ -103,13 +117,11 @@ def packed_extra(extra: np.ndarray, inputs: np.ndarray) -> None:
     extrapolated linearly (``thickness.journal_thickness``)."""
     nx, nz = extra.shape
     w = (nz + 1) // 2
-    nb = nx // 2
     for i in range(nx):
         iw = i - 1 if i > 0 else nx - 1
         ie = i + 1 if i < nx - 1 else 0
-        g = i // 2 if i % 2 == 0 else nb + ((i + 1) // 2) % nb
         for j in range(nz):
-            x = ((j & 1) * nx + g) * w + (j >> 1)
+            x = slot_of(i, j, nx, w)
             e = extra[i, j]
             inputs[I_XC, x] = e
             inputs[I_XW, x] = 0.5 * (extra[iw, j] + e)
@@ -123,9 +135,8 @@ def packed_extra(extra: np.ndarray, inputs: np.ndarray) -> None:
                 inputs[I_XN, x] = (0.5 * (e + extra[i, j + 1]) if j < nz - 1
                                    else 1.5 * e - 0.5 * extra[i, nz - 2])
         if nz % 2 == 1:  # the unused slot repeats the column's last cell (as ``new_inputs``)
-            xl = g * w + w - 1
             for p in range(I_XC, I_XN + 1):
-                inputs[p, (nx + g) * w + w - 1] = inputs[p, xl]
+                inputs[p, slot_of(i, nz, nx, w)] = inputs[p, slot_of(i, nz - 1, nx, w)]
 
 
 @njit(cache=True, fastmath=True)
@@ -142,11 +153,9 @@ def gather_levels(acc: np.ndarray, acc2: np.ndarray, inputs: np.ndarray) -> None
     nx = acc.shape[0]
     nz = acc.shape[1] - 2
     w = (nz + 1) // 2
-    nb = nx // 2
     for i in range(nx):
-        g = i // 2 if i % 2 == 0 else nb + ((i + 1) // 2) % nb
         for j in range(nz):
-            x = ((j & 1) * nx + g) * w + (j >> 1)
+            x = slot_of(i, j, nx, w)
             inputs[I_T1, x] = acc[i, j + 1, 1]
             inputs[I_T2, x] = acc2[i, j + 1, 1]
 
@@ -205,20 +214,21 @@ def end_flags(zc: float, zlo: float, zhi: float) -> tuple[float, float]:
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _constants(P: np.ndarray, bc: np.ndarray, nx: int, zc0: float, zc1: float,
-               nz: int) -> tuple:
+def _constants(P: np.ndarray, bc: np.ndarray, inputs: np.ndarray, nx: int, nz: int) -> tuple:
     """The per-solve constants of ``assemble_packed``'s loop besides ``geometry``, in this
     order (``packed_loads`` indexes them): 0–3 ė_x, ė_y, ȧ_x, ȧ_y; 4, 5 the z below / above
-    which a cell touches a film end (midpoints of the first and last two cell centres; zc0,
-    zc1 the first and last); 6, 7 the Poiseuille factors k_x Δz/(12 μ R Δθ), k_z R Δθ/(12 μ
-    Δz); 8 the end-face factor (2 for a pressure end, 0 sealed); 9 U_m Δz; 10 U_m ≥ 0; 11
-    sin(Δθ/2)/(Δθ/2) (cell averages of cos, sin); 12, 13 the end pressures."""
+    which a cell touches a film end (midpoints of the first and last two cell centres); 6, 7
+    the Poiseuille factors k_x Δz/(12 μ R Δθ), k_z R Δθ/(12 μ Δz); 8 the end-face factor (2
+    for a pressure end, 0 sealed); 9 U_m Δz; 10 U_m ≥ 0; 11 sin(Δθ/2)/(Δθ/2) (cell averages
+    of cos, sin); 12, 13 the end pressures."""
     mu = P[P_MU]
     dx = P[P_DX]
     dz = P[P_DZ]
     half = math.pi / nx
     u_mean = 0.5 * (P[P_UIN] + P[P_UOUT])
     hdz = 0.5 * dz
+    zc0 = inputs[I_ZC, 0]  # cell (0, 0)
+    zc1 = inputs[I_ZC, slot_of(0, nz - 1, nx, (nz + 1) // 2)]
     return (P[P_DEX], P[P_DEY], P[P_DAX], P[P_DAY], zc0 + hdz if nz > 1 else 1e300,
             zc1 - hdz if nz > 1 else -1e300, P[P_KX] * dz / (12.0 * mu * dx),
             P[P_KZ] * dx / (12.0 * mu * dz), 2.0 if bc[5] == 0.0 else 0.0, u_mean * dz,
@@ -247,7 +257,7 @@ def assemble_packed(P: np.ndarray, bc: np.ndarray, inputs: np.ndarray, c8: np.nd
     geo = geometry(P, nx)
     c = geo[0]
     (dex, dey, dtx, dty, zlo, zhi, ax_, az_, zend, cu, forward, sig, pz0,
-     pz1) = _constants(P, bc, nx, inputs[I_ZC, 0], inputs[I_ZC, _last(nz, nx)], nz)
+     pz1) = _constants(P, bc, inputs, nx, nz)
     sk = storage_constants(P)
     neg = 0.0
     for x in range(ns):
@@ -295,13 +305,6 @@ def assemble_packed(P: np.ndarray, bc: np.ndarray, inputs: np.ndarray, c8: np.nd
     return neg > 0.0
 
 
-@njit(cache=True, inline="always")
-def _last(nz: int, nx: int) -> int:
-    """Slot of cell (0, n_z − 1) (column 0 is at packed position 0)."""
-    w = (nz + 1) // 2
-    return (((nz - 1) & 1) * nx) * w + ((nz - 1) >> 1)
-
-
 @njit(cache=True, fastmath=True)
 def single_copy(c8: np.ndarray, c8f: np.ndarray, ns: int) -> None:
     """The float32 coefficients of the float32 sweeps (planes C_B … C_R over the ns slots),
@@ -321,5 +324,6 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (packed_extra, clear_extra, gather_levels, slot_faces, storage, geometry,
-           storage_constants, end_flags, _constants, assemble_packed, _last, single_copy):
+           storage_constants, end_flags, _constants, assemble_packed, single_copy,
+           column_position, slot_of):
     guard(_f, _deps())

@@ -25,7 +25,15 @@ from types import ModuleType
 import numpy as np
 from numba import njit
 
-from .assembly import N_PLANES, assemble_packed, gather_levels, packed_extra, single_copy
+from .assembly import (
+    N_PLANES,
+    assemble_packed,
+    column_position,
+    gather_levels,
+    packed_extra,
+    single_copy,
+    slot_of,
+)
 from .assembly import clear_extra as _clear_extra
 from .cache_guard import guard
 from .loads import ITERS, ITERS32, reference_pressure
@@ -115,14 +123,6 @@ def packed_shapes(nx: int, nz: int) -> tuple[tuple[int, int, int], tuple[int, in
     # coefficient planes (k) of 2·nx·W values, padded by 24 so that the 8 planes do not sit
     # a multiple of 4 KiB apart (same L1 sets) on the grids in use
     return (4, nx + 2, w), (N_PLANES, 2 * nx * w + 24)
-
-
-@njit(cache=True, inline="always")
-def column_position(i: int, nb: int) -> int:
-    """Position of θ-column i in the packed layout (1 … nx; 0 and nx + 1 are ghosts)."""
-    if i % 2 == 0:
-        return 1 + i // 2
-    return 1 + nb + ((i + 1) // 2) % nb
 
 
 @njit(cache=True, fastmath=True)
@@ -383,7 +383,7 @@ def relax_rb(
             t0 = max(t0, acc[n + x])
         dpm = max(max(m0, m1), max(m2, m3))
         dtm = max(max(t0, t1), max(t2, t3))
-        if dtm <= tol and (dpm <= tol_p or dpm <= rounding * _pmax(q3, nx)):
+        if dtm <= tol and (dpm <= tol_p or dpm <= rounding * packed_peak(q3, True)):
             return it
         if it - it_mark >= STALL_SWEEPS:
             if dpm > 0.5 * dp_mark:
@@ -466,12 +466,6 @@ def _hold_fixed_cells(qp: np.ndarray, flist: np.ndarray, nfix: int, pfix: np.nda
 
 
 @njit(cache=True, fastmath=True)
-def _pmax(q3: np.ndarray, nx: int) -> float:
-    """max |p| over the cells of the packed state (both z-parity rows, columns 1 … nx)."""
-    return packed_peak(q3, True)
-
-
-@njit(cache=True, fastmath=True)
 def _sweeps_to_next_test(
     k: int, dp: float, dp0: float, tol_p: float, dth: float, dth0: float, tol: float
 ) -> int:
@@ -547,12 +541,10 @@ def fast_step(
     sn = assemble_packed(P, bc, inputs, c8, nx, nz)
     cf8 = c8.reshape(-1)
     w8 = (nz + 1) // 2
-    nb = nx // 2
     for f in range(nfix):
         i = flist[f] // nz
         j = flist[f] - i * nz
-        _fix_cell(cf8, ((j & 1) * nx + column_position(i, nb) - 1) * w8 + (j >> 1),
-                  c8.shape[1], pfix[i, j])
+        _fix_cell(cf8, slot_of(i, j, nx, w8), c8.shape[1], pfix[i, j])
     c8f = w32[:c8.size].reshape(c8.shape)
     if single:
         single_copy(c8, c8f, 2 * nx * w8)
@@ -586,7 +578,7 @@ def fast_step(
     # error measure in cells at h_floor, so the float64 sweeps start where they always did; nor
     # where float32 cannot resolve tol32 at the start's peak pressure (near contact)
     if single and not (sn and P[P_DT] > 0.0) and (
-            ROUNDING32 * _pmax(qp, nx) < F32_REACH * P[P_TOL32] * p_scale):
+            ROUNDING32 * packed_peak(qp, True) < F32_REACH * P[P_TOL32] * p_scale):
         its32 = single_precision_sweeps(
             c8f, qp, acc_w, w32, nx, nz, mode, P[P_OMEGA], P[P_TOL32], p_scale,
             min(int(P[P_MAXIT]), MAX_SWEEPS32), u_mean < 0.0, sn,
@@ -615,7 +607,6 @@ def _deps() -> list[ModuleType]:
 for _f in (
     fast_step,
     _sweeps_to_next_test,
-    _pmax,
     relax_rb,
     single_precision_sweeps,
     _hold_fixed_cells,

@@ -31,9 +31,9 @@ from .assembly import (
     I_XW,
     I_ZC,
     _constants,
-    _last,
     geometry,
     slot_faces,
+    slot_of,
     storage,
     storage_constants,
 )
@@ -58,14 +58,6 @@ from .step import (
 )
 
 POWER = 19  # out[POWER]: power loss [W] (the reference path leaves this slot 0)
-
-
-@njit(cache=True, inline="always")
-def slot_of(i: int, j: int, nx: int, w: int) -> int:
-    """Slot of cell (i, j) in the packed layout."""
-    nb = nx // 2
-    g = i // 2 if i % 2 == 0 else nb + ((i + 1) // 2) % nb
-    return ((j & 1) * nx + g) * w + (j >> 1)
 
 
 @njit(cache=True, fastmath=True, inline="always")
@@ -124,7 +116,7 @@ def packed_outputs(
     hf = P[P_HFLOOR]
     geo = geometry(P, nx)
     c = geo[0]
-    kc = _constants(P, bc, nx, inputs[I_ZC, 0], inputs[I_ZC, _last(nz, nx)], nz)
+    kc = _constants(P, bc, inputs, nx, nz)
     dex, dey, dtx, dty = kc[0], kc[1], kc[2], kc[3]
     az_, zend, sig, pz0, pz1 = kc[7], kc[8], kc[11], kc[12], kc[13]
     sk = storage_constants(P)
@@ -230,7 +222,7 @@ def _feed_inflow(P: np.ndarray, bc: np.ndarray, inputs: np.ndarray, geo: tuple, 
     nx = st.shape[0]
     nz = st.shape[1] - 2
     w = (nz + 1) // 2
-    kc = _constants(P, bc, nx, inputs[I_ZC, 0], inputs[I_ZC, _last(nz, nx)], nz)
+    kc = _constants(P, bc, inputs, nx, nz)
     dex, dey, dtx, dty = kc[0], kc[1], kc[2], kc[3]
     ax_, az_, zend, cu, sig, pz0, pz1 = kc[6], kc[7], kc[8], kc[9], kc[11], kc[12], kc[13]
     c = geo[0]
@@ -313,6 +305,6 @@ def _deps() -> list[ModuleType]:
     return [contact, assembly, fv, loads, step]
 
 
-for _f in (slot_of, _faces, _slot_storage, packed_outputs, _feed_inflow, packed_peak,
+for _f in (_faces, _slot_storage, packed_outputs, _feed_inflow, packed_peak,
            _least):
     guard(_f, _deps())
