@@ -54,7 +54,12 @@ def _numpy_rhs(m: FullModel, films: FilmSet, y: np.ndarray, om: float, phi: floa
 
 
 @pytest.mark.slow
-def test_compiled_rhs_equals_numpy_statement() -> None:
+@pytest.mark.parametrize("threaded", [True, False])
+def test_compiled_rhs_equals_numpy_statement(threaded: bool) -> None:
+    """Threaded, the outer films' housing loads are summed on the film threads
+    (``solve_four_loaded``), serially after the films (``_project``): both against NumPy."""
+    from worker.engine.films.batch import ThreadChoice
+
     des = design(0.5, housing="builtin", journal_tilt=True)
     m = FullModel.build(des)
     rpm = 90000.0
@@ -78,6 +83,7 @@ def test_compiled_rhs_equals_numpy_statement() -> None:
             return base_acc
 
     compiled, reference = FilmSet(m), FilmSet(m)
+    compiled.threads = ThreadChoice(threaded)  # (its first round runs as ``threaded``)
     itg = Integrator(m, compiled, rpm, dt, 1e-3, accel_rad_s2=alpha, unbalance_fade_s=fade)
     itg.base = Mount()  # type: ignore[assignment]
     dy, out, Q = itg.rhs(t, y, phi, ring_angle, dt)

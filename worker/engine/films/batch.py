@@ -180,7 +180,7 @@ class ThreadChoice:
 
 
 @njit(nogil=True, cache=True, inline="always")
-def _solve_pair(a: tuple, b: tuple, states: np.ndarray, fa: int, fb: int) -> None:
+def solve_pair(a: tuple, b: tuple, states: np.ndarray, fa: int, fb: int) -> None:
     """Films fa, fb in states[fa], states[fb]."""
     load_state(a[0], states[fa])
     fast_step(*a)
@@ -194,16 +194,16 @@ def solve_four(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -
     films 0, 3 on one thread, 1, 2 on the other."""
     for k in prange(2):
         if k == 0:
-            _solve_pair(a0, a3, states, 0, 3)
+            solve_pair(a0, a3, states, 0, 3)
         else:
-            _solve_pair(a1, a2, states, 1, 2)
+            solve_pair(a1, a2, states, 1, 2)
 
 
 @njit(nogil=True, cache=True)
 def solve_four_serial(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray) -> None:
     """``solve_four`` on the calling thread only (no threading layer: one engine thread)."""
-    _solve_pair(a0, a1, states, 0, 1)
-    _solve_pair(a2, a3, states, 2, 3)
+    solve_pair(a0, a1, states, 0, 1)
+    solve_pair(a2, a3, states, 2, 3)
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -326,5 +326,5 @@ def _deps() -> list[ModuleType]:
 
 
 for _f in (solve_four, solve_four_serial, perturb_four, perturb_four_serial, _perturbed,
-           _solve_pair, load_state, loosen, accept_four, copy_into):
+           solve_pair, load_state, loosen, accept_four, copy_into):
     guard(_f, _deps())

@@ -3,7 +3,8 @@
 ``film_loads``: the four films' state rows from the coupling maps (``film_states``: e = E u,
 ė = E u̇, the journal's slopes a = A u as inner-film tilt, surface speeds, the ring angle as
 the inner films' feed rotation), the films (``films.batch.solve_four``: two films per
-Numba thread), their outputs (columns below), the generalized film load
+Numba thread; with a housing ``solve_four_loaded``, whose threads also sum their outer film's
+housing load), their outputs (columns below), the generalized film load
 
     Q = E_allᵀ F + A_allᵀ M_inner + [0, Σ_c p_c ΔA_c D_k[c, :], 0]   (outer films, housing rows)
 
@@ -22,7 +23,7 @@ import math
 from types import ModuleType
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from worker.engine.dense_lu import lu_solve
 from worker.engine.films import loads as ld
@@ -41,6 +42,7 @@ from worker.engine.films.batch import (
     S_ROT,
     solve_four,
     solve_four_serial,
+    solve_pair,
 )
 from worker.engine.films.cache_guard import guard
 from worker.engine.films.fast import POWER
@@ -92,6 +94,33 @@ def _project(st: np.ndarray, proj: np.ndarray, coords: np.ndarray, q: np.ndarray
         for k in range(r_n):
             s += coords[k, m] * acc[k]
         q[q0 + m] += s
+
+
+@njit(nogil=True, cache=True, fastmath=SUMS)
+def housing_load(st: np.ndarray, proj: np.ndarray, coords: np.ndarray,
+                 load: np.ndarray) -> None:
+    """load[m] = ``_project``'s addition to q[q0 + m] (one outer film's housing load
+    Dᵀ (p ΔA)): for the film threads of ``solve_four_loaded``, which add it where they solved
+    the film (a separate function: inlined, its sums would take the caller's flags)."""
+    load[:] = 0.0
+    _project(st, proj, coords, load, 0)
+
+
+@njit(parallel=True, nogil=True, cache=True)
+def solve_four_loaded(a0: tuple, a1: tuple, a2: tuple, a3: tuple, states: np.ndarray,
+                      proj0: np.ndarray, proj1: np.ndarray, coords0: np.ndarray,
+                      coords1: np.ndarray, loads: np.ndarray) -> None:
+    """``films.batch.solve_four`` (films 0, 3 on one thread, 1, 2 on the other) with each
+    thread's outer film's housing load (``housing_load``) into loads[0] (film 1) and loads[1]
+    (film 3) on the thread that solved it: its pressures are in that core's cache, and the
+    two projections (~5 µs each) run side by side instead of after the join."""
+    for k in prange(2):
+        if k == 0:
+            solve_pair(a0, a3, states, 0, 3)
+            housing_load(a3[9][0], proj1, coords1, loads[1])
+        else:
+            solve_pair(a1, a2, states, 1, 2)
+            housing_load(a1[9][0], proj0, coords0, loads[0])
 
 
 @njit(nogil=True, cache=True, fastmath=SUMS)
@@ -166,7 +195,12 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
     added to Q from index q_housing (r = 0: no housing)."""
     n_d = u.shape[0]
     film_states(u, v, omega, om_r, ring_angle, dt, E_all, A_all, states)
-    if solve_films and threaded:
+    n_h = coords0.shape[1] if proj0.shape[1] > 0 else 0
+    loads = np.empty((2, n_h))
+    loaded = solve_films and threaded and n_h > 0
+    if loaded:
+        solve_four_loaded(a0, a1, a2, a3, states, proj0, proj1, coords0, coords1, loads)
+    elif solve_films and threaded:
         solve_four(a0, a1, a2, a3, states)
     elif solve_films:
         solve_four_serial(a0, a1, a2, a3, states)
@@ -181,10 +215,16 @@ def film_loads(u: np.ndarray, v: np.ndarray, omega: float, om_r: np.ndarray,
         for k in range(2):
             acc += A_all[2 * k, i] * out[2 * k, MX] + A_all[2 * k + 1, i] * out[2 * k, MY]
         Q[i] = acc
-    if proj0.shape[1] > 0:
-        _project(a1[9][0], proj0, coords0, Q, q_housing)
-    if proj1.shape[1] > 0:
-        _project(a3[9][0], proj1, coords1, Q, q_housing)
+    if loaded:  # (film 1's, then film 3's: the order of the sums below)
+        for m in range(n_h):
+            Q[q_housing + m] += loads[0, m]
+        for m in range(n_h):
+            Q[q_housing + m] += loads[1, m]
+    else:
+        if proj0.shape[1] > 0:
+            _project(a1[9][0], proj0, coords0, Q, q_housing)
+        if proj1.shape[1] > 0:
+            _project(a3[9][0], proj1, coords1, Q, q_housing)
     for k in range(2):
         torque[k] = out[2 * k, T_OUT] + out[2 * k + 1, T_IN]
 
@@ -343,6 +383,7 @@ def _deps() -> list[ModuleType]:
     return [batch, fast, loads, dense_lu, *fast._deps()]
 
 
-for _f in (film_states, film_loads, full_rhs, _copy_out, _project, _pair_dot, newton_update,
+for _f in (film_states, film_loads, full_rhs, _copy_out, _project, housing_load,
+           solve_four_loaded, _pair_dot, newton_update,
            bore_deformation, bdf2_start, scaled_max_difference, film_closure):
     guard(_f, _deps())
