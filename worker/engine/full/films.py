@@ -69,7 +69,10 @@ JAC_FILM_TOL = 1e-5
 # not end the iteration, so the converged state and the accepted films rest on solves at the
 # films' own tolerance. Demo (10 points, 0.05 + 0.05 s, eleventh session): SOR sweeps
 # 22.75 M → 19.37 M (−15 %), film solves +0.8 %, wall −4 … −5 % (alternating runs); 1e-5 cut
-# the sweeps to 20.44 M
+# the sweeps to 20.44 M. Thirteenth session, looser: 1e-3 cut the demo's sweeps 19.45 M →
+# 18.16 M (−6.6 %, solves 810,052 → 809,068), but the outer-clearance-15 µm study's 20 krpm
+# point (inner films at ε ≈ 0.96) then failed at 72–77 ms with 3e-4, 5e-4 and 1e-3 alike,
+# where 1e-4 runs through: not taken
 PREDICTOR_FILM_TOL = 1e-4
 
 
