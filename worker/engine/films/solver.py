@@ -543,9 +543,7 @@ class FilmSolver:
         load_state(P, state_row((e_x, e_y, de_x, de_y), (omega_in, omega_out), viscosity,
                                 (tilt, tilt_rate), extra_gap is not None, dt, feed_rotation))
         if self._fast:
-            if extra_gap is not None:
-                self.extra_gap_changed()
-            fast_step(*self.kernel_args(extra_gap))
+            fast_step(*self.kernel_args(extra_gap))  # (flags a given extra gap as changed)
             return self.kernel_result(copy_fields)
         out = self._out
         extra = self._extra0 if extra_gap is None else extra_gap

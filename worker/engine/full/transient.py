@@ -384,8 +384,7 @@ class Integrator:
             status, it, _, _, n_damped, sweeps = newton_iterate(
                 args, True, psi, gh, self.lu[0], self.lu[1], self.lu[2], scale, f.E_all,
                 self.c_all, self.max_de, 0.0, 1, 0.0, True, math.inf, 0.0, w["delta"], w["y"],
-                w["out"],
-                w["Q"], w["trace"])
+                w["out"], w["Q"], w["trace"])
             self._book(time.perf_counter() - t0, it, 0, n_damped, sweeps, f.threaded)
             if status == STATUS_CONVERGED:
                 self.eta = 1.0
@@ -418,8 +417,6 @@ class Integrator:
         is retried from y_n with a fresh Jacobian (with ≥ 2 history entries), then by full
         Newton from y_n (``_full_newton``), then as N_SUB, N_SUB², N_SUB³ backward-Euler
         sub-steps (films accepted after each) before :class:`TransientFailure` is raised."""
-        h = self.dt
-        t1 = t + h
         psi, y0 = np.empty_like(hist[0]), np.empty_like(hist[0])
         gamma = bdf2_start(hist[0], hist[min(1, len(hist) - 1)], hist[min(2, len(hist) - 1)],
                            len(hist), psi, y0)
@@ -430,6 +427,32 @@ class Integrator:
         # keeps the deformation–pressure feedback, absent from the film Jacobian, out of the
         # Newton iteration (it diverged at ε_outer ≈ 0.95 otherwise)
         self._freeze_bore(y0)
+        try:
+            y, out, Q, failed = self._solve_step(t, hist, psi, y0, gamma, phi1, ring_angle,
+                                                 start)
+        finally:  # the step's hold on the bore and its retry settings end with it
+            self.films.frozen_q = None
+            self.exact_jacobian = False
+            self.max_de = MAX_DE
+        self.stats.n_steps += 1
+        if len(hist) >= 3:
+            lte = scaled_max_difference(y, y0, self.typ) * 2.0 / 9.0
+            if self.lte_tol is not None and lte > self.lte_tol and not failed:
+                split = self._split(t, hist, phi1, ring_angle, start.states())
+                if split is not None:
+                    self.stats.n_split += 1
+                    return split
+            self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
+        return y, out, Q
+
+    def _solve_step(self, t: float, hist: list[np.ndarray], psi: np.ndarray, y0: np.ndarray,
+                    gamma: float, phi1: float, ring_angle: np.ndarray, start: _FilmsAtStart
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+        """``step``'s solve from the predictor y0 (ψ, γ of the step), with the films accepted:
+        Newton, else the retries and sub-steps (their settings are ``step``'s to reset).
+        Returns (y, film outputs, Q, whether the first Newton failed)."""
+        h = self.dt
+        t1 = t + h
         failure: TransientFailure | None = None
         y: np.ndarray | None = None
         try:
@@ -473,27 +496,13 @@ class Integrator:
                 except TransientFailure as exc2:
                     failure = exc2
             if y is None:
-                self.films.frozen_q = None
-                self.max_de = MAX_DE
                 assert failure is not None
                 raise failure from None
             self.stats.n_substepped += 1
             self.lu = None
             self.films.restart_content_history()
-        self.films.frozen_q = None
-        self.exact_jacobian = False
-        self.max_de = MAX_DE
-        self.stats.n_steps += 1
         assert y is not None
-        if len(hist) >= 3:
-            lte = scaled_max_difference(y, y0, self.typ) * 2.0 / 9.0
-            if self.lte_tol is not None and lte > self.lte_tol and failure is None:
-                split = self._split(t, hist, phi1, ring_angle, start.states())
-                if split is not None:
-                    self.stats.n_split += 1
-                    return split
-            self.stats.lte_max_rel = max(self.stats.lte_max_rel, lte)
-        return y, out, Q
+        return y, out, Q, failure is not None
 
     def _freeze_bore(self, y: np.ndarray) -> None:
         """Hold the bore deformation at the housing coordinates of y during the Newton
