@@ -91,6 +91,18 @@ class _Heartbeat:
         self._thread.join(timeout=5)
 
 
+def speed_in_progress(design: Design, done: int, n: int) -> float | None:
+    """The speed [rpm] the run computes once ``done`` of its ``n`` points (a ramp: segments)
+    are complete: a stepped run-up's next speed point; a ramp's speed where its next segment
+    starts (segments of equal duration, linear in time); None when all are done."""
+    if done >= n:
+        return None
+    speeds = design.speed_points_rpm()
+    if design.operating.mode == "stepped":
+        return speeds[done]
+    return speeds[0] + (speeds[-1] - speeds[0]) * done / n
+
+
 def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
              design: Design) -> str:
     """The engine under ``lease``; raises :class:`repo.Superseded` once it has been lost."""
@@ -101,14 +113,14 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     def on_point(index: int, n: int, point: Any) -> None:
         completed.append(point)
         # n: a ramp reports its segments as points; Superseded stops the run
-        repo.heartbeat(session, lease, index + 1, n, None)
+        repo.heartbeat(session, lease, index + 1, n, speed_in_progress(design, index + 1, n))
 
     def should_cancel() -> bool:  # raises Superseded (through the engine) once the lease is lost
         if beat.lost.is_set():
             raise repo.Superseded(f"run {run.id}: {lease} lost while computing")
         return repo.cancel_requested(session, lease)
 
-    repo.heartbeat(session, lease, 0, run.n_points, design.speed_points_rpm()[0])
+    repo.heartbeat(session, lease, 0, run.n_points, speed_in_progress(design, 0, run.n_points))
     t0 = time.perf_counter()
     try:
         result = run_runup(design, on_point=on_point, should_cancel=should_cancel)

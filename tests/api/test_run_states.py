@@ -237,3 +237,18 @@ def test_stale_assembler_writes_are_refused(db_url: str) -> None:
     run, result = _result(db_url, run_id)
     assert run.status == "succeeded" and run.assembly_attempts == 2
     assert result is not None and result.summary["by"] == "second"
+
+
+def test_progress_names_the_speed_being_computed() -> None:
+    """A serial run's progress shows the speed point it is computing (the next one after each
+    completed point; none once all are done); a ramp's, where its next segment starts."""
+    from backend.spec import Design
+    from worker.tasks import speed_in_progress
+
+    spec = reduced_demo()
+    spec["operating"] = {"mode": "stepped", "speeds_rpm": [2e4, 1e5, 2e5]}
+    stepped = Design.model_validate(spec)
+    assert [speed_in_progress(stepped, k, 3) for k in range(4)] == [2e4, 1e5, 2e5, None]
+    spec["operating"] = {"mode": "ramp", "start_rpm": 2e4, "end_rpm": 1e5, "duration_s": 0.2}
+    ramp = Design.model_validate(spec)
+    assert [speed_in_progress(ramp, k, 4) for k in range(5)] == [2e4, 4e4, 6e4, 8e4, None]
