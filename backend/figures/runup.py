@@ -102,11 +102,9 @@ def _waterfall(key: str, where: str) -> Callable[[dict, dict], Figure]:
     return build
 
 
-def _orbits(_summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
-    """Journal orbits relative to the ring bore (µm), inner film, one line per speed point."""
-    s = arrays["speeds_rpm"]
-    orb = arrays["orbit_journal_um"]  # n_s × 2 bearings × n_t × 2
-    names = _summary.get("bearings", ["bearing 0", "bearing 1"])
+def _orbit_figure(orb: np.ndarray, s: np.ndarray, names: list[str], title: str) -> Figure:
+    """One panel per bearing, one line per speed point (first, middle and last shown) of
+    orb (n_s × 2 bearings × n_t × 2, µm)."""
     data = []
     for b in range(orb.shape[1]):
         for i in range(s.size):
@@ -117,13 +115,30 @@ def _orbits(_summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
                          "visible": True if i in (0, s.size // 2, s.size - 1) else "legendonly",
                          "xaxis": "x" if b == 0 else "x2", "yaxis": "y" if b == 0 else "y2",
                          "line": {"width": 1}})
-    layout = _layout("Journal orbits in the ring bore", "x (µm)", "y (µm)")
+    layout = _layout(title, "x (µm)", "y (µm)")
     layout.update({"grid": {"rows": 1, "columns": 2, "pattern": "independent"},
                    "xaxis": {"title": {"text": f"x (µm), {names[0]}"}},
                    "yaxis": {"title": {"text": "y (µm)"}, "scaleanchor": "x"},
                    "xaxis2": {"title": {"text": f"x (µm), {names[-1]}"}},
                    "yaxis2": {"scaleanchor": "x2"}})
     return {"data": data, "layout": layout}
+
+
+def _orbits(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    """Journal centre relative to the ring centre (µm): the inner film's orbit, bounded by the
+    inner clearance (the engine records both centres in the fixed frame)."""
+    rel = arrays["orbit_journal_um"] - arrays["orbit_ring_um"]
+    return _orbit_figure(rel, arrays["speeds_rpm"],
+                         summary.get("bearings", ["bearing 0", "bearing 1"]),
+                         "Journal orbits in the ring bore (inner film)")
+
+
+def _ring_orbits(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    """Ring centre in the fixed frame (µm): the outer film's orbit, bounded by the outer
+    clearance (an elastic housing's own bore motion, ~0.1 µm on the demo, is not subtracted)."""
+    return _orbit_figure(arrays["orbit_ring_um"], arrays["speeds_rpm"],
+                         summary.get("bearings", ["bearing 0", "bearing 1"]),
+                         "Ring orbits in the housing bore (outer film)")
 
 
 _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
@@ -140,7 +155,8 @@ _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
     "ring_speed_ratio": (("ring_speed_ratio",), _ring_speed_ratio),
     "peak_pressures": (("peak_pressure_inner_MPa", "peak_pressure_outer_MPa"), _peak_pressures),
     "h_min": (("h_min_inner_um", "h_min_outer_um"), _h_min),
-    "orbits": (("orbit_journal_um",), _orbits),
+    "orbits": (("orbit_journal_um", "orbit_ring_um"), _orbits),
+    "ring_orbits": (("orbit_ring_um",), _ring_orbits),
 }
 
 

@@ -59,3 +59,18 @@ def test_housing_mode_table_lists_modes_below_9600_hz() -> None:
     assert "housing_modes" in available(summary, _arrays(True))
     cells = build("housing_modes", summary, _arrays(True))["data"][0]["cells"]["values"]
     assert cells[1] == ["2790.0", "2980.0", "288000"]
+
+
+def test_orbits_are_drawn_relative_to_their_bores() -> None:
+    """The engine records journal and ring centres in the fixed frame; the journal's orbit in
+    the ring bore (the inner film, bounded by its clearance) is their difference."""
+    a = _arrays(False)
+    t = np.linspace(0.0, 2.0 * np.pi, 64)
+    circle = np.stack([np.cos(t), np.sin(t)], axis=-1)  # n_t × 2
+    ring = np.broadcast_to(20.0 * circle, (3, 2, 64, 2)).copy()  # ring whirling at 20 µm
+    journal = ring + 5.0 * circle[::-1]  # 5 µm about the ring centre
+    a.update(orbit_journal_um=journal, orbit_ring_um=ring)
+    assert {"orbits", "ring_orbits"} <= set(available({}, a))
+    for name, radius in (("orbits", 5.0), ("ring_orbits", 20.0)):
+        for line in build(name, {}, a)["data"]:
+            assert np.allclose(np.hypot(line["x"], line["y"]), radius)
