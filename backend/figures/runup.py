@@ -26,17 +26,17 @@ def _cascade(key: str, where: str) -> Callable[[dict, dict], Figure]:
         f = arrays["frequencies_Hz"]
         s = arrays["speeds_rpm"]
         z = arrays[key]
-        orders = []
+        orders = []  # light grey: seen on the dark heatmap and on the white legend
         for order, name in ((1.0, "1X"), (0.5, "½X")):
             orders.append({"type": "scatter", "mode": "lines", "name": name,
                            "x": (order * s / 60.0).tolist(), "y": s.tolist(),
-                           "line": {"color": "white", "dash": "dot", "width": 1}})
+                           "line": {"color": "#d9d9d9", "dash": "dot", "width": 1}})
         heat = {"type": "heatmap", "x": f.tolist(), "y": s.tolist(), "z": z.tolist(),
                 "colorscale": "Viridis", "colorbar": {"title": {"text": "mm/s"}},
                 "name": "velocity", "hovertemplate": "%{x:.0f} Hz, %{y:.0f} rpm: "
                 "%{z:.3g} mm/s<extra></extra>"}
         return {"data": [heat, *orders],
-                "layout": _layout(f"Rotor vibration velocity cascade, {where}",
+                "layout": _layout(f"Vibration velocity cascade, {where}",
                                   "frequency (Hz)", "rotor speed (rpm)",
                                   xaxis={"title": {"text": "frequency (Hz)"},
                                          "range": [0, float(f[-1])]})}
