@@ -51,11 +51,14 @@ def _declared_closure() -> set[str]:
     todo = [Requirement(r) for r in
             tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]]
     seen: set[str] = set()
+    followed: set[tuple[str, frozenset[str]]] = set()  # a later pkg[extra] is followed too
     while todo:
         req = todo.pop()
         name = canonicalize_name(req.name)
-        if name in seen:
+        key = (name, frozenset(req.extras))
+        if key in followed:
             continue
+        followed.add(key)
         seen.add(name)
         for sub in metadata.requires(req.name) or []:
             r = Requirement(sub)
@@ -68,7 +71,9 @@ def _declared_closure() -> set[str]:
 def test_runtime_imports_are_declared_dependencies() -> None:
     """Every third-party module that backend/ and worker/ import (lazy imports included, e.g.
     `ringwhirl submit`'s HTTP client) comes with `pip install .` (the Docker image's install,
-    no dev extras), not only with the dev tools."""
+    no dev extras), not only with the dev tools. Limits: top-level names only (a module that
+    several distributions provide passes if one is declared), and what is loaded by name
+    (SQLAlchemy dialects, uvicorn's loops, Celery transports) is not seen."""
     import ast
     import sys
     from importlib import metadata

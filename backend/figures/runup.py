@@ -143,9 +143,9 @@ def _ring_orbits(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
 
 _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
     "cascade_compressor": (("cascade_compressor_mm_s",),
-                           _cascade("cascade_compressor_mm_s", "compressor end")),
+                           _cascade("cascade_compressor_mm_s", "rotor, compressor end")),
     "cascade_turbine": (("cascade_turbine_mm_s",), _cascade("cascade_turbine_mm_s",
-                                                            "turbine end")),
+                                                            "rotor, turbine end")),
     "cascade_housing": (("cascade_housing_mm_s",),
                         _cascade("cascade_housing_mm_s", "housing output node (normal)")),
     "waterfall_housing": (("cascade_housing_mm_s",),

@@ -1,7 +1,7 @@
 """Render Plotly figures to PNG in a real Chromium, for the write-ups in docs/ (GitHub shows
 PNG, not Plotly JSON; kaleido is not installed).
 
-    .venv/bin/python examples/studies/render_figures.py --run runs_out/demo --prefix demo_run_
+    .venv/bin/python examples/studies/render_figures.py --run runs_out/demo --prefix demo_
     .venv/bin/python examples/studies/render_figures.py --log-y docs/figures/study_*.json
 
 ``--run DIR``: the figures ``ringwhirl run`` puts in DIR/report.html (the dashboard's
@@ -63,7 +63,7 @@ def render(figures: dict[str, dict[str, Any]], out: Path, width: int, height: in
         page.set_content("<html><body><div id='fig'></div></body></html>")
         page.add_script_tag(path=str(PLOTLY_JS))
         for name, fig in figures.items():
-            layout = {"template": "plotly_white", **_titles(fig.get("layout", {}))}
+            layout = _titles(fig.get("layout", {}))
             if log_y:
                 layout["yaxis"] = {**layout.get("yaxis", {}), "type": "log"}
             url = page.evaluate(

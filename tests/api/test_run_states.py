@@ -243,6 +243,8 @@ def test_progress_names_the_speed_being_computed() -> None:
     """A serial run's progress shows the speed point it is computing (the next one after each
     completed point; none once all are done); a ramp's, where its next segment starts."""
     from backend.spec import Design
+    from worker.engine.params import from_design
+    from worker.engine.points import ramp_segments
     from worker.tasks import speed_in_progress
 
     spec = reduced_demo()
@@ -251,4 +253,8 @@ def test_progress_names_the_speed_being_computed() -> None:
     assert [speed_in_progress(stepped, k, 3) for k in range(4)] == [2e4, 1e5, 2e5, None]
     spec["operating"] = {"mode": "ramp", "start_rpm": 2e4, "end_rpm": 1e5, "duration_s": 0.2}
     ramp = Design.model_validate(spec)
-    assert [speed_in_progress(ramp, k, 4) for k in range(5)] == [2e4, 4e4, 6e4, 8e4, None]
+    segments, _, _ = ramp_segments(from_design(ramp))  # the engine's segments
+    n = len(segments)
+    assert n > 1
+    assert [speed_in_progress(ramp, k, n) for k in range(n + 1)] == pytest.approx(
+        [start for start, _ in segments] + [None])

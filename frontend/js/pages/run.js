@@ -74,7 +74,10 @@ export async function runPage(ctx, main, id) {
     const active = ACTIVE.has(run.status);
     speedText.textContent = p.current_speed_rpm != null && active
       ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
-      : active ? (run.status === "queued" ? "waiting for a worker…" : "starting…") : "";
+      : !active ? ""
+      : run.status === "queued" ? "waiting for a worker…"
+      : p.n_points && (p.points_done ?? 0) >= p.n_points ? "storing the results…"
+      : "starting…";
     cancelBtn.hidden = !active;
     if (!active) cancelMsg.textContent = "";
     const elapsed = run.started_at && active ? Math.max(0, (Date.now() - parseTime(run.started_at).getTime()) / 1000) : null;
