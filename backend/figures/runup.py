@@ -11,14 +11,22 @@ from typing import Any
 import numpy as np
 
 Figure = dict[str, Any]
-_LAYOUT = {"margin": {"l": 60, "r": 20, "t": 40, "b": 90}, "plot_bgcolor": "white",
-           "legend": {"orientation": "h", "y": -0.3}}
+_MARGIN = {"l": 60, "r": 20, "t": 40, "b": 90}
+_LAYOUT: dict[str, Any] = {"margin": _MARGIN, "plot_bgcolor": "white",
+                           "legend": {"orientation": "h", "y": -0.3}}
 _COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b"]
 
 
 def _layout(title: str, x: str, y: str, **extra: Any) -> dict[str, Any]:
     return {**_LAYOUT, "title": {"text": title}, "xaxis": {"title": {"text": x}},
             "yaxis": {"title": {"text": y}}, **extra}
+
+
+def _subtitled(fig: Figure, text: str) -> Figure:
+    """A subtitle under the figure's title (a short title fits a half-width panel)."""
+    fig["layout"]["title"]["subtitle"] = {"text": text}
+    fig["layout"]["margin"] = {**_MARGIN, "t": 64}
+    return fig
 
 
 def _cascade(key: str, where: str) -> Callable[[dict, dict], Figure]:
@@ -68,6 +76,15 @@ def _peak_pressures(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
                         "Peak film pressure", "p_max (MPa)")
 
 
+def _peak_pressures_p99(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
+    """The 99th percentile of the per-step film maximum: the trend without the single-step
+    squeeze spikes that set the maxima near contact (docs/results_demo.md)."""
+    fig = _per_bearing(summary, arrays, [("peak_pressure_inner_p99_MPa", "inner film"),
+                                         ("peak_pressure_outer_p99_MPa", "outer film")],
+                       "Peak film pressure (p99)", "p_max, 99th percentile (MPa)")
+    return _subtitled(fig, "99th percentile of the per-step maximum: single-step spikes left out")
+
+
 def _h_min(summary: dict, arrays: dict[str, np.ndarray]) -> Figure:
     return _per_bearing(summary, arrays, [("h_min_inner_um", "inner film"),
                                           ("h_min_outer_um", "outer film")],
@@ -95,10 +112,11 @@ def _waterfall(key: str, where: str) -> Callable[[dict, dict], Figure]:
             data.append({"type": "scatter", "mode": "lines", "name": name,
                          "x": (order * s / 60.0).tolist(), "y": s.tolist(),
                          "line": {"color": "#888", "dash": "dot", "width": 1}})
-        return {"data": data, "layout": _layout(
-            f"Waterfall, {where} (line height: {zmax:.3g} mm/s = {0.9 * step:.0f} rpm)",
-            "frequency (Hz)", "rotor speed (rpm) + amplitude",
-            xaxis={"title": {"text": "frequency (Hz)"}, "range": [0, float(f[-1])]})}
+        layout = _layout(f"Waterfall, {where}", "frequency (Hz)",
+                         "rotor speed (rpm) + amplitude",
+                         xaxis={"title": {"text": "frequency (Hz)"}, "range": [0, float(f[-1])]})
+        return _subtitled({"data": data, "layout": layout},
+                          f"line height: {zmax:.3g} mm/s = {0.9 * step:.0f} rpm")
     return build
 
 
@@ -154,6 +172,8 @@ _BUILDERS: dict[str, tuple[tuple[str, ...], Callable[[dict, dict], Figure]]] = {
                              _waterfall("cascade_compressor_mm_s", "rotor, compressor end")),
     "ring_speed_ratio": (("ring_speed_ratio",), _ring_speed_ratio),
     "peak_pressures": (("peak_pressure_inner_MPa", "peak_pressure_outer_MPa"), _peak_pressures),
+    "peak_pressures_p99": (("peak_pressure_inner_p99_MPa", "peak_pressure_outer_p99_MPa"),
+                           _peak_pressures_p99),
     "h_min": (("h_min_inner_um", "h_min_outer_um"), _h_min),
     "orbits": (("orbit_journal_um", "orbit_ring_um"), _orbits),
     "ring_orbits": (("orbit_ring_um",), _ring_orbits),

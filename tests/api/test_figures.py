@@ -74,3 +74,12 @@ def test_orbits_are_drawn_relative_to_their_bores() -> None:
     for name, radius in (("orbits", 5.0), ("ring_orbits", 20.0)):
         for line in build(name, {}, a)["data"]:
             assert np.allclose(np.hypot(line["x"], line["y"]), radius)
+
+
+def test_p99_pressure_figure_only_when_the_run_has_percentiles() -> None:
+    a = _arrays(False)
+    assert "peak_pressures_p99" not in available({}, a)  # e.g. a quick run's arrays
+    a.update(peak_pressure_inner_p99_MPa=np.full((3, 2), 0.5),
+             peak_pressure_outer_p99_MPa=np.full((3, 2), 0.25))
+    fig = build("peak_pressures_p99", {}, a)
+    assert [line["y"] for line in fig["data"]] == [[0.5] * 3, [0.5] * 3, [0.25] * 3, [0.25] * 3]
