@@ -161,8 +161,13 @@ def cmd_submit(args: argparse.Namespace) -> int:
                     d["msg"] for d in r.json()["detail"]))
             r.raise_for_status()
             design_id = r.json()["id"]
-            body = {"fidelity": args.fidelity} if args.fidelity else {}
+            body: dict[str, Any] = {"fidelity": args.fidelity} if args.fidelity else {}
+            if args.fan_out:
+                body["fan_out"] = True
             rr = client.post(f"/api/v1/designs/{design_id}/runs", json=body)
+            if rr.status_code == 422:
+                _fail("server rejected the run request:\n" + "\n".join(
+                    d["msg"] for d in rr.json()["detail"]))
             rr.raise_for_status()
             run = rr.json()
             print(json.dumps({"design_id": design_id, "run_id": run["id"],
@@ -264,6 +269,8 @@ def build_parser() -> argparse.ArgumentParser:
     sm.add_argument("--server", default="http://127.0.0.1:8000")
     sm.add_argument("--fidelity", choices=["quick", "full"])
     sm.add_argument("--wait", action="store_true")
+    sm.add_argument("--fan-out", action="store_true",
+                    help="stepped run-ups: one task per speed point, on any idle worker")
     sm.set_defaults(func=cmd_submit)
 
     f = sub.add_parser("film", help="oil-film tools")

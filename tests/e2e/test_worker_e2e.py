@@ -110,3 +110,32 @@ def test_unbalance_study_overlays_spectra_and_1x_grows(live_stack) -> None:  # t
     assert len(got["spectra"]["data"]) == 2
     small, large = got["trend"]
     assert large["amplitude_1x_mm_s"] > small["amplitude_1x_mm_s"]
+
+
+def test_cli_submit_fans_out_and_waits(live_stack, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """`ringwhirl submit --fan-out --wait` against the live server: one task per speed point,
+    the last reply the finished run; a fan-out the server refuses (a ramp) exits 2 naming the
+    field."""
+    import json
+    import subprocess
+    import sys
+
+    def submit(spec: dict, *flags: str) -> subprocess.CompletedProcess:
+        path = tmp_path / f"design_{len(list(tmp_path.iterdir()))}.json"
+        path.write_text(json.dumps(spec))
+        return subprocess.run([sys.executable, "-m", "backend.cli", "submit", str(path),
+                               "--server", live_stack.api_url, *flags],
+                              capture_output=True, text=True, timeout=300)
+
+    done = submit(reduced_demo(speeds=(20000.0, 60000.0)), "--fan-out", "--wait")
+    assert done.returncode == 0, done.stderr
+    run = json.loads(done.stdout.strip().splitlines()[-1])
+    assert run["status"] == "succeeded" and run["fan_out"] is True
+    assert run["progress"]["points_done"] == 2
+
+    ramp = reduced_demo()
+    ramp["operating"] = {"mode": "ramp", "start_rpm": 20000.0, "end_rpm": 40000.0,
+                         "duration_s": 0.04}
+    refused = submit(ramp, "--fan-out")
+    assert refused.returncode == 2
+    assert "fan_out" in refused.stderr and "stepped" in refused.stderr
