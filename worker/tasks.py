@@ -103,6 +103,22 @@ def speed_in_progress(design: Design, done: int, n: int) -> float | None:
     return speeds[0] + (speeds[-1] - speeds[0]) * done / n
 
 
+def _store_so_far(session: Session, run: RunRow, lease: repo.Lease, design: Design,
+                  completed: list[Any], t0: float) -> None:
+    """The speed points completed so far as the run's partial result (``complete`` false;
+    replaced by the complete result at the end). A failed store is logged and the run goes
+    on; a lost lease stops it."""
+    try:
+        partial = result_of_points(design, completed, time.perf_counter() - t0)
+        repo.store_result(session, run, partial.summary(), partial.arrays(), complete=False,
+                          lease=lease)
+    except repo.Superseded:
+        raise
+    except Exception:  # noqa: BLE001 - the run matters more than its interim view
+        log.warning("run %s: storing the points so far failed", run.id, exc_info=True)
+        session.rollback()
+
+
 def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
              design: Design) -> str:
     """The engine under ``lease``; raises :class:`repo.Superseded` once it has been lost."""
@@ -114,6 +130,8 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
         completed.append(point)
         # n: a ramp reports its segments as points; Superseded stops the run
         repo.heartbeat(session, lease, index + 1, n, speed_in_progress(design, index + 1, n))
+        if index + 1 < n:  # the points so far, for the dashboard and the API as the run goes
+            _store_so_far(session, run, lease, design, completed, t0)
 
     def should_cancel() -> bool:  # raises Superseded (through the engine) once the lease is lost
         if beat.lost.is_set():

@@ -88,6 +88,9 @@ class RunOut(BaseModel):
     finished_at: dt.datetime | None
     wall_time_s: float | None
     has_results: bool
+    results_complete: bool = Field(description="false while a serial run stores the speed "
+                                   "points computed so far, and for a failed or cancelled "
+                                   "run's partial results")
     key_results: dict[str, Any] | None
     fan_out: bool
 
@@ -101,7 +104,9 @@ class RunOut(BaseModel):
             error=run.error, attempts=run.attempts, worker=run.worker,
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
-            has_results=run.result is not None, key_results=run.key_results,
+            has_results=run.result is not None,
+            results_complete=run.result is not None and bool(run.result.complete),
+            key_results=run.key_results,
             fan_out=bool(run.fan_out),
         )
 

@@ -139,3 +139,34 @@ def test_cli_submit_fans_out_and_waits(live_stack, tmp_path) -> None:  # type: i
     refused = submit(ramp, "--fan-out")
     assert refused.returncode == 2
     assert "fan_out" in refused.stderr and "stepped" in refused.stderr
+
+
+def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """While a serial run goes on, the points computed so far are its (partial) result: the
+    summary and figures are served with results_complete false, then replaced by the complete
+    result."""
+    spec = reduced_demo(speeds=(20000.0, 100000.0, 200000.0), settle=0.5, record=0.1)
+    seen: set[int] = set()
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        d = client.post("/api/v1/designs", json={"spec": spec}).json()
+        run = client.post(f"/api/v1/designs/{d['id']}/runs", json={}).json()
+        deadline = time.monotonic() + 240
+        while run["status"] in ("queued", "running") and time.monotonic() < deadline:
+            if run["status"] == "running" and run["has_results"]:
+                # read after `run`: the summary may hold a point more, never one less
+                summary = client.get(f"/api/v1/runs/{run['id']}/summary").json()
+                n = len(summary["speed_points"])
+                assert n >= run["progress"]["points_done"] >= 1
+                if run["results_complete"]:  # stored, not yet marked succeeded
+                    assert n == 3
+                elif n < 3:
+                    assert "cascade_compressor" in client.get(
+                        f"/api/v1/runs/{run['id']}/figures").json()["names"]
+                    seen.add(n)
+            time.sleep(0.05)
+            run = client.get(f"/api/v1/runs/{run['id']}").json()
+        assert run["status"] == "succeeded", run["error"]
+        assert run["results_complete"] is True
+        assert seen & {1, 2}, "no partial result was seen while the run went on"
+        final = client.get(f"/api/v1/runs/{run['id']}/summary").json()
+        assert [p["speed_rpm"] for p in final["speed_points"]] == [20000.0, 100000.0, 200000.0]

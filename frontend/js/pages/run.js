@@ -97,6 +97,11 @@ export async function runPage(ctx, main, id) {
     if (!active && resultsShownFor !== run.status) {
       resultsShownFor = run.status;
       showResults(ctx, results, run);
+    } else if (active && run.has_results && (p.points_done ?? 0) > 0
+               && resultsShownFor !== `so far ${p.points_done}`) {
+      // a serial run stores the points computed so far after each one: show them as it goes
+      resultsShownFor = `so far ${p.points_done}`;
+      showResults(ctx, results, run);
     }
   }
 
@@ -119,8 +124,13 @@ export async function runPage(ctx, main, id) {
   if (ACTIVE.has(run.status)) ctx.timer(poll, POLL_MS);
 }
 
-async function showResults(ctx, root, run) {
+async function showResults(pageCtx, root, run) {
   clear(root);
+  // a later call (the next speed point's results) supersedes this one's pending draws
+  const gen = String(Number(root.dataset.gen || 0) + 1);
+  root.dataset.gen = gen;
+  const ctx = Object.create(pageCtx);
+  ctx.alive = () => pageCtx.alive() && root.dataset.gen === gen;
   const figSection = h("section.panel", h("h2", "Figures"));
   const grid = h("div.figure-grid#figures");
   figSection.append(grid);
@@ -129,6 +139,7 @@ async function showResults(ctx, root, run) {
   root.append(figSection, tablesSection, dlSection);
 
   const partial = run.status !== "succeeded";
+  const soFar = ACTIVE.has(run.status);
 
   // Figures: whatever /figures lists, each in its own div[data-figure].
   (async () => {
@@ -142,7 +153,10 @@ async function showResults(ctx, root, run) {
     }
     if (!ctx.alive()) return;
     if (!names.length) grid.append(h("p.muted", partial ? "No partial figures for this run." : "No figures."));
-    if (partial && names.length) figSection.querySelector("h2").textContent = "Figures (partial results)";
+    if (partial && names.length) {
+      figSection.querySelector("h2").textContent = soFar
+        ? `Figures (${plural(run.progress.points_done, "speed point")} computed so far)` : "Figures (partial results)";
+    }
     const ordered = orderFigures(names);
     const cards = ordered.map((name) => {
       const card = figureCard(name, h("a.small", { href: urls.figure(run.id, name), download: `run_${run.id}_${name}.json` }, "JSON"));
@@ -199,6 +213,8 @@ async function showResults(ctx, root, run) {
     if (!arrays.length) dlSection.append(h("p.muted.small", "No stored arrays."));
   })();
 }
+
+const plural = (n, noun) => `${n} ${noun}${n === 1 ? "" : "s"}`;
 
 const FIG_ORDER = ["cascade_compressor", "cascade_turbine", "ring_speed_ratio", "peak_pressures"];
 function orderFigures(names) {
