@@ -91,6 +91,9 @@ class _Heartbeat:
         self._thread.join(timeout=5)
 
 
+SO_FAR_MIN_INTERVAL_S = 5.0  # a serial run's points-so-far store, at most this often
+
+
 def speed_in_progress(design: Design, done: int, n: int) -> float | None:
     """The speed [rpm] the run computes once ``done`` of its ``n`` points (a ramp: segments)
     are complete: a stepped run-up's next speed point; a ramp's speed where its next segment
@@ -106,13 +109,15 @@ def speed_in_progress(design: Design, done: int, n: int) -> float | None:
 def _store_so_far(session: Session, run: RunRow, lease: repo.Lease, design: Design,
                   completed: list[Any], t0: float) -> None:
     """The speed points completed so far as the run's partial result (``complete`` false;
-    replaced by the complete result at the end). A failed store is logged and the run goes
-    on; a lost lease stops it."""
+    replaced by the complete or, on failure or cancel, the final partial result). A failed
+    store is logged and the run goes on; a lost lease or the soft time limit stops it. Each
+    store rewrites all points so far (~1 MB for the full demo), so after the first point it
+    runs at most every ``SO_FAR_MIN_INTERVAL_S`` (quick points and ramp segments are short)."""
     try:
         partial = result_of_points(design, completed, time.perf_counter() - t0)
         repo.store_result(session, run, partial.summary(), partial.arrays(), complete=False,
                           lease=lease)
-    except repo.Superseded:
+    except (repo.Superseded, SoftTimeLimitExceeded):
         raise
     except Exception:  # noqa: BLE001 - the run matters more than its interim view
         log.warning("run %s: storing the points so far failed", run.id, exc_info=True)
@@ -125,13 +130,18 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     from worker.engine.runup import EngineFailure, RunCancelled, run_runup
 
     completed: list[Any] = []  # owned here, so nothing computed is lost on any failure
+    stored_at = [0.0]  # when the points so far were last stored
 
     def on_point(index: int, n: int, point: Any) -> None:
         completed.append(point)
+        # the points so far, for the dashboard and the API as the run goes: stored before the
+        # progress that counts them (a reader never sees more points done than stored)
+        now = time.perf_counter()
+        if index + 1 < n and (index == 0 or now - stored_at[0] >= SO_FAR_MIN_INTERVAL_S):
+            _store_so_far(session, run, lease, design, completed, t0)
+            stored_at[0] = now
         # n: a ramp reports its segments as points; Superseded stops the run
         repo.heartbeat(session, lease, index + 1, n, speed_in_progress(design, index + 1, n))
-        if index + 1 < n:  # the points so far, for the dashboard and the API as the run goes
-            _store_so_far(session, run, lease, design, completed, t0)
 
     def should_cancel() -> bool:  # raises Superseded (through the engine) once the lease is lost
         if beat.lost.is_set():

@@ -114,8 +114,8 @@ def get_study(study_id: int, session: SessionDep, speed_rpm: float | None = None
     traces, trend = [], []
     for value, run_id in zip(study.values, study.run_ids, strict=True):
         run = session.get(RunRow, run_id)
-        if run is None or run.result is None:
-            continue
+        if run is None or run.result is None or run.status in repo.ACTIVE:
+            continue  # (a running run's points so far would mix "highest" speeds)
         arrays = repo.unpack_arrays(run.result.arrays_npz)
         loc = location or ("housing" if "cascade_housing_mm_s" in arrays else "compressor")
         key = f"cascade_{loc}_mm_s"

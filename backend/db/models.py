@@ -108,7 +108,8 @@ class RunResultRow(Base):
 
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id"), primary_key=True)
     summary: Mapped[dict[str, Any]] = mapped_column(JSON)
-    arrays_npz: Mapped[bytes] = mapped_column(LargeBinary)
+    # deferred: run lists and progress polls read the small columns only (loaded on access)
+    arrays_npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     complete: Mapped[int] = mapped_column(Integer, default=1)
 
     run: Mapped[RunRow] = relationship(back_populates="result")

@@ -8,7 +8,7 @@ import time
 import httpx
 import pytest
 
-from tests.conftest import reduced_demo, wait_for_run
+from tests.conftest import ROOT, reduced_demo, wait_for_run
 
 pytestmark = pytest.mark.e2e
 
@@ -125,7 +125,7 @@ def test_cli_submit_fans_out_and_waits(live_stack, tmp_path) -> None:  # type: i
         path.write_text(json.dumps(spec))
         return subprocess.run([sys.executable, "-m", "backend.cli", "submit", str(path),
                                "--server", live_stack.api_url, *flags],
-                              capture_output=True, text=True, timeout=300)
+                              capture_output=True, text=True, timeout=300, cwd=ROOT)
 
     done = submit(reduced_demo(speeds=(20000.0, 60000.0)), "--fan-out", "--wait")
     assert done.returncode == 0, done.stderr
@@ -153,10 +153,11 @@ def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore
         deadline = time.monotonic() + 240
         while run["status"] in ("queued", "running") and time.monotonic() < deadline:
             if run["status"] == "running" and run["has_results"]:
-                # read after `run`: the summary may hold a point more, never one less
+                # read after `run` (so it may hold one point more); the points so far are
+                # stored at most every SO_FAR_MIN_INTERVAL_S after the first (so maybe fewer)
                 summary = client.get(f"/api/v1/runs/{run['id']}/summary").json()
                 n = len(summary["speed_points"])
-                assert n >= run["progress"]["points_done"] >= 1
+                assert 1 <= n <= run["progress"]["points_done"] + 1
                 if run["results_complete"]:  # stored, not yet marked succeeded
                     assert n == 3
                 elif n < 3:

@@ -1,8 +1,9 @@
-// #/runs/{id} : status, live progress (polled every second), cancel, timings; results when done.
+// #/runs/{id} : status, live progress (polled every second), cancel, timings; a serial run's
+// points so far as it goes, then its results.
 
 import { h, clear, fmtNum, fmtTime, fmtDuration, statusBadge, parseTime } from "../dom.js";
 import { api, urls, ApiError } from "../api.js";
-import { figureCard, drawFigure, figureError } from "../plots.js";
+import { figureCard, drawFigure, figureError, purgeAll } from "../plots.js";
 import { ACTIVE } from "../lists.js";
 import { dataTable } from "../table.js";
 
@@ -98,6 +99,7 @@ export async function runPage(ctx, main, id) {
       resultsShownFor = run.status;
       showResults(ctx, results, run);
     } else if (active && run.has_results && (p.points_done ?? 0) > 0
+               && (p.points_done ?? 0) < p.n_points && run.status === "running"
                && resultsShownFor !== `so far ${p.points_done}`) {
       // a serial run stores the points computed so far after each one: show them as it goes
       resultsShownFor = `so far ${p.points_done}`;
@@ -125,6 +127,7 @@ export async function runPage(ctx, main, id) {
 }
 
 async function showResults(pageCtx, root, run) {
+  purgeAll(root);  // a re-render (the next speed point's results) frees the old plots
   clear(root);
   // a later call (the next speed point's results) supersedes this one's pending draws
   const gen = String(Number(root.dataset.gen || 0) + 1);
