@@ -7,6 +7,7 @@ import socket
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from typing import Any
 
 from celery import Task
@@ -234,7 +235,7 @@ def run_point(self: Task, run_id: int, idx: int) -> str:
 
 def _compute_point(session: Session, run: RunRow, point: RunPointRow,
                    lease: repo.PointLease) -> None:
-    from worker.engine.runup import EngineFailure
+    from worker.engine.runup import EngineFailure, RunCancelled
 
     try:
         design = Design.model_validate(run.design.spec)
@@ -246,8 +247,16 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
         repo.end_point(session, lease, "cancelled", "cancelled by user")
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
+
+    def should_cancel() -> bool:  # asked as a full-fidelity point computes (a fresh read)
+        session.commit()
+        return bool(session.scalar(select(RunRow.cancel_requested)
+                                   .where(RunRow.id == run.id)))
+
     try:
-        result = _single_point(design, point.idx)
+        result = _single_point(design, point.idx, should_cancel)
+    except RunCancelled:
+        repo.end_point(session, lease, "cancelled", "cancelled by user")
     except EngineFailure as exc:
         repo.end_point(session, lease, "failed", f"{point.speed_rpm:.0f} rpm: {exc.reason}")
     except Exception as exc:  # noqa: BLE001 - a bug fails the point, not the worker
@@ -257,14 +266,15 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
         repo.end_point(session, lease, "succeeded", None, result.summary(), result.arrays())
 
 
-def _single_point(design: Design, idx: int) -> RunupResult:
+def _single_point(design: Design, idx: int,
+                  should_cancel: Callable[[], bool] | None = None) -> RunupResult:
     """The engine on one speed point of the design, from the static equilibrium (full) or the
     centred state with the rings at the Petroff ratio (quick); a full-fidelity point carries
     the housing's mode table like a serial run's result."""
     from worker.engine.runup import run_speed_point
 
     t0 = time.perf_counter()
-    point = run_speed_point(design, idx, start="equilibrium")
+    point = run_speed_point(design, idx, start="equilibrium", should_cancel=should_cancel)
     result = result_of_points(design, [point], time.perf_counter() - t0)
     result.housing = housing_modes(design)
     return result

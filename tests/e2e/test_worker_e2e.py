@@ -171,3 +171,31 @@ def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore
         assert seen & {1, 2}, "no partial result was seen while the run went on"
         final = client.get(f"/api/v1/runs/{run['id']}/summary").json()
         assert [p["speed_rpm"] for p in final["speed_points"]] == [20000.0, 100000.0, 200000.0]
+
+
+def test_cancel_stops_a_full_fidelity_point_while_it_computes(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """A cancel during a long full-fidelity speed point ends the run within seconds (checked
+    every 256 steps inside the point), serial and fanned out alike; uncancelled, this point
+    (1 s settle at 60 krpm, ~32,000 steps) would take minutes on a Celery worker."""
+    import json
+
+    spec = json.loads((ROOT / "examples" / "demo_turbocharger_full.json").read_text())
+    spec["name"] = "long full point"
+    spec["housing"] = {"model": "rigid"}  # (no housing build in the test's fresh var dir)
+    spec["operating"] = {"mode": "stepped", "speeds_rpm": [60000.0]}
+    spec["analysis"].update(settle_time_s=1.0, record_time_s=0.02)
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:
+        d = client.post("/api/v1/designs", json={"spec": spec}).json()
+        for fan_out in (False, True):
+            run = client.post(f"/api/v1/designs/{d['id']}/runs",
+                              json={"fan_out": fan_out}).json()
+            deadline = time.monotonic() + 120
+            while run["status"] == "queued" and time.monotonic() < deadline:
+                time.sleep(0.2)
+                run = client.get(f"/api/v1/runs/{run['id']}").json()
+            time.sleep(2.0)  # inside the point (its static equilibrium takes well under 2 s)
+            asked = time.monotonic()
+            assert client.post(f"/api/v1/runs/{run['id']}/cancel").status_code == 200
+            done = _wait(client, run["id"], timeout_s=60)
+            assert done["status"] == "cancelled", (fan_out, done["status"], done["error"])
+            assert time.monotonic() - asked < 20.0, fan_out

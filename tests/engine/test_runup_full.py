@@ -69,6 +69,29 @@ def test_cancel_between_points() -> None:
     assert ei.value.completed == []
 
 
+def test_cancel_inside_a_point_keeps_the_points_before() -> None:
+    """A cancel requested while a full-fidelity point computes stops it within
+    INTERRUPT_EVERY steps (not at its end); the points completed before are kept."""
+    state = {"done": 0, "asked_after": 0}
+
+    def on_point(i: int, n: int, r: object) -> None:
+        state["done"] += 1
+
+    def should_cancel() -> bool:
+        if state["done"] == 0:
+            return False
+        state["asked_after"] += 1  # 1: the chain's check before point 2; 2: inside it
+        return state["asked_after"] >= 2
+
+    with pytest.raises(RunCancelled) as ei:
+        run_runup(_design([40000.0, 60000.0]), on_point=on_point, should_cancel=should_cancel)
+    assert [p.speed_rpm for p in ei.value.completed] == [40000.0]
+    assert state["asked_after"] == 2
+    with pytest.raises(RunCancelled) as ei:  # a fanned-out point: cancelled from inside
+        run_speed_point(_design([60000.0]), 0, should_cancel=lambda: True)
+    assert ei.value.completed == []
+
+
 def test_run_speed_point_from_equilibrium_matches_serial_first_point(
         result: RunupResult) -> None:
     """The first point of a serial run also starts from the static equilibrium."""

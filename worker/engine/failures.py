@@ -19,7 +19,8 @@ class EngineFailure(RuntimeError):  # noqa: N818 - public name (contract)
 
 
 class RunCancelled(RuntimeError):  # noqa: N818 - public name (contract)
-    """``should_cancel()`` returned True between speed points; ``completed`` holds the points."""
+    """``should_cancel()`` returned True before a speed point or, at full fidelity, inside
+    one; ``completed`` holds the points completed before."""
 
     def __init__(self, completed: list[SpeedPointResult] | None = None) -> None:
         super().__init__(f"run cancelled after {len(completed or [])} speed point(s)")
@@ -27,3 +28,9 @@ class RunCancelled(RuntimeError):  # noqa: N818 - public name (contract)
 
     def __reduce__(self) -> tuple[type, tuple[object, ...]]:
         return (type(self), (self.completed,))
+
+
+class PointInterrupted(Exception):  # noqa: N818 - internal signal, not an error
+    """Raised inside a speed point when its ``interrupt()`` returned True (a cancel requested
+    while a long full-fidelity point computes); the run-up turns it into :class:`RunCancelled`
+    with the points completed before."""

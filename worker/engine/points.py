@@ -7,7 +7,7 @@ import math
 from collections.abc import Callable
 from typing import Any
 
-from worker.engine.failures import EngineFailure, RunCancelled
+from worker.engine.failures import EngineFailure, PointInterrupted, RunCancelled
 from worker.engine.results import SpeedPointResult
 
 MAX_ORDER = 8  # highest order of the ramps' order-tracked spectra
@@ -19,7 +19,8 @@ def chain(jobs: list[tuple[float, float]],
           should_cancel: Callable[[], bool] | None,
           failure: type[Exception] = EngineFailure) -> list[SpeedPointResult]:
     """Speed points / ramp segments one after the other, each continuing the previous state:
-    cancellation checked before each (``RunCancelled``), a ``failure`` (with a ``reason``)
+    cancellation checked before each, and inside one where ``advance`` passes it on
+    (``PointInterrupted``), both as ``RunCancelled``; a ``failure`` (with a ``reason``)
     re-raised as ``EngineFailure`` carrying the points completed so far."""
     done: list[SpeedPointResult] = []
     for i, job in enumerate(jobs):
@@ -27,6 +28,8 @@ def chain(jobs: list[tuple[float, float]],
             raise RunCancelled(done)
         try:
             res, state = advance(job, state)
+        except PointInterrupted:
+            raise RunCancelled(done) from None
         except failure as exc:
             raise EngineFailure(exc.reason, done) from None  # type: ignore[attr-defined]
         done.append(res)

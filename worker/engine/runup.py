@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from backend.spec.design import Design, SteppedRunup
-from worker.engine.failures import EngineFailure, RunCancelled
+from worker.engine.failures import EngineFailure, PointInterrupted, RunCancelled
 from worker.engine.points import chain, ramp_segments
 from worker.engine.results import (
     ENGINE_VERSION,
@@ -60,11 +60,13 @@ def _full_model(design: Design) -> tuple[Any, Any]:
     return model, FilmSet(model)
 
 
-def run_speed_point(design: Design, index: int, start: str = "equilibrium") -> SpeedPointResult:
+def run_speed_point(design: Design, index: int, start: str = "equilibrium",
+                    should_cancel: Callable[[], bool] | None = None) -> SpeedPointResult:
     """Speed point ``index`` of a stepped run-up on its own (fan-out to several workers).
 
     fidelity "full": starts from the static equilibrium at that speed (``start`` must be
-    "equilibrium"); fidelity "quick": from the centred state with the rings at the Petroff
+    "equilibrium"), asking ``should_cancel()`` as it goes (:class:`RunCancelled`, nothing
+    completed); fidelity "quick": from the centred state with the rings at the Petroff
     ratio. Raises :class:`EngineFailure` (``completed`` empty) on failure.
     """
     speeds = design.speed_points_rpm()
@@ -82,9 +84,12 @@ def run_speed_point(design: Design, index: int, start: str = "equilibrium") -> S
 
     model, films = _full_model(design)
     try:
-        res, _ = simulate_speed_point_full(model, speeds[index], "equilibrium", films)
+        res, _ = simulate_speed_point_full(model, speeds[index], "equilibrium", films,
+                                           interrupt=should_cancel)
     except FullFailure as exc:
         raise EngineFailure(exc.reason, []) from None
+    except PointInterrupted:
+        raise RunCancelled([]) from None
     return res
 
 
@@ -106,9 +111,9 @@ def _run_full(design: Design, t0: float,
         def advance(job: tuple[float, float], state: Any) -> tuple[SpeedPointResult, Any]:
             settle_s = None
             if state is None and inputs.analysis.settle_time_s > 0.0:
-                settle_s, state = settle_from_equilibrium(model, films, job[0])
+                settle_s, state = settle_from_equilibrium(model, films, job[0], should_cancel)
             res, end = simulate_ramp_segment_full(model, job[0], job[1], t_seg, state, films,
-                                                  n_rev_orders=n_rev)
+                                                  n_rev_orders=n_rev, interrupt=should_cancel)
             if settle_s is not None:  # the first segment reports the start's settle
                 res.stats["settle_time_s"] = settle_s
             return res, end
@@ -116,7 +121,8 @@ def _run_full(design: Design, t0: float,
         jobs = [(s, s) for s in inputs.speeds_rpm]
 
         def advance(job: tuple[float, float], state: Any) -> tuple[SpeedPointResult, Any]:
-            return simulate_speed_point_full(model, job[0], state, films)
+            return simulate_speed_point_full(model, job[0], state, films,
+                                             interrupt=should_cancel)
 
     done = chain(jobs, advance, None, on_point, should_cancel, FullFailure)
     return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,

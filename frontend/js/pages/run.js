@@ -46,7 +46,7 @@ export async function runPage(ctx, main, id) {
     cancelMsg.textContent = "cancelling…";
     try {
       run = await api.cancel(id);
-      cancelMsg.textContent = "cancel requested (the worker stops between chunks)";
+      cancelMsg.textContent = "cancel requested (a full-fidelity run stops within a second, a quick one after its speed point)";
       update();
     } catch (err) {
       cancelMsg.textContent = `cancel failed: ${err.message}`;

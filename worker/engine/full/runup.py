@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from functools import partial
 
 import numpy as np
 import scipy.linalg as sla
 
 from worker.engine import spectra
+from worker.engine.failures import PointInterrupted
 from worker.engine.full import record as R  # noqa: N812
 from worker.engine.full import transient as T  # noqa: N812
 from worker.engine.full.films import HMIN, FilmSet
@@ -37,6 +39,8 @@ from worker.engine.point_signals import decimation, end_spectra, frequency_axis,
 from worker.engine.results import SpeedPointResult, bearing_statistics
 
 _DEBUG = False
+INTERRUPT_EVERY = 256  # steps between two interrupt() calls (a cancel's latency: ~0.1–0.5 s)
+Interrupt = Callable[[], bool] | None
 
 
 class FullFailure(RuntimeError):  # noqa: N818 - mirrors EngineFailure
@@ -183,11 +187,12 @@ def _start(model: FullModel, films: FilmSet, speed_rpm: float,
 def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float, dt: float,
               n_skip: int, n_rec: int, *, accel: float = 0.0, speed_txt: str = "",
               base: BaseExcitation | None = None, unbalance_fade_s: float = 0.0,
-              settle: SettleRule | None = None
+              settle: SettleRule | None = None, interrupt: Interrupt = None
               ) -> tuple[np.ndarray, FullState, Integrator]:
     """n_skip + n_rec steps from ``st``; returns the recorded rows (n_rec × N_COLS). With a
     ``settle`` rule the n_skip settling steps grow window by window until the point is steady
-    (``settle.py``); ``itg.stats.n_settle_steps`` says how many were taken."""
+    (``settle.py``); ``itg.stats.n_settle_steps`` says how many were taken. ``interrupt()``
+    is asked every ``INTERRUPT_EVERY`` steps; True raises ``PointInterrupted``."""
     tol = model.design.analysis.full.newton_tol
     itg = Integrator(model, films, speed_rpm, dt, tol, accel_rad_s2=accel, base=base,
                      unbalance_fade_s=unbalance_fade_s,
@@ -209,6 +214,8 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
     c_film = itg.c_film
     i = 0
     while i < n_skip + n_rec:
+        if interrupt is not None and i % INTERRUPT_EVERY == 0 and i > 0 and interrupt():
+            raise PointInterrupted()
         t1 = (i + 1) * dt
         om0 = itg.om0
         phi1 = phi0 + om0 * t1 + 0.5 * accel * t1 * t1
@@ -260,7 +267,7 @@ def integrate(model: FullModel, films: FilmSet, st: FullState, speed_rpm: float,
 
 
 def _held(model: FullModel, films: FilmSet, st: FullState, rpm: float, n_record: int | None,
-          *, from_equilibrium: bool
+          *, from_equilibrium: bool, interrupt: Interrupt = None
           ) -> tuple[np.ndarray, FullState, Integrator, float, BaseExcitation | None]:
     """Settle, then record ``n_record`` steps (None: the analysis's record time) at ``rpm``
     from ``st`` (``integrate``; settle until steady by ``settle_rule``). From the static
@@ -274,16 +281,17 @@ def _held(model: FullModel, films: FilmSet, st: FullState, rpm: float, n_record:
             BaseExcitation.from_spec(fnd, rpm, fade_in_s=fade, theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, rpm, dt, n_settle,
                               n_rec if n_record is None else n_record, base=base,
-                              unbalance_fade_s=fade, settle=settle_rule(model, rpm, dt, n_settle))
+                              unbalance_fade_s=fade, settle=settle_rule(model, rpm, dt, n_settle),
+                              interrupt=interrupt)
     return rec, end, itg, dt, base
 
 
 def simulate_speed_point_full(model: FullModel, speed_rpm: float,
                               state0: FullState | str | None = None,
-                              films: FilmSet | None = None
+                              films: FilmSet | None = None, *, interrupt: Interrupt = None
                               ) -> tuple[SpeedPointResult, FullState]:
     """Integrate one held speed point (settle, then record) and reduce it (raises
-    :class:`FullFailure`)."""
+    :class:`FullFailure`; ``PointInterrupted`` when ``interrupt()`` says so, ``integrate``)."""
     t_wall = time.perf_counter()
     fo = model.design.analysis.full
     temps = None
@@ -315,7 +323,8 @@ def simulate_speed_point_full(model: FullModel, speed_rpm: float,
     t_eq = time.perf_counter() - t_wall
     t_int = time.perf_counter()
     rec, end, itg, dt, base = _held(model, films, st, speed_rpm, None,
-                                    from_equilibrium=state0 is None or isinstance(state0, str))
+                                    from_equilibrium=state0 is None or isinstance(state0, str),
+                                    interrupt=interrupt)
     n_settle, n_record = itg.stats.n_settle_steps, rec.shape[0]
     if carrier is not None and carrier is not films:
         carrier.restore_states(films.save_states())
@@ -444,19 +453,21 @@ def reduce_record(model: FullModel, speed_rpm: float, om: float, dt: float,
     return res
 
 
-def settle_from_equilibrium(model: FullModel, films: FilmSet,
-                            rpm: float) -> tuple[float, FullState]:
+def settle_from_equilibrium(model: FullModel, films: FilmSet, rpm: float,
+                            interrupt: Interrupt = None) -> tuple[float, FullState]:
     """The static equilibrium at ``rpm`` integrated for settle_time_s, or until steady with
     ``analysis.full.max_settle_time_s`` (a ramp's start), the unbalance and any foundation
     excitation faded in over the first half of settle_time_s; returns (settle [s], state)."""
     st = static_equilibrium(model, films, rpm)
-    _, end, itg, dt, _ = _held(model, films, st, rpm, 1, from_equilibrium=True)
+    _, end, itg, dt, _ = _held(model, films, st, rpm, 1, from_equilibrium=True,
+                               interrupt=interrupt)
     return dt * itg.stats.n_settle_steps, end
 
 
 def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: float,
                                duration_s: float, state0: FullState | None, films: FilmSet,
-                               *, n_rev_orders: int) -> tuple[SpeedPointResult, FullState]:
+                               *, n_rev_orders: int, interrupt: Interrupt = None
+                               ) -> tuple[SpeedPointResult, FullState]:
     """Constant-acceleration segment rpm_start → rpm_end, all recorded; spectra smeared over
     the segment, order-tracked spectra over the last ``n_rev_orders`` revolutions (as quick)."""
     from worker.engine.points import MAX_ORDER
@@ -476,7 +487,7 @@ def simulate_ramp_segment_full(model: FullModel, rpm_start: float, rpm_end: floa
             else BaseExcitation.from_spec(fnd, rpm_start, rpm_end, duration_s,
                                           theta0=st.engine_angle_rad))
     rec, end, itg = integrate(model, films, st, rpm_start, dt, 0, n, accel=alpha, speed_txt=txt,
-                              base=base)
+                              base=base, interrupt=interrupt)
     rpm_mean = 0.5 * (rpm_start + rpm_end)
     res = reduce_record(model, rpm_mean, 0.5 * (om0 + om1), dt, rec,
                         None if fnd is None else BaseExcitation.from_spec(fnd, rpm_mean))
