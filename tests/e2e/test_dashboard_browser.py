@@ -151,6 +151,7 @@ def test_compare_page_differences_and_overlays(page) -> None:  # type: ignore[no
     for outer in (45.0, 30.0):
         spec = reduced_demo(speeds=(50000.0, 150000.0))
         spec["name"] = f"outer clearance {outer:g} um"
+        spec["description"] = f"a long free-text description, outer clearance {outer:g} um " * 8
         for b in spec["bearings"]:
             b["outer_clearance_um"] = outer
         design = _api(page.base, "POST", "/designs", {"name": spec["name"], "spec": spec})
@@ -168,6 +169,11 @@ def test_compare_page_differences_and_overlays(page) -> None:  # type: ignore[no
     expect(row.locator("td")).to_have_text(["bearings.0.outer_clearance_um", "µm", "45", "30"])
     # Only differences: an unchanged field is not listed.
     expect(page.locator("#differences tbody tr", has_text="inner_clearance_um")).to_have_count(0)
+    # a long differing description wraps: the run columns stay inside the panel
+    panel = page.locator("#differences").bounding_box()
+    header = page.locator("#differences thead th", has_text=f"run #{ids[1]}").bounding_box()
+    assert panel is not None and header is not None
+    assert header["x"] + header["width"] <= panel["x"] + panel["width"] + 1
     for name in ("ring_speed_ratio", "peak_pressures"):
         fig = page.locator(f'[data-figure="{name}"].drawn')
         fig.wait_for(timeout=30_000)

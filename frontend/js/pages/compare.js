@@ -96,8 +96,10 @@ function paramTable(runs, rows, emptyText) {
       runs.map((r) => h("th.num", `run #${r.id}`, h("div.muted.small", r.design_name || ""))))),
     h("tbody", rows.map((d) => h("tr", { class: differs(d.values || []) ? "differs" : "" },
       h("td", h("code", d.field)), h("td", prettyUnit(d.unit) || splitUnit(String(d.field).split(".").pop()).unit),
-      (d.values || []).map((v) => h("td.num", Array.isArray(v) ? v.map((x) => fmtNum(x)).join(", ")
-        : typeof v === "number" ? fmtNum(v, 6) : v == null ? "—" : String(v))))))));
+      (d.values || []).map((v) => (typeof v === "string"
+        ? h("td.text", v)  // free text (a description): wraps, so the run columns stay in view
+        : h("td.num", Array.isArray(v) ? v.map((x) => fmtNum(x)).join(", ")
+          : typeof v === "number" ? fmtNum(v, 6) : v == null ? "—" : String(v)))))))));
 }
 
 function flatten(obj, prefix, out) {
