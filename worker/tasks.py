@@ -242,17 +242,16 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
     except ValidationError as exc:
         repo.end_point(session, lease, "failed", "invalid design: " + format_errors(exc))
         return
-    session.refresh(run)
-    if run.cancel_requested or run.status in repo.TERMINAL:
+
+    def should_cancel() -> bool:  # before the point and as a full-fidelity one computes
+        session.commit()  # a fresh snapshot, not the one of the last read
+        session.refresh(run)
+        return bool(run.cancel_requested) or run.status in repo.TERMINAL
+
+    if should_cancel():
         repo.end_point(session, lease, "cancelled", "cancelled by user")
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
-
-    def should_cancel() -> bool:  # asked as a full-fidelity point computes (a fresh read)
-        session.commit()
-        return bool(session.scalar(select(RunRow.cancel_requested)
-                                   .where(RunRow.id == run.id)))
-
     try:
         result = _single_point(design, point.idx, should_cancel)
     except RunCancelled:

@@ -28,14 +28,11 @@ CHROMIUM = "/usr/bin/chromium"
 
 def run_figures(run_dir: Path) -> dict[str, dict[str, Any]]:
     """The report's figures of a ``ringwhirl run`` results folder, by name."""
-    import numpy as np
-
+    from backend.db.repo import unpack_arrays
     from backend.figures.runup import build_all
 
     summary = json.loads((run_dir / "summary.json").read_text())
-    with np.load(run_dir / "arrays.npz") as npz:
-        arrays = {k: npz[k] for k in npz.files}
-    return build_all(summary, arrays)
+    return build_all(summary, unpack_arrays((run_dir / "arrays.npz").read_bytes()))
 
 
 def _titles(layout: dict[str, Any]) -> dict[str, Any]:

@@ -71,13 +71,14 @@ export async function runPage(ctx, main, id) {
     progress.value = frac;
     progress.setAttribute("aria-valuenow", String(Math.round(frac * 100)));
     progress.dataset.status = run.status;
-    progressText.textContent = `${(frac * 100).toFixed(0)} %` + (p.n_points ? ` · ${p.points_done ?? 0} of ${p.n_points} speed points` : "");
+    const done = p.points_done ?? 0;
+    progressText.textContent = `${(frac * 100).toFixed(0)} %` + (p.n_points ? ` · ${done} of ${p.n_points} speed points` : "");
     const active = ACTIVE.has(run.status);
     speedText.textContent = p.current_speed_rpm != null && active
       ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
       : !active ? ""
       : run.status === "queued" ? "waiting for a worker…"
-      : p.n_points && (p.points_done ?? 0) >= p.n_points ? "storing the results…"
+      : p.n_points && done >= p.n_points ? "storing the results…"
       : "starting…";
     cancelBtn.hidden = !active;
     if (!active) cancelMsg.textContent = "";
@@ -89,7 +90,7 @@ export async function runPage(ctx, main, id) {
       h("dt", "wall time"), h("dd", run.wall_time_s != null ? fmtDuration(run.wall_time_s) : elapsed != null ? `${fmtDuration(elapsed)} so far` : "—"));
     clear(errorSlot);
     if (run.status === "failed") {
-      const where = p.n_points ? ` after ${p.points_done ?? 0} of ${p.n_points} speed points` : "";
+      const where = p.n_points ? ` after ${done} of ${p.n_points} speed points` : "";
       errorSlot.append(h("div.run-error#run-error", { role: "alert" }, h("strong", `Run failed${where}:`),
         h("pre", run.error || "no error message recorded")));
     } else if (run.status === "cancelled") {
@@ -98,11 +99,10 @@ export async function runPage(ctx, main, id) {
     if (!active && resultsShownFor !== run.status) {
       resultsShownFor = run.status;
       showResults(ctx, results, run);
-    } else if (active && run.has_results && (p.points_done ?? 0) > 0
-               && (p.points_done ?? 0) < p.n_points && run.status === "running"
-               && resultsShownFor !== `so far ${p.points_done}`) {
-      // a serial run stores the points computed so far after each one: show them as it goes
-      resultsShownFor = `so far ${p.points_done}`;
+    } else if (run.status === "running" && run.has_results && done > 0 && done < p.n_points
+               && resultsShownFor !== `so far ${done}`) {
+      // a serial run stores the points computed so far as it goes: show them
+      resultsShownFor = `so far ${done}`;
       showResults(ctx, results, run);
     }
   }
