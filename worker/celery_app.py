@@ -9,18 +9,19 @@ and gives the same result, whether the cache was cold or warm.
 from __future__ import annotations
 
 import os
+import sys
 
 from celery import Celery
 from celery.signals import worker_init, worker_process_init
 
 from backend.settings import get_settings
+from worker import threading_layer
 
-# Numba: on-disk cache, and no OpenMP threading layer under the prefork pool.
+# Numba's on-disk cache. The threading layer is chosen as the worker starts (``_fill_jit_cache``):
+# a fork-safe one under the prefork pool, TBB (not OpenMP) with two film threads per process,
+# which fall back to one while other jobs share the cores (``films.batch.ThreadChoice``), or
+# workqueue with one (worker.threading_layer).
 os.environ.setdefault("NUMBA_CACHE_DIR", str((get_settings().var_dir / "numba_cache").resolve()))
-os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")
-# one film thread per worker process (the pool already runs one process per core); a node
-# that runs fewer processes than cores can raise it (worker.engine.films.batch)
-os.environ.setdefault("RINGWHIRL_ENGINE_THREADS", "1")
 
 _settings = get_settings()
 
@@ -41,9 +42,11 @@ celery_app.conf.update(
 
 @worker_init.connect
 def _fill_jit_cache(**_kwargs: object) -> None:
-    """Compile the engine's kernels into the disk cache once, before the pool starts."""
+    """Choose the threading layer (inherited by the pool), then compile the engine's kernels
+    into the disk cache once, before the pool starts."""
     from worker.engine.warmup import fill_cache
 
+    threading_layer.configure_worker()
     fill_cache()
 
 
@@ -52,4 +55,7 @@ def _warm_jit(**_kwargs: object) -> None:
     """Load the engine's kernels from the disk cache before the first task arrives."""
     from worker.engine.warmup import warm_up
 
+    layer = threading_layer.configure_worker()  # (as inherited; also for other pool starts)
     warm_up()
+    print(f"pool process {os.getpid()}: Numba threading layer {layer}, up to "
+          f"{os.environ['RINGWHIRL_ENGINE_THREADS']} film threads", file=sys.stderr, flush=True)

@@ -3,6 +3,9 @@
 
 from __future__ import annotations
 
+import os
+import platform
+import re
 import time
 
 import httpx
@@ -45,6 +48,19 @@ def test_reduced_demo_runs_through_the_queue(live_stack) -> None:  # type: ignor
 
         csv = client.get(f"/api/v1/runs/{run['id']}/arrays/ring_speed_ratio.csv")
         assert csv.status_code == 200 and len(csv.text.strip().splitlines()) == 1 + 3
+
+
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="the tbb wheel is x86_64 only")
+def test_pool_processes_run_the_fork_safe_tbb_layer(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """The worker's pool processes (forked by Celery's prefork pool) run Numba's TBB layer with
+    two film threads (worker.threading_layer), as their start-up line in the log says."""
+    line = re.compile(rf"pool process \d+: Numba threading layer tbb, up to "
+                      rf"{min(2, os.cpu_count() or 1)} film threads")
+    log = live_stack.var_dir / "log" / "worker.log"
+    deadline = time.monotonic() + 120  # (a pool process prints it after its warm-up)
+    while not line.search(log.read_text()) and time.monotonic() < deadline:
+        time.sleep(1)
+    assert line.search(log.read_text()), log.read_text()[-3000:]
 
 
 def test_cancel_stops_between_speed_points(live_stack) -> None:  # type: ignore[no-untyped-def]
