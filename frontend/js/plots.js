@@ -34,7 +34,7 @@ export function figureTitle(name) {
   return TITLES[name] || String(name).replace(/_/g, " ");
 }
 
-/** A card with a div[data-figure=name]; call drawInto(card, fig) when the figure arrives. */
+/** A card with a div[data-figure=name]; call drawFigure(card.plot, fig) when the figure arrives. */
 export function figureCard(name, extra) {
   const plot = h("div.plot", { "data-figure": name, role: "img", "aria-label": figureTitle(name) });
   const card = h("figure.figure-card", { "data-card": name },
@@ -43,16 +43,35 @@ export function figureCard(name, extra) {
   return card;
 }
 
-/** Draw a backend-built Plotly figure into div; adds class "drawn" once Plotly has rendered. */
+// A Plotly title ("text" or {text}) as plain text, for labels.
+const plainTitle = (t) => String((typeof t === "object" && t ? t.text : t) || "")
+  .replace(/<[^>]*>/g, " ").replace(/\s+/g, " ").trim();
+
+/** Draw a backend-built Plotly figure into div, or update the one drawn there in place
+ * (Plotly.react with a constant layout.uirevision: the user's zoom, pan and hidden legend
+ * entries survive new data); adds class "drawn" once Plotly has rendered. */
 export async function drawFigure(div, fig) {
   const Plotly = await loadPlotly();
-  const data = (fig.data || []).map((t) => (GL_FALLBACK[t.type] ? { ...t, type: GL_FALLBACK[t.type] } : t));
+  // traces keyed by name (uid), so a hidden legend entry stays hidden when traces are added
+  const seen = {};
+  const data = (fig.data || []).map((t, i) => {
+    const key = t.name != null ? String(t.name) : `#${i}`;
+    seen[key] = (seen[key] || 0) + 1;
+    return { uid: seen[key] > 1 ? `${key}#${seen[key]}` : key, ...t,
+      ...(GL_FALLBACK[t.type] ? { type: GL_FALLBACK[t.type] } : {}) };
+  });
   const layout = { ...(fig.layout || {}) };
   // Template names ("plotly_white") are resolved by Python plotly only; plotly.js wants objects.
   if (typeof layout.template === "string") delete layout.template;
+  if (layout.uirevision === undefined) layout.uirevision = div.dataset.figure || "figure";
   const card = div.closest(".figure-card");
   const caption = card && card.querySelector("figcaption > span");
-  if (caption && layout.title) caption.classList.add("sr-only");
+  const title = plainTitle(layout.title);
+  if (title) div.setAttribute("aria-label", title);
+  if (caption && title) {
+    caption.textContent = title;
+    caption.classList.add("sr-only");
+  }
   if (layout.width === undefined) layout.autosize = true;
   if (layout.height === undefined) layout.height = 380;
   layout.margin = { l: 60, r: 20, t: layout.title ? 40 : 20, b: 50, ...(layout.margin || {}) };
@@ -72,14 +91,19 @@ export async function drawFigure(div, fig) {
   }
   layout.font = { family: "system-ui, -apple-system, 'Segoe UI', Roboto, sans-serif", size: 12,
     ...(layout.font || {}) };
-  await Plotly.newPlot(div, data, layout, { responsive: true, displaylogo: false,
+  div.classList.remove("failed");
+  div.querySelector(":scope > p.error")?.remove();
+  await Plotly.react(div, data, layout, { responsive: true, displaylogo: false,
     toImageButtonOptions: { filename: div.dataset.figure || "figure" } });
   div.classList.add("drawn");
   return div;
 }
 
 export function figureError(div, err) {
+  if (window.Plotly && div.classList.contains("js-plotly-plot")) window.Plotly.purge(div);
+  div.classList.remove("drawn");
   div.classList.add("failed");
+  div.querySelector(":scope > p.error")?.remove();
   div.append(h("p.error", `Could not draw this figure: ${err.message || err}`));
 }
 

@@ -2,7 +2,9 @@
 
 Submits a reduced demo through the design form, follows the live progress bar to the results and
 checks that the compressor-end cascade is drawn; an invalid clearance shows the API's message next
-to its field. A screenshot of the run page lands in ``var/screenshots/run_page.png``.
+to its field. A screenshot of the run page lands in ``var/screenshots/run_page.png``. Runs whose
+progress the tests write themselves (``repo``, on the stack's database, no worker) check that the
+points so far update the figures in place and what a fanned-out run shows while assembling.
 """
 
 from __future__ import annotations
@@ -14,8 +16,11 @@ import urllib.request
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from backend.db import repo
+from backend.db.session import session_factory
 from tests.conftest import reduced_demo
 
 pytestmark = [pytest.mark.browser, pytest.mark.e2e]
@@ -230,4 +235,131 @@ def test_full_fidelity_run_shows_spike_free_peaks_and_film_temperatures(page) ->
     t_in = [float(x) for x in cells[i].split(" / ")]
     sup = spec["bearings"][0]["supply_temperature_C"]
     assert len(t_in) == 2 and all(t > sup for t in t_in)  # heated above the supply
+    assert not page.js_errors, page.js_errors
+
+
+SPEEDS = (20000.0, 100000.0, 200000.0)
+
+
+def _result(n: int) -> tuple[dict, dict[str, np.ndarray]]:
+    """A made-up result of the first n of SPEEDS: what the run page's figures and tables read;
+    the complete one (n = 3) also has the minimum films (one figure more)."""
+    s = np.array(SPEEDS[:n])
+    f = np.linspace(0.0, 4000.0, 81)
+    per_bearing = {"ring_speed_ratio": 0.3 - s[:, None] / 2e6 * [1.0, 1.2],
+                   "peak_pressure_inner_MPa": 1.0 + s[:, None] / 1e5 * [1.0, 1.1],
+                   "peak_pressure_outer_MPa": 0.5 + s[:, None] / 1e5 * [1.0, 0.9]}
+    if n == len(SPEEDS):
+        per_bearing |= {"h_min_inner_um": 6.0 - s[:, None] / 1e5 * [1.0, 1.1],
+                        "h_min_outer_um": 9.0 - s[:, None] / 1e5 * [1.0, 0.9]}
+    arrays = {"speeds_rpm": s, "frequencies_Hz": f, **per_bearing,
+              "cascade_compressor_mm_s": np.exp(-(((f - s[:, None] / 60.0) / 60.0) ** 2))}
+    points = [{"speed_rpm": float(v), "h_min_inner_um": [5.0, 6.0],
+               **{k: a[i].tolist() for k, a in per_bearing.items()}} for i, v in enumerate(s)]
+    return {"speed_points": points, "bearings": ["compressor", "turbine"]}, arrays
+
+
+def _seeded_run(stack, fan_out: bool = False):  # type: ignore[no-untyped-def]
+    """A session on the stack's database and a queued run of SPEEDS nobody publishes (the test
+    plays the worker)."""
+    session = session_factory(stack.env["RINGWHIRL_DATABASE_URL"])()
+    design = repo.add_design(session, "seeded run", reduced_demo(speeds=SPEEDS))
+    return session, repo.add_run(session, design, "full", list(SPEEDS), fan_out=fan_out)
+
+
+_PLOT_STATE = """el => ({mark: el._mark, points: el.data[0].y.length, x: el._fullLayout.xaxis.range,
+    y: el._fullLayout.yaxis.range, hidden: el._fullData.find(t => t.name === '1X').visible,
+    label: el.getAttribute('aria-label'), scrollY: window.scrollY,
+    top: el.getBoundingClientRect().top})"""
+
+
+def test_points_so_far_update_the_figures_in_place(page, live_stack) -> None:  # type: ignore[no-untyped-def]
+    """A serial run's points so far, stored twice, then its complete result (with one figure
+    more): the figures update in place. The cascade's div stays the same element, a zoom (mouse
+    drag) and a hidden legend entry survive each update, the window does not scroll (the figure
+    stays where it was in the viewport), the heading counts the points; every figure's
+    aria-label is its own title."""
+    expect = sync_api.expect
+    session, run = _seeded_run(live_stack)
+    with session:
+        run = repo.claim(session, run.id, "browser-test", 300, 3)
+        lease = repo.Lease.of(run)
+        repo.store_result(session, run, *_result(1), complete=False, lease=lease)
+        repo.heartbeat(session, lease, 1, 3, SPEEDS[1])
+        page.goto(page.base + f"/#/runs/{run.id}")
+        heading = page.locator("#results h2").first
+        expect(heading).to_have_text("Figures (1 speed point computed so far)", timeout=20_000)
+        for name in ("cascade_compressor", "ring_speed_ratio", "peak_pressures"):
+            page.locator(f'[data-figure="{name}"].drawn').wait_for(timeout=20_000)
+        cascade = page.locator("[data-figure=cascade_compressor]")
+        assert cascade.get_attribute("aria-label") == \
+            "Vibration velocity cascade, rotor, compressor end"
+        assert page.locator("[data-figure=ring_speed_ratio]").get_attribute(
+            "aria-label") == "Ring speed ratio"
+        assert page.locator("[data-figure=peak_pressures]").get_attribute(
+            "aria-label") == "Peak film pressure"
+        page.evaluate("window.scrollTo(0, 200)")
+        cascade.evaluate("el => { el._mark = 'kept'; }")
+        box = cascade.locator(".nsewdrag").bounding_box()
+        assert box is not None
+        page.mouse.move(box["x"] + 0.2 * box["width"], box["y"] + 0.2 * box["height"])
+        page.mouse.down()
+        page.mouse.move(box["x"] + 0.5 * box["width"], box["y"] + 0.8 * box["height"], steps=8)
+        page.mouse.up()
+        cascade.locator(".legend .traces", has_text="1X").locator(".legendtoggle").click()
+        page.wait_for_function(  # a legend click acts after the double-click delay
+            "el => el._fullData.find(t => t.name === '1X').visible === 'legendonly'",
+            arg=cascade.element_handle(), timeout=5_000)
+        before = cascade.evaluate(_PLOT_STATE)
+        assert before["scrollY"] == 200, before
+        assert 500 < before["x"][0] < before["x"][1] < 3000, before  # zoomed in from 0–4000 Hz
+
+        for n in (2, 3):
+            repo.store_result(session, run, *_result(n), complete=n == 3, lease=lease)
+            repo.heartbeat(session, lease, n, 3, SPEEDS[n] if n < 3 else None)
+            if n == 3:
+                repo.finish(session, lease, "succeeded")
+            expect(heading).to_have_text("Figures" if n == 3 else
+                                         "Figures (2 speed points computed so far)")
+            page.wait_for_function(
+                "n => document.querySelector('[data-figure=cascade_compressor]').data[0].y"
+                ".length === n", arg=n, timeout=20_000)
+            after = cascade.evaluate(_PLOT_STATE)
+            assert abs(after["top"] - before["top"]) < 1, (n, before, after)  # in the viewport
+            expected = {**before, "points": n, "top": after["top"]}
+            if n == 3:  # the status line loses its cancel button: the browser's scroll
+                expected["scrollY"] = after["scrollY"]  # anchoring keeps the figure in place
+            assert after == expected, (n, before, after)
+        page.locator("[data-figure=h_min].drawn").wait_for(timeout=20_000)  # a card added
+        expect(page.locator("#speed-points tbody tr")).to_have_count(3)
+        assert cascade.evaluate("el => el._mark") == "kept"
+    assert not page.js_errors, page.js_errors
+
+
+def test_fanned_out_run_while_assembling(page, live_stack) -> None:  # type: ignore[no-untyped-def]
+    """A fanned-out run has a result only once assembled: while it assembles (its result
+    stored, not yet marked succeeded) the page says so and shows no "so far" figures; once it
+    has succeeded, its figures."""
+    expect = sync_api.expect
+    session, run = _seeded_run(live_stack, fan_out=True)
+    with session:
+        for i in range(len(SPEEDS)):  # the points end (their own results are not read here)
+            point = repo.claim_point(session, run.id, i, "browser-test", 300, 3)
+            assert point is not None
+            repo.end_point(session, repo.PointLease.of(point), "succeeded")
+        session.refresh(run)
+        assembly = repo.take_assembly(session, run)
+        assert assembly is not None
+        repo.store_result(session, run, *_result(3), complete=True, lease=assembly)
+        page.goto(page.base + f"/#/runs/{run.id}")
+        expect(page.locator("#run-status")).to_have_text("assembling", timeout=20_000)
+        expect(page.locator("#current-speed")).to_have_text("assembling the speed points' results…")
+        expect(page.locator("#progress-text")).to_contain_text("3 of 3 speed points")
+        page.wait_for_timeout(2500)  # polls while assembling draw nothing
+        assert page.locator("#figures").count() == 0
+        assert "so far" not in page.locator("#results").inner_text()
+        repo.finish(session, assembly, "succeeded")
+        expect(page.locator("#run-status")).to_have_text("succeeded", timeout=20_000)
+        expect(page.locator("#results h2").first).to_have_text("Figures")
+        page.locator("[data-figure=cascade_compressor].drawn").wait_for(timeout=20_000)
     assert not page.js_errors, page.js_errors

@@ -78,6 +78,7 @@ export async function runPage(ctx, main, id) {
       ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
       : !active ? ""
       : run.status === "queued" ? "waiting for a worker…"
+      : run.status === "assembling" ? "assembling the speed points' results…"
       : p.n_points && done >= p.n_points ? "storing the results…"
       : "starting…";
     cancelBtn.hidden = !active;
@@ -99,9 +100,10 @@ export async function runPage(ctx, main, id) {
     if (!active && resultsShownFor !== run.status) {
       resultsShownFor = run.status;
       showResults(ctx, results, run);
-    } else if (run.status === "running" && run.has_results && done > 0 && done < p.n_points
-               && resultsShownFor !== `so far ${done}`) {
-      // a serial run stores the points computed so far as it goes: show them
+    } else if (run.status === "running" && !run.fan_out && run.has_results && done > 0
+               && done < p.n_points && resultsShownFor !== `so far ${done}`) {
+      // a serial run stores the points computed so far as it goes: show them (a fanned-out
+      // run has results only once assembled, i.e. ended)
       resultsShownFor = `so far ${done}`;
       showResults(ctx, results, run);
     }
@@ -127,22 +129,25 @@ export async function runPage(ctx, main, id) {
 }
 
 async function showResults(pageCtx, root, run) {
-  purgeAll(root);  // a re-render (the next speed point's results) frees the old plots
-  clear(root);
-  // a later call (the next speed point's results) supersedes this one's pending draws
+  // a later call (the points stored next, the complete result) supersedes this one's pending
+  // draws; the sections and figure cards stay, so the figures update in place (Plotly.react):
+  // the user's zoom, pan, hidden legend entries and the page's scroll position survive
   const gen = String(Number(root.dataset.gen || 0) + 1);
   root.dataset.gen = gen;
   const ctx = Object.create(pageCtx);
   ctx.alive = () => pageCtx.alive() && root.dataset.gen === gen;
-  const figSection = h("section.panel", h("h2", "Figures"));
-  const grid = h("div.figure-grid#figures");
-  figSection.append(grid);
-  const tablesSection = h("section.panel#summary-panel", h("h2", "Speed points"), h("p.muted", "Loading summary…"));
-  const dlSection = h("section.panel#downloads", h("h2", "Downloads"), h("p.muted", "Loading…"));
-  root.append(figSection, tablesSection, dlSection);
+  if (!root.querySelector("#figures")) {
+    root.append(h("section.panel", h("h2", "Figures"), h("div.figure-grid#figures")),
+      h("section.panel#summary-panel", h("h2", "Speed points"), h("p.muted", "Loading summary…")),
+      h("section.panel#downloads", h("h2", "Downloads"), h("p.muted", "Loading…")));
+  }
+  const grid = root.querySelector("#figures");
+  const heading = grid.parentElement.querySelector("h2");
+  const tablesSection = root.querySelector("#summary-panel");
+  const dlSection = root.querySelector("#downloads");
 
   const partial = run.status !== "succeeded";
-  const soFar = ACTIVE.has(run.status);
+  const soFar = run.status === "running" && !run.fan_out;  // a serial run's points so far
 
   // Figures: whatever /figures lists, each in its own div[data-figure].
   (async () => {
@@ -151,22 +156,15 @@ async function showResults(pageCtx, root, run) {
       names = (await api.figures(run.id)).names || [];
     } catch (err) {
       if (!ctx.alive()) return;
-      grid.append(h("p.muted", partial ? "No partial figures for this run." : `Could not list figures: ${err.message}`));
+      heading.textContent = "Figures";
+      placeCards(grid, [], h("p.muted", partial ? "No partial figures for this run." : `Could not list figures: ${err.message}`));
       return;
     }
     if (!ctx.alive()) return;
-    if (!names.length) grid.append(h("p.muted", partial ? "No partial figures for this run." : "No figures."));
-    if (partial && names.length) {
-      figSection.querySelector("h2").textContent = soFar
-        ? `Figures (${plural(run.progress.points_done, "speed point")} computed so far)` : "Figures (partial results)";
-    }
-    const ordered = orderFigures(names);
-    const cards = ordered.map((name) => {
-      const card = figureCard(name, h("a.small", { href: urls.figure(run.id, name), download: `run_${run.id}_${name}.json` }, "JSON"));
-      if (name.startsWith("cascade") || name.includes("waterfall")) card.classList.add("wide-fig");
-      grid.append(card);
-      return card;
-    });
+    heading.textContent = !partial || !names.length ? "Figures" : soFar
+      ? `Figures (${plural(run.progress.points_done, "speed point")} computed so far)` : "Figures (partial results)";
+    const cards = orderFigures(names).map((name) => grid.querySelector(`:scope > [data-card="${name}"]`) || newCard(run, name));
+    placeCards(grid, cards, names.length ? null : h("p.muted", partial ? "No partial figures for this run." : "No figures."));
     // Fetch all at once, draw one after another (in order) so the first figures appear early.
     const pending = cards.map((card) => api.figure(run.id, card.plot.dataset.figure));
     pending.forEach((p) => p.catch(() => {}));
@@ -215,6 +213,21 @@ async function showResults(pageCtx, root, run) {
     clear(dlSection).append(h("h2", "Downloads"), list);
     if (!arrays.length) dlSection.append(h("p.muted.small", "No stored arrays."));
   })();
+}
+
+function newCard(run, name) {
+  const card = figureCard(name, h("a.small", { href: urls.figure(run.id, name), download: `run_${run.id}_${name}.json` }, "JSON"));
+  if (name.startsWith("cascade") || name.includes("waterfall")) card.classList.add("wide-fig");
+  return card;
+}
+
+// Put cards (then note) in the grid; the DOM is left alone when they are already there, so the
+// plots and the page's scroll position stay; dropped cards' plots are freed.
+function placeCards(grid, cards, note) {
+  const kids = note ? [...cards, note] : cards;
+  if (kids.length === grid.children.length && kids.every((c, i) => grid.children[i] === c)) return;
+  for (const c of grid.querySelectorAll(":scope > .figure-card")) if (!cards.includes(c)) purgeAll(c);
+  grid.replaceChildren(...kids);
 }
 
 const plural = (n, noun) => `${n} ${noun}${n === 1 ? "" : "s"}`;
