@@ -12,6 +12,6 @@ RUN cd frontend && npm ci --no-audit --no-fund
 COPY migrations migrations
 COPY alembic.ini ./
 COPY examples examples
-ENV RINGWHIRL_VAR_DIR=/data NUMBA_CACHE_DIR=/data/numba_cache NUMBA_THREADING_LAYER=workqueue
+ENV RINGWHIRL_VAR_DIR=/data NUMBA_CACHE_DIR=/data/numba_cache
 EXPOSE 8000
 CMD ["ringwhirl", "serve", "--host", "0.0.0.0", "--port", "8000"]

@@ -103,3 +103,9 @@ def test_runtime_imports_are_declared_dependencies() -> None:
         if not provided & closure:
             missing.append(f"{mod} ({where}; distribution {', '.join(sorted(provided))})")
     assert not missing, "imported but not in [project] dependencies: " + "; ".join(missing)
+
+
+def test_the_image_leaves_the_threading_layer_to_the_worker() -> None:
+    """A NUMBA_THREADING_LAYER in the image would pin every worker to it (workqueue: one film
+    thread); the worker chooses TBB itself (worker.engine.threading_layer)."""
+    assert "NUMBA_THREADING_LAYER" not in (ROOT / "Dockerfile").read_text()

@@ -15,12 +15,11 @@ from celery import Celery
 from celery.signals import worker_init, worker_process_init
 
 from backend.settings import get_settings
-from worker import threading_layer
 
 # Numba's on-disk cache. The threading layer is chosen as the worker starts (``_fill_jit_cache``):
 # a fork-safe one under the prefork pool, TBB (not OpenMP) with two film threads per process,
 # which fall back to one while other jobs share the cores (``films.batch.ThreadChoice``), or
-# workqueue with one (worker.threading_layer).
+# workqueue with one (worker.engine.threading_layer).
 os.environ.setdefault("NUMBA_CACHE_DIR", str((get_settings().var_dir / "numba_cache").resolve()))
 
 _settings = get_settings()
@@ -41,21 +40,26 @@ celery_app.conf.update(
 
 
 @worker_init.connect
-def _fill_jit_cache(**_kwargs: object) -> None:
+def _fill_jit_cache(sender: object = None, **_kwargs: object) -> None:
     """Choose the threading layer (inherited by the pool), then compile the engine's kernels
     into the disk cache once, before the pool starts."""
+    from worker.engine import threading_layer
     from worker.engine.warmup import fill_cache
 
-    threading_layer.configure_worker()
+    pool = getattr(sender, "concurrency", None)  # (may still be "auto" here)
+    threading_layer.configure_worker(pool if isinstance(pool, int) else None)
     fill_cache()
 
 
 @worker_process_init.connect
 def _warm_jit(**_kwargs: object) -> None:
     """Load the engine's kernels from the disk cache before the first task arrives."""
+    from worker.engine import threading_layer
     from worker.engine.warmup import warm_up
 
-    layer = threading_layer.configure_worker()  # (as inherited; also for other pool starts)
+    threading_layer.configure_worker()  # (as inherited; also for other pool starts)
     warm_up()
-    print(f"pool process {os.getpid()}: Numba threading layer {layer}, up to "
-          f"{os.environ['RINGWHIRL_ENGINE_THREADS']} film threads", file=sys.stderr, flush=True)
+    layer, threads = threading_layer.in_use()
+    print(f"pool process {os.getpid()}: Numba threading layer {layer}, up to {threads} film "
+          f"threads (a fanned-out point {threading_layer.fan_out_point_threads()})",
+          file=sys.stderr, flush=True)

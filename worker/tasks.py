@@ -271,9 +271,11 @@ def _single_point(design: Design, idx: int,
     centred state with the rings at the Petroff ratio (quick); a full-fidelity point carries
     the housing's mode table like a serial run's result."""
     from worker.engine.runup import run_speed_point
+    from worker.engine.threading_layer import fan_out_point_threads, film_threads
 
     t0 = time.perf_counter()
-    point = run_speed_point(design, idx, start="equilibrium", should_cancel=should_cancel)
+    with film_threads(fan_out_point_threads()):  # (the fan-out's other points share the node)
+        point = run_speed_point(design, idx, start="equilibrium", should_cancel=should_cancel)
     result = result_of_points(design, [point], time.perf_counter() - t0)
     result.housing = housing_modes(design)
     return result

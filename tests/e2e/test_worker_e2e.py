@@ -53,14 +53,19 @@ def test_reduced_demo_runs_through_the_queue(live_stack) -> None:  # type: ignor
 @pytest.mark.skipif(platform.machine() != "x86_64", reason="the tbb wheel is x86_64 only")
 def test_pool_processes_run_the_fork_safe_tbb_layer(live_stack) -> None:  # type: ignore[no-untyped-def]
     """The worker's pool processes (forked by Celery's prefork pool) run Numba's TBB layer with
-    two film threads (worker.threading_layer), as their start-up line in the log says."""
+    two film threads (worker.engine.threading_layer), as their start-up line in the log says
+    (the layer Numba started, not the one asked for), on kernels from the cache the fill child
+    compiled (none compiled in the pool process)."""
     line = re.compile(rf"pool process \d+: Numba threading layer tbb, up to "
                       rf"{min(2, os.cpu_count() or 1)} film threads")
     log = live_stack.var_dir / "log" / "worker.log"
     deadline = time.monotonic() + 120  # (a pool process prints it after its warm-up)
     while not line.search(log.read_text()) and time.monotonic() < deadline:
         time.sleep(1)
-    assert line.search(log.read_text()), log.read_text()[-3000:]
+    text = log.read_text()
+    assert line.search(text), text[-3000:]
+    assert "compiled in this process" not in text, text[-3000:]
+    assert "filling the kernel cache" not in text, text[-3000:]  # (its failure message)
 
 
 def test_cancel_stops_between_speed_points(live_stack) -> None:  # type: ignore[no-untyped-def]

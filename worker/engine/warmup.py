@@ -64,26 +64,20 @@ _TINY_FULL["analysis"].update(fidelity="full", settle_time_s=0.0002, record_time
 
 
 def run_tiny(full: bool = True) -> None:
-    """The tiny quick run-up (and full, if ``full``, on one film thread and on the default
-    threads: the Jacobian's serial and threaded variants are separate kernels): compiles or
+    """The tiny quick run-up (and full, if ``full``, on one film thread and on two: the
+    Jacobian's serial and threaded variants are separate kernels, and a process may use
+    either whatever its own setting: a worker's fanned-out points run on one): compiles or
     loads every kernel."""
     from backend.spec.design import Design
-    from worker.engine.films.batch import THREADS_ENV
     from worker.engine.runup import run_runup
+    from worker.engine.threading_layer import film_threads
 
     run_runup(Design.model_validate(_TINY))
     if not full:
         return
-    before = os.environ.get(THREADS_ENV)
-    os.environ[THREADS_ENV] = "1"
-    try:
-        run_runup(Design.model_validate(_TINY_FULL))
-    finally:
-        if before is None:
-            del os.environ[THREADS_ENV]
-        else:
-            os.environ[THREADS_ENV] = before
-    run_runup(Design.model_validate(_TINY_FULL))
+    for n in (1, 2):  # (2 is capped at Numba's pool: one core has no threaded variant to run)
+        with film_threads(n):
+            run_runup(Design.model_validate(_TINY_FULL))
     # kernels that only a modal housing calls (the tiny design's housing is rigid), on arrays
     # of the types the full model passes (C-contiguous float64)
     import numpy as np
@@ -216,6 +210,9 @@ def warm_up(full: bool = True) -> float:
 
 if __name__ == "__main__":  # pragma: no cover - the child of ``fill_cache``, or by hand
     if "--fill" in sys.argv:
+        from worker.engine.threading_layer import prepare_child
+
+        prepare_child()
         run_tiny(full="--quick" not in sys.argv)
     else:
         print(f"warm_up: {warm_up():.2f} s")

@@ -11,10 +11,11 @@ the same ``fast.fast_step`` call on the same state as ``FilmSolver.solve``, so r
 depend on the thread count or the pairing.
 
 Threads: ``engine_threads()`` — $RINGWHIRL_ENGINE_THREADS, else min(2, cores); Celery workers
-set 1 (one worker process per core already uses the machine). More than two never helps. With
-one thread the ``*_serial`` twins run (Numba's workqueue layer costs ~18 % even on one thread,
-and OpenMP is not used under a prefork pool); the thread pool itself may still be started,
-when a compiled caller that holds both variants (``full.kernels.full_rhs``) is loaded.
+run Numba's TBB layer with the same default, a fanned-out point its share of the node's cores
+(``threading_layer``). More than two never helps. With one thread the ``*_serial`` twins run
+(a threading layer's call costs ~18 % even on one thread); the thread pool itself may still
+be started, when a compiled caller that holds both variants (``full.kernels.full_rhs``) is
+loaded.
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from ..threading_layer import THREADS_ENV
 from .cache_guard import guard
 from .fast import fast_step
 from .step import (
@@ -56,7 +58,6 @@ from .step import (
     P_XPACK,
 )
 
-THREADS_ENV = "RINGWHIRL_ENGINE_THREADS"
 # OpenMP's wait policy is left at libgomp's default (spin a while, then sleep): waking a
 # passively waiting thread at every parallel region made the threaded call slower than serial
 # on a 2-vCPU Xeon, while spinning beside another job (more runnable threads than cores) made
