@@ -91,6 +91,9 @@ class RunOut(BaseModel):
     results_complete: bool = Field(description="false while a serial run stores the speed "
                                    "points computed so far, and for a failed or cancelled "
                                    "run's partial results")
+    results_points: int = Field(description="speed points in the stored result (the points "
+                                "stored so far while a serial run goes on: it stores them at "
+                                "most every few seconds, so this can lag progress.points_done)")
     key_results: dict[str, Any] | None
     fan_out: bool
 
@@ -106,6 +109,8 @@ class RunOut(BaseModel):
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
             has_results=run.result is not None,
             results_complete=run.result is not None and bool(run.result.complete),
+            results_points=len((run.result.summary or {}).get("speed_points") or [])
+            if run.result is not None else 0,
             key_results=run.key_results,
             fan_out=bool(run.fan_out),
         )

@@ -277,8 +277,9 @@ def test_points_so_far_update_the_figures_in_place(page, live_stack) -> None:  #
     """A serial run's points so far, stored twice, then its complete result (with one figure
     more): the figures update in place. The cascade's div stays the same element, a zoom (mouse
     drag) and a hidden legend entry survive each update, the window does not scroll (the figure
-    stays where it was in the viewport), the heading counts the points; every figure's
-    aria-label is its own title."""
+    stays where it was in the viewport), the heading counts the points stored (which can lag
+    the progress) and the page redraws when they are stored; every figure's aria-label is its
+    own title."""
     expect = sync_api.expect
     session, run = _seeded_run(live_stack)
     with session:
@@ -315,8 +316,15 @@ def test_points_so_far_update_the_figures_in_place(page, live_stack) -> None:  #
         assert 500 < before["x"][0] < before["x"][1] < 3000, before  # zoomed in from 0–4000 Hz
 
         for n in (2, 3):
+            if n == 2:  # progress runs ahead of the stored points (stored at most every 5 s):
+                repo.heartbeat(session, lease, 2, 3, SPEEDS[2])  # the page keeps what is stored
+                page.wait_for_function(  # (the progress polled)
+                    "() => document.body.textContent.includes('current speed point: 200,000')",
+                    timeout=20_000)
+                expect(heading).to_have_text("Figures (1 speed point computed so far)")
             repo.store_result(session, run, *_result(n), complete=n == 3, lease=lease)
-            repo.heartbeat(session, lease, n, 3, SPEEDS[n] if n < 3 else None)
+            if n == 3:
+                repo.heartbeat(session, lease, 3, 3, None)
             if n == 3:
                 repo.finish(session, lease, "succeeded")
             expect(heading).to_have_text("Figures" if n == 3 else

@@ -179,6 +179,8 @@ def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore
                 summary = client.get(f"/api/v1/runs/{run['id']}/summary").json()
                 n = len(summary["speed_points"])
                 assert 1 <= n <= run["progress"]["points_done"] + 1
+                assert run["results_points"] <= n  # (the run read first: maybe one fewer)
+                assert run["results_points"] >= max(n - 1, 1)
                 if run["results_complete"]:  # stored, not yet marked succeeded
                     assert n == 3
                 elif n < 3:
@@ -188,6 +190,7 @@ def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore
             time.sleep(0.05)
             run = client.get(f"/api/v1/runs/{run['id']}").json()
         assert run["status"] == "succeeded", run["error"]
+        assert run["results_points"] == 3
         assert run["results_complete"] is True
         assert seen & {1, 2}, "no partial result was seen while the run went on"
         final = client.get(f"/api/v1/runs/{run['id']}/summary").json()

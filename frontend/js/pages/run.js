@@ -100,11 +100,11 @@ export async function runPage(ctx, main, id) {
     if (!active && resultsShownFor !== run.status) {
       resultsShownFor = run.status;
       showResults(ctx, results, run);
-    } else if (run.status === "running" && !run.fan_out && run.has_results && done > 0
-               && done < p.n_points && resultsShownFor !== `so far ${done}`) {
-      // a serial run stores the points computed so far as it goes: show them (a fanned-out
-      // run has results only once assembled, i.e. ended)
-      resultsShownFor = `so far ${done}`;
+    } else if (run.status === "running" && !run.fan_out && run.results_points > 0
+               && !run.results_complete && resultsShownFor !== `so far ${run.results_points}`) {
+      // a serial run stores the points computed so far as it goes (at most every few
+      // seconds): show each stored batch (a fanned-out run has results only once assembled)
+      resultsShownFor = `so far ${run.results_points}`;
       showResults(ctx, results, run);
     }
   }
@@ -162,7 +162,7 @@ async function showResults(pageCtx, root, run) {
     }
     if (!ctx.alive()) return;
     heading.textContent = !partial || !names.length ? "Figures" : soFar
-      ? `Figures (${plural(run.progress.points_done, "speed point")} computed so far)` : "Figures (partial results)";
+      ? `Figures (${plural(run.results_points, "speed point")} computed so far)` : "Figures (partial results)";
     const cards = orderFigures(names).map((name) => grid.querySelector(`:scope > [data-card="${name}"]`) || newCard(run, name));
     placeCards(grid, cards, names.length ? null : h("p.muted", partial ? "No partial figures for this run." : "No figures."));
     // Fetch all at once, draw one after another (in order) so the first figures appear early.
