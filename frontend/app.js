@@ -92,9 +92,16 @@ async function health() {
   try {
     const hs = await api.health();
     const bad = Object.entries(hs).filter(([, v]) => v !== "ok").map(([k, v]) => `${k}: ${v}`);
-    el.textContent = bad.length ? `degraded (${bad.join(", ")})` : "API ok";
-    el.className = bad.length ? "health warn" : "health ok";
-    el.title = JSON.stringify(hs);
+    // the workers online (any machine) and the queue: a run waits while there are none
+    const ws = await api.workers().catch(() => null);
+    const n = ws ? ws.workers.length : null;
+    const split = ws && ws.engine_versions.length > 1;
+    el.textContent = (bad.length ? `degraded (${bad.join(", ")})` : "API ok") + (ws == null ? ""
+      : ` · ${n ? `${n} worker${n === 1 ? "" : "s"}` : "no worker online"} · ${ws.queued_jobs} queued`
+        + (split ? ` · ${ws.engine_versions.length} engine versions` : ""));
+    el.className = bad.length || n === 0 || split ? "health warn" : "health ok";
+    el.title = [JSON.stringify(hs), ...(ws ? ws.workers.map((w) =>
+      `${w.node}: ${w.concurrency ?? "?"} processes, ${w.threading_layer}, ${w.film_threads} film threads, engine ${w.engine_version}`) : [])].join("\n");
   } catch (err) {
     el.textContent = "API unreachable";
     el.className = "health bad";

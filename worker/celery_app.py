@@ -9,10 +9,12 @@ and gives the same result, whether the cache was cold or warm.
 from __future__ import annotations
 
 import os
+import socket
 import sys
+import time
 
 from celery import Celery
-from celery.signals import worker_init, worker_process_init
+from celery.signals import worker_init, worker_process_init, worker_ready, worker_shutdown
 
 from backend.settings import get_settings
 
@@ -63,3 +65,31 @@ def _warm_jit(**_kwargs: object) -> None:
     print(f"pool process {os.getpid()}: Numba threading layer {layer}, up to {threads} film "
           f"threads (a fanned-out point {threading_layer.fan_out_point_threads()})",
           file=sys.stderr, flush=True)
+
+
+_announcer: list = []  # the worker registry's beat of this (main) process
+
+
+@worker_ready.connect
+def _announce(sender: object = None, **_kwargs: object) -> None:
+    """Announce this worker in the registry (``backend.worker_registry``) until it shuts
+    down: what it runs, for ``GET /api/v1/workers``."""
+    from backend.worker_registry import Announcer
+    from worker.engine import engine_version
+    from worker.engine.threading_layer import LAYER_ENV, THREADS_ENV, fan_out_point_threads
+
+    node = str(getattr(sender, "hostname", "") or f"celery@{socket.gethostname()}")
+    pool = getattr(getattr(sender, "controller", None), "concurrency", None)
+    info = {"host": socket.gethostname(), "pid": os.getpid(),
+            "concurrency": pool if isinstance(pool, int) else None,
+            "threading_layer": os.environ.get(LAYER_ENV, ""),
+            "film_threads": int(os.environ.get(THREADS_ENV, "1") or 1),
+            "fan_out_point_threads": fan_out_point_threads(),
+            "engine_version": engine_version(), "started_at": time.time()}
+    _announcer.append(Announcer(_settings.broker_url, node, info).start())
+
+
+@worker_shutdown.connect
+def _withdraw(**_kwargs: object) -> None:
+    while _announcer:
+        _announcer.pop().stop()

@@ -52,6 +52,7 @@ export const post = (p, body) => request("POST", p, body);
 
 export const api = {
   health: () => get("/health"),
+  workers: () => get("/workers"),
   demo: () => get("/designs/demo"),
   studies: () => get("/studies"),
   study: (id, speed) => get(`/studies/${id}${speed ? `?speed_rpm=${speed}` : ""}`),

@@ -255,6 +255,10 @@ def _result(n: int) -> tuple[dict, dict[str, np.ndarray]]:
     arrays = {"speeds_rpm": s, "frequencies_Hz": f, **per_bearing,
               "cascade_compressor_mm_s": np.exp(-(((f - s[:, None] / 60.0) / 60.0) ** 2))}
     points = [{"speed_rpm": float(v), "h_min_inner_um": [5.0, 6.0],
+               "peaks": [{"frequency_Hz": v / 60.0, "amplitude_mm_s": 1.0, "label": "1X",
+                          "location": "compressor"},
+                         {"frequency_Hz": v / 240.0, "amplitude_mm_s": 0.5,
+                          "label": "inner_whirl", "location": "compressor"}],
                **{k: a[i].tolist() for k, a in per_bearing.items()}} for i, v in enumerate(s)]
     return {"speed_points": points, "bearings": ["compressor", "turbine"]}, arrays
 
@@ -311,6 +315,10 @@ def test_points_so_far_update_the_figures_in_place(page, live_stack) -> None:  #
         page.wait_for_function(  # a legend click acts after the double-click delay
             "el => el._fullData.find(t => t.name === '1X').visible === 'legendonly'",
             arg=cascade.element_handle(), timeout=5_000)
+        peaks = page.locator("#peaks")
+        peaks.locator("input.filter").fill("1X")  # (kept when the points so far are redrawn)
+        expect(peaks.locator("tbody tr")).to_have_count(1)
+        page.evaluate("window.scrollTo(0, 200)")  # (the filter's focus may have scrolled)
         before = cascade.evaluate(_PLOT_STATE)
         assert before["scrollY"] == 200, before
         assert 500 < before["x"][0] < before["x"][1] < 3000, before  # zoomed in from 0–4000 Hz
@@ -340,6 +348,8 @@ def test_points_so_far_update_the_figures_in_place(page, live_stack) -> None:  #
             assert after == expected, (n, before, after)
         page.locator("[data-figure=h_min].drawn").wait_for(timeout=20_000)  # a card added
         expect(page.locator("#speed-points tbody tr")).to_have_count(3)
+        expect(peaks.locator("tbody tr")).to_have_count(3)  # the filter still on: 1X only
+        assert peaks.locator("input.filter").input_value() == "1X"
         assert cascade.evaluate("el => el._mark") == "kept"
     assert not page.js_errors, page.js_errors
 
@@ -370,4 +380,16 @@ def test_fanned_out_run_while_assembling(page, live_stack) -> None:  # type: ign
         expect(page.locator("#run-status")).to_have_text("succeeded", timeout=20_000)
         expect(page.locator("#results h2").first).to_have_text("Figures")
         page.locator("[data-figure=cascade_compressor].drawn").wait_for(timeout=20_000)
+    assert not page.js_errors, page.js_errors
+
+
+def test_top_bar_shows_the_workers_online(page, live_stack) -> None:  # type: ignore[no-untyped-def]
+    """The top bar's badge: the API, the workers online (the stack's; another module's killed
+    worker may linger up to 30 s) and the queue; its tooltip names each worker's engine."""
+    page.goto(page.base + "/#/")
+    badge = page.locator("#health")
+    sync_api.expect(badge).to_have_text(
+        re.compile(r"^API ok · [1-9]\d* workers? · \d+ queued$"), timeout=20_000)
+    assert re.search(r"film threads, engine [0-9a-f]{12}", badge.get_attribute("title") or "")
+    assert "ok" in (badge.get_attribute("class") or "")
     assert not page.js_errors, page.js_errors

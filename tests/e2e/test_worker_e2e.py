@@ -68,6 +68,38 @@ def test_pool_processes_run_the_fork_safe_tbb_layer(live_stack) -> None:  # type
     assert "filling the kernel cache" not in text, text[-3000:]  # (its failure message)
 
 
+def test_workers_online_are_listed_and_a_stopped_one_withdrawn(live_stack) -> None:  # type: ignore[no-untyped-def]
+    """``GET /api/v1/workers``: the stack's worker with its pool, layer and the engine version
+    of the code it runs (this checkout's); a second worker (as on another machine) appears,
+    and disappears when it shuts down (SIGTERM), not only when its entry expires."""
+    from worker.engine import engine_version
+
+    def nodes(client: httpx.Client) -> dict[str, dict]:
+        return {w["node"]: w for w in client.get("/api/v1/workers").json()["workers"]}
+
+    pids = {p.pid for p in live_stack.procs}  # (the registry may still hold other stacks'
+    with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:  # killed workers)
+        deadline = time.monotonic() + 60
+        while not [w for w in nodes(client).values() if w["pid"] in pids]:
+            assert time.monotonic() < deadline, nodes(client)
+            time.sleep(0.5)
+        (first,) = [w for w in nodes(client).values() if w["pid"] in pids]
+        assert first["concurrency"] == 1 and first["engine_version"] == engine_version()
+        if platform.machine() == "x86_64":
+            assert first["threading_layer"] == "tbb"
+        extra = live_stack.add_worker("extra")
+        try:
+            deadline = time.monotonic() + 300  # (its start-up loads the kernels)
+            while not any(n.startswith("extra@") for n in nodes(client)):
+                assert time.monotonic() < deadline and extra.poll() is None
+                time.sleep(0.5)
+        finally:
+            extra.terminate()
+            extra.wait(timeout=60)
+        assert not any(n.startswith("extra@") for n in nodes(client))
+        assert first["node"] in nodes(client)
+
+
 def test_cancel_stops_between_speed_points(live_stack) -> None:  # type: ignore[no-untyped-def]
     spec = reduced_demo(speeds=[20000.0 * k for k in range(1, 11)], settle=0.05, record=0.05)
     with httpx.Client(base_url=live_stack.api_url, timeout=30) as client:

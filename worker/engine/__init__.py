@@ -38,6 +38,17 @@ def _source_tag() -> str:
     return h.hexdigest()[:12]
 
 
+_VERSION: list[str] = []
+
+
+def engine_version() -> str:
+    """The engine's version: ``_source_tag()`` of its sources, once per process (it names the
+    kernel cache folder; workers report it, ``backend.worker_registry``)."""
+    if not _VERSION:
+        _VERSION.append(_source_tag())
+    return _VERSION[0]
+
+
 def _default_cache_base() -> str:
     """``var/numba_cache`` of a writable checkout (``pyproject.toml`` beside ``worker/``), else
     ``$XDG_CACHE_HOME/ringwhirl/numba_cache`` (``~/.cache``: an installed package)."""
@@ -53,7 +64,7 @@ def _version_the_cache() -> None:
     p = Path(base)
     if p.name.startswith(CACHE_PREFIX):  # inherited from a parent process: its base
         p = p.parent
-    d = str(p / f"{CACHE_PREFIX}{_source_tag()}")
+    d = str(p / f"{CACHE_PREFIX}{engine_version()}")
     os.environ["NUMBA_CACHE_DIR"] = d
     if "numba" in sys.modules:  # read at decoration time, so this still applies
         import numba
@@ -71,4 +82,4 @@ def warm_up() -> float:
     return _warm_up()
 
 
-__all__ = ["warm_up"]
+__all__ = ["engine_version", "warm_up"]

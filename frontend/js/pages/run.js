@@ -55,6 +55,8 @@ export async function runPage(ctx, main, id) {
   });
 
   let startedPoll = Date.now();
+  let noWorker = false;  // (asked while the run is queued)
+  let workersAskedAt = 0;
   let resultsShownFor = null;
 
   function update() {
@@ -77,7 +79,7 @@ export async function runPage(ctx, main, id) {
     speedText.textContent = p.current_speed_rpm != null && active
       ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
       : !active ? ""
-      : run.status === "queued" ? "waiting for a worker…"
+      : run.status === "queued" ? `waiting for a worker…${noWorker ? " No worker is online: the run starts when one is." : ""}`
       : run.status === "assembling" ? "assembling the speed points' results…"
       : p.n_points && done >= p.n_points ? "storing the results…"
       : "starting…";
@@ -120,6 +122,11 @@ export async function runPage(ctx, main, id) {
       return;
     }
     if (!ctx.alive()) return;
+    if (run.status === "queued" && Date.now() - workersAskedAt > 5000) {  // is anyone there?
+      workersAskedAt = Date.now();
+      api.workers().then((w) => { noWorker = !w.workers.length; if (ctx.alive()) update(); })
+        .catch(() => {});
+    }
     update();
     if (ACTIVE.has(run.status)) ctx.timer(poll, Date.now() - startedPoll > 10 * 60e3 ? 3000 : POLL_MS);
   }
@@ -192,7 +199,18 @@ async function showResults(pageCtx, root, run) {
       return;
     }
     if (!ctx.alive()) return;
-    clear(tablesSection).append(h("h2", "Speed points"), summaryTable(summary), h("h2", "Spectrum peaks"), peaksTable(summary));
+    // the peaks table stays (its filter and sort order) when the next points arrive
+    const rows = peakRows(summary);
+    const kept = PEAK_TABLES.get(tablesSection);
+    if (kept && kept.el.isConnected && rows.length) {
+      tablesSection.querySelector(".speed-points").replaceWith(summaryTable(summary));
+      kept.update(rows);
+      return;
+    }
+    const peaks = rows.length ? peaksTable(rows) : null;
+    if (peaks) PEAK_TABLES.set(tablesSection, peaks);
+    clear(tablesSection).append(h("h2", "Speed points"), summaryTable(summary), h("h2", "Spectrum peaks"),
+      peaks ? peaks.el : h("p.muted", "No peaks reported."));
   })();
 
   // Downloads.
@@ -276,7 +294,7 @@ function summaryTable(summary) {
     ...extra("ring_temperature_C", "T ring", "°C", 3),
     ...extra("clearance_inner_um", "c inner (hot)", "µm", 3),
     ...extra("clearance_outer_um", "c outer (hot)", "µm", 3));
-  return h("div",
+  return h("div.speed-points",
     h("p.muted.small", `Pairs are ${bearings.join(" / ")}. Fidelity ${summary.fidelity || "—"}`,
       summary.wall_time_s != null ? `, computed in ${fmtDuration(summary.wall_time_s)}.` : "."),
     h("div.table-scroll", h("table.data.compact#speed-points",
@@ -284,12 +302,17 @@ function summaryTable(summary) {
       h("tbody", pts.map((p) => h("tr", cols.map(([, , f]) => h("td.num", f(p)))))))));
 }
 
-function peaksTable(summary) {
+const PEAK_TABLES = new WeakMap();  // results section → its peaks table (kept across redraws)
+
+function peakRows(summary) {
   const rows = [];
   for (const p of summary.speed_points || []) {
     for (const pk of p.peaks || []) rows.push({ speed_rpm: p.speed_rpm, ...pk, _i: rows.length });
   }
-  if (!rows.length) return h("p.muted", "No peaks reported.");
+  return rows;
+}
+
+function peaksTable(rows) {
   const table = dataTable([
     { key: "speed_rpm", label: "speed", unit: "rpm", numeric: true, render: (r) => fmtNum(r.speed_rpm) },
     { key: "frequency_Hz", label: "frequency", unit: "Hz", numeric: true, render: (r) => fmtNum(r.frequency_Hz, 4) },
@@ -299,5 +322,5 @@ function peaksTable(summary) {
   ], rows, { rowKey: (r) => r._i, filterPlaceholder: "Filter peaks (e.g. 1X turbine, 100000)…" });
   table.el.id = "peaks";
   table.el.querySelector(".table-scroll").classList.add("limit");
-  return table.el;
+  return table;
 }
