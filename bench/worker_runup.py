@@ -50,14 +50,22 @@ def main() -> None:
     a = ap.parse_args()
     from backend import devstack
 
+    bad = [kv for kv in a.env if "=" not in kv]
+    if bad:
+        ap.error(f"--env wants KEY=VALUE, got {bad[0]!r}")
     extra = dict(kv.split("=", 1) for kv in a.env)
     var = Path(tempfile.mkdtemp(prefix="ringwhirl-bench-"))
     housing = ROOT / "var" / "cache" / "housing"
     if housing.is_dir():
         shutil.copytree(housing, var / "cache" / "housing")
     t0 = time.perf_counter()
-    stack = devstack.start(var, api_port=devstack.free_port(), redis_port=devstack.free_port(),
-                           own_redis=True, worker_concurrency=a.concurrency, extra_env=extra)
+    try:
+        stack = devstack.start(var, api_port=devstack.free_port(),
+                               redis_port=devstack.free_port(), own_redis=True,
+                               worker_concurrency=a.concurrency, extra_env=extra)
+    except BaseException:
+        shutil.rmtree(var, ignore_errors=True)
+        raise
     print(f"stack up in {time.perf_counter() - t0:.1f} s (worker concurrency {a.concurrency}"
           f"{', ' + ' '.join(a.env) if a.env else ''}); {'fanned out' if a.fan_out else 'serial'}"
           f" runs of {Path(a.design).name}", flush=True)
@@ -71,15 +79,17 @@ def main() -> None:
                                 *(["--fan-out"] if a.fan_out else [])],
                                env=stack.env, cwd=ROOT, capture_output=True, text=True)
             dt = time.perf_counter() - t
-            if p.returncode != 0:
-                print(f"run {k + 1}: exit {p.returncode}: {p.stderr[-500:]}")
+            lines = p.stdout.strip().splitlines()
+            if p.returncode != 0:  # (the run as it ended is the last line, when there is one)
+                why = json.loads(lines[-1]).get("error") if len(lines) > 1 else p.stderr[-500:]
+                print(f"run {k + 1}: exit {p.returncode}: {why}")
                 continue
-            run = json.loads(p.stdout.strip().splitlines()[-1])  # (the run as it ended)
+            run = json.loads(lines[-1])
             seen.append(dt)
             worker.append(run["wall_time_s"])
             print(f"run {k + 1}: {dt:.1f} s submitted → result ({run['status']}), worker wall "
                   f"{run['wall_time_s']:.1f} s, load average {load:.2f}", flush=True)
-        lines = sorted(set(re.findall(r"Numba threading layer .*", (var / "log" /
+        pool_lines = sorted(set(re.findall(r"Numba threading layer .*", (var / "log" /
                                                                   "worker.log").read_text())))
     finally:
         stack.stop()
@@ -87,7 +97,7 @@ def main() -> None:
     if seen:
         print(f"median of {len(seen)}: {statistics.median(seen):.1f} s as seen by the client, "
               f"{statistics.median(worker):.1f} s worker wall")
-    print(f"machine: {_cpu()}; pool processes: {'; '.join(lines) or 'no start-up line'}")
+    print(f"machine: {_cpu()}; pool processes: {'; '.join(pool_lines) or 'no start-up line'}")
 
 
 if __name__ == "__main__":

@@ -89,24 +89,31 @@ function route() {
 
 async function health() {
   const el = document.getElementById("health");
+  let hs;
   try {
-    const hs = await api.health();
-    const bad = Object.entries(hs).filter(([, v]) => v !== "ok").map(([k, v]) => `${k}: ${v}`);
-    // the workers online (any machine) and the queue: a run waits while there are none
-    const ws = await api.workers().catch(() => null);
-    const n = ws ? ws.workers.length : null;
-    const split = ws && ws.engine_versions.length > 1;
-    el.textContent = (bad.length ? `degraded (${bad.join(", ")})` : "API ok") + (ws == null ? ""
-      : ` · ${n ? `${n} worker${n === 1 ? "" : "s"}` : "no worker online"} · ${ws.queued_jobs} queued`
-        + (split ? ` · ${ws.engine_versions.length} engine versions` : ""));
-    el.className = bad.length || n === 0 || split ? "health warn" : "health ok";
-    el.title = [JSON.stringify(hs), ...(ws ? ws.workers.map((w) =>
-      `${w.node}: ${w.concurrency ?? "?"} processes, ${w.threading_layer}, ${w.film_threads} film threads, engine ${w.engine_version}`) : [])].join("\n");
-  } catch (err) {
-    el.textContent = "API unreachable";
-    el.className = "health bad";
-    el.title = err.message;
+    hs = await api.health();
+  } catch (err) {  // 503 "degraded" carries the checks; anything else: unreachable
+    if (err.status === 503 && err.body && typeof err.body === "object") hs = err.body;
+    else {
+      el.textContent = "API unreachable";
+      el.className = "health bad";
+      el.title = err.message;
+      setTimeout(health, 30000);
+      return;
+    }
   }
+  const bad = Object.entries(hs).filter(([k, v]) => k !== "status" && v !== "ok").map(([k, v]) => `${k}: ${v}`);
+  // the workers online (any machine) and the queue: a run waits while there are none
+  const ws = await api.workers().catch(() => null);
+  const live = ws ? ws.workers.filter((w) => !w.stopping) : [];
+  const split = ws && ws.engine_versions.length > 1;
+  el.textContent = (bad.length ? `degraded (${bad.join(", ")})` : "API ok") + (ws == null ? " · workers unknown"
+    : ` · ${live.length ? `${live.length} worker${live.length === 1 ? "" : "s"}` : "no worker online"} · ${ws.queued_jobs} queued`
+      + (split ? ` · ${ws.engine_versions.length} engine versions` : ""));
+  el.className = bad.length || !live.length || split ? "health warn" : "health ok";
+  el.title = [JSON.stringify(hs), ...(ws ? ws.workers.map((w) =>
+    `${w.node}${w.stopping ? " (stopping)" : ""}: ${w.concurrency ?? "?"} processes, ${w.threading_layer}, `
+    + `${w.film_threads ?? "?"} film threads, engine ${w.engine_version}`) : [])].join("\n");
   setTimeout(health, 30000);
 }
 

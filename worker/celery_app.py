@@ -14,7 +14,13 @@ import sys
 import time
 
 from celery import Celery
-from celery.signals import worker_init, worker_process_init, worker_ready, worker_shutdown
+from celery.signals import (
+    worker_init,
+    worker_process_init,
+    worker_ready,
+    worker_shutdown,
+    worker_shutting_down,
+)
 
 from backend.settings import get_settings
 
@@ -76,17 +82,26 @@ def _announce(sender: object = None, **_kwargs: object) -> None:
     down: what it runs, for ``GET /api/v1/workers``."""
     from backend.worker_registry import Announcer
     from worker.engine import engine_version
-    from worker.engine.threading_layer import LAYER_ENV, THREADS_ENV, fan_out_point_threads
+    from worker.engine.films.batch import engine_threads
+    from worker.engine.threading_layer import LAYER_ENV, fan_out_point_threads
 
     node = str(getattr(sender, "hostname", "") or f"celery@{socket.gethostname()}")
     pool = getattr(getattr(sender, "controller", None), "concurrency", None)
     info = {"host": socket.gethostname(), "pid": os.getpid(),
             "concurrency": pool if isinstance(pool, int) else None,
             "threading_layer": os.environ.get(LAYER_ENV, ""),
-            "film_threads": int(os.environ.get(THREADS_ENV, "1") or 1),
+            "film_threads": engine_threads(),
             "fan_out_point_threads": fan_out_point_threads(),
             "engine_version": engine_version(), "started_at": time.time()}
     _announcer.append(Announcer(_settings.broker_url, node, info).start())
+
+
+@worker_shutting_down.connect
+def _stopping(**_kwargs: object) -> None:
+    """A warm shutdown began (it waits for running jobs): listed as stopping at once. (A cold
+    shutdown sends no signal at all: the entry then expires.)"""
+    for a in _announcer:
+        a.stopping()
 
 
 @worker_shutdown.connect

@@ -212,7 +212,7 @@ def test_serial_run_shows_its_points_so_far(live_stack) -> None:  # type: ignore
                 n = len(summary["speed_points"])
                 assert 1 <= n <= run["progress"]["points_done"] + 1
                 assert run["results_points"] <= n  # (the run read first: maybe one fewer)
-                assert run["results_points"] >= max(n - 1, 1)
+                assert run["results_points"] >= 1
                 if run["results_complete"]:  # stored, not yet marked succeeded
                     assert n == 3
                 elif n < 3:

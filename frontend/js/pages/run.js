@@ -124,7 +124,7 @@ export async function runPage(ctx, main, id) {
     if (!ctx.alive()) return;
     if (run.status === "queued" && Date.now() - workersAskedAt > 5000) {  // is anyone there?
       workersAskedAt = Date.now();
-      api.workers().then((w) => { noWorker = !w.workers.length; if (ctx.alive()) update(); })
+      api.workers().then((w) => { noWorker = !w.workers.some((x) => !x.stopping); if (ctx.alive()) update(); })
         .catch(() => {});
     }
     update();
