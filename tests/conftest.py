@@ -134,8 +134,12 @@ def api_client(sqlite_url: str) -> Iterator:
 def live_stack(redis_port: int, tmp_path_factory: pytest.TempPathFactory) -> Iterator:
     """A real API server + a real Celery worker process on a real SQLite file and Redis."""
     var = tmp_path_factory.mktemp("stack")
+    # its own Redis database (2): the API tests publish to database 0 with no worker there,
+    # and count the queue (test_api_sqlite), which this session-long worker must not consume
     stack = devstack.start(var, api_port=devstack.free_port(), redis_port=redis_port,
-                           database_url=f"sqlite:///{var / 'ringwhirl.db'}")
+                           database_url=f"sqlite:///{var / 'ringwhirl.db'}",
+                           extra_env={"RINGWHIRL_BROKER_URL":
+                                      f"redis://127.0.0.1:{redis_port}/2"})
     yield stack
     stack.stop()
     for name in ("worker.log", "api.log"):
