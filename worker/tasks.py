@@ -295,7 +295,8 @@ def _assemble(session: Session, run: RunRow, lease: repo.Lease) -> None:
             points=[pt for piece in pieces for pt in piece.points],
             wall_time_s=sum(p.wall_time_s or 0.0 for p in done),
             engine_version=pieces[0].engine_version, design_name=pieces[0].design_name,
-            mode="stepped", housing=next((p.housing for p in pieces if p.housing), None))
+            mode="stepped", housing=next((p.housing for p in pieces if p.housing), None),
+            engine_builds=sorted({b for piece in pieces for b in piece.engine_builds}))
         repo.store_result(session, run, merged.summary(), merged.arrays(),
                           complete=len(done) == len(points), lease=lease)
     failed = [p for p in points if p.status == "failed"]

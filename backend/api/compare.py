@@ -31,5 +31,7 @@ def compare(session: SessionDep, runs: str = Query(..., examples=["1,2"])) -> di
     return {
         "runs": [RunOut.of(r) for r in rows],
         "differences": spec_differences([r.design.spec for r in rows]),
+        # the engine builds that computed each run's points ([] unknown, or no result yet)
+        "engine_builds": [list((s or {}).get("engine_builds") or []) for s in summaries],
         "figures": runup_figures.overlay(labels, summaries),
     }

@@ -11,6 +11,8 @@ from typing import Any, TypedDict, cast
 
 import numpy as np
 
+from . import engine_version
+
 ENGINE_VERSION = "quick-0.1.0"  # RunupResult.engine_version of each fidelity
 ENGINE_VERSION_FULL = "full-0.1.0"
 
@@ -113,6 +115,10 @@ class RunupResult:
     # full fidelity: the reduced housing's modes {frequencies_Hz, damping_ratio, highest_Hz,
     # n_coordinates, n_fe_dofs}
     housing: dict[str, Any] | None = None
+    # the engine builds (``worker.engine.engine_version()``: hash of the engine's sources) that
+    # computed the points: this process's; a fanned-out run's merged from its points; [] for a
+    # result stored before builds were recorded
+    engine_builds: list[str] = field(default_factory=lambda: [engine_version()])
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable summary (the contract listed in docs/engine_quick.md)."""
@@ -123,6 +129,7 @@ class RunupResult:
             "bearings": list(self.bearings),
             "wall_time_s": float(self.wall_time_s),
             "engine_version": self.engine_version,
+            "engine_builds": list(self.engine_builds),
             "speed_points": [p.summary() for p in self.points],
             **({"housing": self.housing} if self.housing is not None else {}),
         }
@@ -216,7 +223,8 @@ class RunupResult:
         return cls(fidelity=summary["fidelity"], bearings=list(summary["bearings"]), points=pts,
                    wall_time_s=summary["wall_time_s"], engine_version=summary["engine_version"],
                    design_name=summary.get("design_name", ""),
-                   mode=summary.get("mode", "stepped"), housing=summary.get("housing"))
+                   mode=summary.get("mode", "stepped"), housing=summary.get("housing"),
+                   engine_builds=list(summary.get("engine_builds") or []))
 
 
 class BearingStatistics(TypedDict):

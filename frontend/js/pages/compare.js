@@ -32,12 +32,17 @@ export async function comparePage(ctx, main, query) {
   loading.remove();
   const runs = cmp.runs || [];
 
+  const builds = cmp.engine_builds || runs.map(() => []);
+  const distinct = new Set(builds.flat());
   main.append(h("section.panel", h("h2", "Runs"), h("div.table-scroll", h("table.data.compact#compare-runs-table",
-    h("thead", h("tr", ["run", "design", "fidelity", "status", "wall time"].map((x) => h("th", x)))),
-    h("tbody", runs.map((r) => h("tr",
+    h("thead", h("tr", ["run", "design", "fidelity", "status", "wall time", "engine build"].map((x) => h("th", x)))),
+    h("tbody", runs.map((r, i) => h("tr",
       h("td", h("a", { href: `#/runs/${r.id}` }, `#${r.id}`)),
       h("td", h("a", { href: `#/designs/${r.design_id}` }, r.design_name || `#${r.design_id}`)),
-      h("td", r.fidelity || "—"), h("td", statusBadge(r.status)), h("td", fmtDuration(r.wall_time_s)))))))));
+      h("td", r.fidelity || "—"), h("td", statusBadge(r.status)), h("td", fmtDuration(r.wall_time_s)),
+      h("td", h("code", (builds[i] || []).join(", ") || "—"))))))),
+    distinct.size > 1 ? h("p.warn#engine-builds-differ", `These runs were computed by ${distinct.size} engine builds: `
+      + "their differences may come from the engine as well as from the parameters.") : null));
 
   // Parameter table: the API's differences; "show all" flattens the stored specs client-side.
   const tableSlot = h("div");

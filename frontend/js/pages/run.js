@@ -260,6 +260,7 @@ const pair = (a, digits = 4) => (Array.isArray(a) ? a.map((x) => fmtNum(x, digit
 
 function summaryTable(summary) {
   const pts = summary.speed_points || [];
+  const builds = summary.engine_builds || [];
   const bearings = summary.bearings || ["bearing 0", "bearing 1"];
   const cols = [
     ["speed", "rpm", (p) => fmtNum(p.speed_rpm)],
@@ -296,7 +297,10 @@ function summaryTable(summary) {
     ...extra("clearance_outer_um", "c outer (hot)", "µm", 3));
   return h("div.speed-points",
     h("p.muted.small", `Pairs are ${bearings.join(" / ")}. Fidelity ${summary.fidelity || "—"}`,
-      summary.wall_time_s != null ? `, computed in ${fmtDuration(summary.wall_time_s)}.` : "."),
+      summary.wall_time_s != null ? `, computed in ${fmtDuration(summary.wall_time_s)}` : "",
+      builds.length ? ` by engine build ${builds.join(", ")}.` : "."),
+    builds.length > 1 ? h("p.warn#engine-builds", `Computed by ${builds.length} engine builds (workers on different `
+      + "versions): its speed points may not be comparable with each other.") : null,
     h("div.table-scroll", h("table.data.compact#speed-points",
       h("thead", h("tr", cols.map(([l, u]) => h("th.num", l, " ", h("span.unit", `[${u}]`))))),
       h("tbody", pts.map((p) => h("tr", cols.map(([, , f]) => h("td.num", f(p)))))))));
