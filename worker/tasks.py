@@ -281,6 +281,15 @@ def _single_point(design: Design, idx: int,
     return result
 
 
+def _merged_builds(pieces: list[RunupResult]) -> list[str]:
+    """The engine builds of a fanned-out run's points; "unknown" for a point stored by a worker
+    that did not record its build (an older engine, e.g. during a rolling upgrade)."""
+    builds = {b for p in pieces for b in p.engine_builds}
+    if any(not p.engine_builds for p in pieces):
+        builds.add("unknown")
+    return sorted(builds)
+
+
 def _assemble(session: Session, run: RunRow, lease: repo.Lease) -> None:
     """Merge the stored points (in speed order) into the run's result and end the run."""
     points = list(session.scalars(select(RunPointRow).where(RunPointRow.run_id == run.id)
@@ -296,7 +305,7 @@ def _assemble(session: Session, run: RunRow, lease: repo.Lease) -> None:
             wall_time_s=sum(p.wall_time_s or 0.0 for p in done),
             engine_version=pieces[0].engine_version, design_name=pieces[0].design_name,
             mode="stepped", housing=next((p.housing for p in pieces if p.housing), None),
-            engine_builds=sorted({b for piece in pieces for b in piece.engine_builds}))
+            engine_builds=_merged_builds(pieces))
         repo.store_result(session, run, merged.summary(), merged.arrays(),
                           complete=len(done) == len(points), lease=lease)
     failed = [p for p in points if p.status == "failed"]

@@ -56,3 +56,16 @@ def test_a_result_stored_before_builds_were_recorded_reads_as_unknown() -> None:
     old = RunupResult.from_arrays(summary, {"speeds_rpm": [], "frequencies_Hz": []})
     assert old.engine_builds == []
     assert old.summary()["engine_builds"] == []
+
+
+def test_a_point_without_a_recorded_build_makes_the_merge_unknown() -> None:
+    """A point stored by a worker on an engine before ``engine_builds`` (rolling upgrade)."""
+    from worker.tasks import _merged_builds
+
+    summary = {"fidelity": "quick", "bearings": ["a", "b"], "wall_time_s": 1.0,
+               "engine_version": "quick-0.1.0", "speed_points": []}
+    arrays = {"speeds_rpm": [], "frequencies_Hz": []}
+    new = RunupResult.from_arrays({**summary, "engine_builds": [engine_version()]}, arrays)
+    old = RunupResult.from_arrays(summary, arrays)
+    assert _merged_builds([new, old]) == sorted(["unknown", engine_version()])
+    assert _merged_builds([new, new]) == [engine_version()]

@@ -63,7 +63,7 @@ def test_entries_of_other_versions_do_not_break_the_list(api_client, r) -> None:
 
 def test_queued_counts_the_queue_and_its_priority_lists(r) -> None:  # type: ignore[no-untyped-def]
     """kombu's Redis transport: a list per queue and per priority step (a queue of its own
-    here: the stacks' workers consume "runs")."""
+    here, so that messages of other tests do not count)."""
     q = "test-queue"
     try:
         r.rpush(q, "a", "b")

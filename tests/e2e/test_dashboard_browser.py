@@ -384,8 +384,9 @@ def test_fanned_out_run_while_assembling(page, live_stack) -> None:  # type: ign
 
 
 def test_top_bar_shows_the_workers_online(page, live_stack) -> None:  # type: ignore[no-untyped-def]
-    """The top bar's badge: the API, the workers online (the stack's; another module's killed
-    worker may linger up to 30 s) and the queue; its tooltip names each worker's engine."""
+    """The top bar's badge: the API, the workers online (the stack's, and any extra one another
+    test started and has not yet withdrawn) and the queue; its tooltip names each worker's
+    engine."""
     page.goto(page.base + "/#/")
     badge = page.locator("#health")
     sync_api.expect(badge).to_have_text(

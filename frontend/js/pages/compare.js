@@ -33,7 +33,8 @@ export async function comparePage(ctx, main, query) {
   const runs = cmp.runs || [];
 
   const builds = cmp.engine_builds || runs.map(() => []);
-  const distinct = new Set(builds.flat());
+  // a run with a result but no recorded build counts as a build of its own ("unknown")
+  const distinct = new Set(builds.flatMap((b, i) => (b.length ? b : runs[i].has_results ? ["unknown"] : [])));
   main.append(h("section.panel", h("h2", "Runs"), h("div.table-scroll", h("table.data.compact#compare-runs-table",
     h("thead", h("tr", ["run", "design", "fidelity", "status", "wall time", "engine build"].map((x) => h("th", x)))),
     h("tbody", runs.map((r, i) => h("tr",
