@@ -100,11 +100,13 @@ class Announcer:
 
     def _run(self) -> None:
         warned = False
+        r: redis.Redis | None = None
         while not self._stop.is_set():
             try:
                 with self._lock:
                     if not self._stop.is_set():
-                        announce(client(self.url), self.node, self.info)
+                        r = r or client(self.url)
+                        announce(r, self.node, self.info)
             except Exception as exc:  # noqa: BLE001 - the worker matters more than its listing
                 if not warned:
                     log.warning("worker registry: cannot announce %s: %s", self.node, exc)

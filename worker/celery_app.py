@@ -65,8 +65,7 @@ def _warm_jit(**_kwargs: object) -> None:
     from worker.engine import threading_layer
     from worker.engine.warmup import warm_up
 
-    threading_layer.configure_worker()  # (as inherited; also for other pool starts)
-    warm_up()
+    warm_up()  # (on the layer and threads chosen by the main process, inherited)
     layer, threads = threading_layer.in_use()
     print(f"pool process {os.getpid()}: Numba threading layer {layer}, up to {threads} film "
           f"threads (a fanned-out point {threading_layer.fan_out_point_threads()})",

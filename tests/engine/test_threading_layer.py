@@ -37,7 +37,8 @@ FORK_AFTER_PARALLEL = textwrap.dedent("""
     if pid == 0:
         os._exit(0 if total(1000) == 499500.0 else 3)
     _, status = os.waitpid(pid, 0)
-    print(numba.threading_layer(), os.environ.get("RINGWHIRL_ENGINE_THREADS"),
+    from worker.engine.films.batch import engine_threads
+    print(numba.threading_layer(), engine_threads(),
           os.waitstatus_to_exitcode(status))
 """)
 

@@ -20,6 +20,7 @@ but the most recent ``warmup.KEEP_VERSIONS`` version folders). Numba's own defau
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 import sys
@@ -38,15 +39,11 @@ def _source_tag() -> str:
     return h.hexdigest()[:12]
 
 
-_VERSION: list[str] = []
-
-
+@functools.cache
 def engine_version() -> str:
     """The engine's version: ``_source_tag()`` of its sources, once per process (it names the
     kernel cache folder; workers report it, ``backend.worker_registry``)."""
-    if not _VERSION:
-        _VERSION.append(_source_tag())
-    return _VERSION[0]
+    return _source_tag()
 
 
 def _default_cache_base() -> str:

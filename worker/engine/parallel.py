@@ -19,23 +19,14 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from backend.spec.design import Design, SteppedRunup
 from worker.engine.results import RunupResult, SpeedPointResult
 from worker.engine.runup import EngineFailure
+from worker.engine.threading_layer import cores_share
 
 
 def _child_init(threads: int) -> None:
     """A worker process's film threads: its share of the cores (``films.batch``)."""
-    from worker.engine.films.batch import THREADS_ENV
+    from worker.engine.threading_layer import THREADS_ENV
 
     os.environ[THREADS_ENV] = str(threads)
-
-
-def _child_threads(n_proc: int) -> int:
-    """Film threads per worker process: the cores shared out, capped by a
-    $RINGWHIRL_ENGINE_THREADS the user set (it was overwritten before)."""
-    from worker.engine.films.batch import requested_threads
-
-    share = max(1, (os.cpu_count() or 1) // n_proc)
-    asked = requested_threads()
-    return share if asked is None else min(share, asked)
 
 
 def _point(design_json: str, index: int) -> SpeedPointResult:
@@ -62,7 +53,7 @@ def run_points_parallel(design: Design, workers: int,
     done: dict[int, SpeedPointResult] = {}
     failed: dict[int, EngineFailure] = {}
     n_proc = max(1, workers)
-    threads = _child_threads(n_proc)
+    threads = cores_share(n_proc)
     with ProcessPoolExecutor(n_proc, mp_context=mp.get_context("spawn"),
                              initializer=_child_init, initargs=(threads,)) as ex:
         futs = {ex.submit(_point, js, i): i for i in reversed(range(n))}

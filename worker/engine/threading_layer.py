@@ -87,17 +87,13 @@ def choose() -> str:
     return layer
 
 
-def worker_threads(layer: str) -> str:
-    """Default $RINGWHIRL_ENGINE_THREADS of a worker process on ``layer``: up to two film
-    threads on TBB (``ThreadChoice`` measures whether they pay), one otherwise."""
-    return str(min(2, os.cpu_count() or 1)) if layer in TBB_LAYERS else "1"
-
-
 def configure_worker(pool_processes: int | None = None) -> str:
-    """``choose`` the layer, default $RINGWHIRL_ENGINE_THREADS by it (a value already set is
-    kept) and record the pool size; returns the layer."""
+    """``choose`` the layer and record the pool size; off TBB, one film thread (a value of
+    $RINGWHIRL_ENGINE_THREADS already set is kept; on TBB the engine's default applies, up to
+    two, which ``ThreadChoice`` measures). Returns the layer."""
     layer = choose()
-    os.environ.setdefault(THREADS_ENV, worker_threads(layer))
+    if layer not in TBB_LAYERS:
+        os.environ.setdefault(THREADS_ENV, "1")
     if pool_processes:
         os.environ[POOL_ENV] = str(pool_processes)
     return layer
@@ -110,14 +106,31 @@ def prepare_child() -> None:
         _load_tbb_by_path()
 
 
+def _whole(name: str) -> int | None:
+    """$name if it is a whole number ≥ 1, else None."""
+    raw = os.environ.get(name, "").strip()
+    return int(raw) if raw.isdecimal() and int(raw) > 0 else None
+
+
+def requested_threads() -> int | None:
+    """$RINGWHIRL_ENGINE_THREADS if it is a whole number ≥ 1, else None."""
+    return _whole(THREADS_ENV)
+
+
+def cores_share(n_proc: int) -> int:
+    """Film threads of each of ``n_proc`` processes that run at once: the cores shared out,
+    capped by $RINGWHIRL_ENGINE_THREADS if set (the local fan-out, a worker's fanned-out
+    points)."""
+    share = max(1, (os.cpu_count() or 1) // max(1, n_proc))
+    asked = requested_threads()
+    return share if asked is None else min(share, asked)
+
+
 def fan_out_point_threads() -> int:
-    """Film threads for one fanned-out point: the node's cores shared by its pool processes,
-    at most $RINGWHIRL_ENGINE_THREADS. Measured through a concurrency-2 worker on 2 vCPUs
-    (full demo fanned out): 25.9 s on one thread per point, 27.0–28.8 s on two."""
-    pool = os.environ.get(POOL_ENV, "").strip()
-    share = max(1, (os.cpu_count() or 1) // (int(pool) if pool.isdecimal() and int(pool) else 1))
-    asked = os.environ.get(THREADS_ENV, "").strip()
-    return min(share, int(asked)) if asked.isdecimal() and int(asked) else share
+    """Film threads for one fanned-out point: the node's cores shared by its pool processes
+    (``cores_share``). Measured through a concurrency-2 worker on 2 vCPUs (full demo fanned
+    out): 25.9 s on one thread per point, 27.0–28.8 s on two."""
+    return cores_share(_whole(POOL_ENV) or 1)
 
 
 @contextlib.contextmanager

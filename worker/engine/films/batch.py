@@ -29,7 +29,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from ..threading_layer import THREADS_ENV
+from ..threading_layer import requested_threads
 from .cache_guard import guard
 from .fast import fast_step
 from .step import (
@@ -99,12 +99,6 @@ def load_state(P: np.ndarray, row: np.ndarray) -> None:
     P[P_HASX] = row[S_HASX]
     P[P_OMIN] = row[S_OMIN]
     P[P_OMOUT] = row[S_OMOUT]
-
-
-def requested_threads() -> int | None:
-    """$RINGWHIRL_ENGINE_THREADS if it is a whole number ≥ 1, else None."""
-    raw = os.environ.get(THREADS_ENV, "").strip()
-    return int(raw) if raw.isdecimal() and int(raw) > 0 else None
 
 
 def engine_threads() -> int:
