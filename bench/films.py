@@ -16,6 +16,7 @@ first-call compile time (fresh NUMBA_CACHE_DIR) and the cached-load time, in sub
     .venv/bin/python bench/films.py --json     # JSON list, one object per grid and model
     .venv/bin/python bench/films.py --kernel reference   # the original per-stage kernels
     .venv/bin/python bench/films.py --float64-only       # fast kernel without float32 sweeps
+    .venv/bin/python bench/films.py --grid 64x16 --option omega=1.5   # one grid, a solver keyword
 
 Three more rows mimic the coupled run-up (``run_coupled``): tol 1e-7 and, per step, the four
 forward-difference Jacobian solves, at ε = 0.45 ± 0.15, at high eccentricity ε = 0.9 ± 0.05
@@ -60,7 +61,7 @@ def cpu_model() -> str:
 
 
 KERNEL = "fast"
-SINGLE: dict[str, float] = {}  # {"single_precision_tol": 0.0} with --float64-only
+SINGLE: dict[str, int | float | str] = {}  # FilmSolver keywords: --float64-only, --option
 
 
 def make_solver(nx: int, nz: int, model: str, tol: float = 1e-6) -> FilmSolver:
@@ -91,6 +92,16 @@ def orbit(
         dey = deps * C * math.sin(w * t) + w * ex
         seq.append((ex, ey, dex, dey, OMEGA_R * t))
     return seq
+
+
+def _number(text: str) -> int | float | str:
+    """A command-line value as int, else float, else the text itself."""
+    for kind in (int, float):
+        try:
+            return kind(text)
+        except ValueError:
+            pass
+    return text
 
 
 def run_grid(
@@ -243,7 +254,15 @@ def main() -> None:
     ap.add_argument("--kernel", choices=("fast", "reference"), default="fast")
     ap.add_argument("--float64-only", action="store_true",
                     help="fast kernel without its float32 sweeps (single_precision_tol 0)")
+    ap.add_argument("--option", action="append", default=[], metavar="NAME=VALUE",
+                    help="a FilmSolver keyword for every solver, e.g. omega=1.5 (repeatable)")
+    ap.add_argument("--grid", action="append", default=[], metavar="NXxNZ",
+                    help="only these grids (repeatable; default 32x8, 64x16, 128x24)")
     a = ap.parse_args()
+    for opt in a.option:
+        name, _, value = opt.partition("=")
+        SINGLE[name] = _number(value)
+    grids = [tuple(int(v) for v in g.split("x")) for g in a.grid] or GRIDS
     global KERNEL
     KERNEL = a.kernel
     if a.float64_only:
@@ -253,7 +272,7 @@ def main() -> None:
     rows = [
         run_grid(nx, nz, m, a.steps, rot)
         for rot in (True, False)
-        for nx, nz in GRIDS
+        for nx, nz in grids
         for m in MODELS
     ]
     coupled = [
@@ -266,13 +285,14 @@ def main() -> None:
     if a.json:
         for r in rows + coupled:
             r["loadavg_1min_start_end"] = [round(load0[0], 2), round(load1[0], 2)]
+            r["solver_options"] = dict(SINGLE)
             if comp:
                 r["compile_first_call_s"] = round(comp[0], 2)
                 r["cached_first_call_s"] = round(comp[1], 2)
         print(json.dumps(rows + coupled))
         return
     print(f"machine: {cpu_model()} ({os.cpu_count()} cpus); kernel {KERNEL}"
-          f"{' (float64 sweeps only)' if SINGLE else ''}")
+          f"{'; solver options ' + str(SINGLE) if SINGLE else ''}")
     print(f"load average (1 min) at start / end: {load0[0]:.2f} / {load1[0]:.2f}")
     print(
         f"{'feeds':>9} {'grid':>8} {'model':>9} {'warm µs':>9} {'cpu µs':>8} {'p90 µs':>8}"
