@@ -86,7 +86,7 @@ def bench_housing(check_full: bool) -> None:
             f"Craig-Bampton {i['t_reduce_s']:.1f} s: factor {i['t_factor_s']:.1f} s, "
             f"fixed-interface modes {i['t_eig_s']:.1f} s, constraint modes "
             f"{i['t_constraint_modes_s']:.1f} s, projection {i['t_project_s']:.1f} s; "
-            f"factor nnz {i['factor_nnz']:.3g})"
+            f"sparse solver {i.get('sparse_solver', 'superlu')})"
         )
         print(
             f"  cached (median of 3): {t_cached:.2f} s total, of which reading the npz "

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -42,8 +43,11 @@ def _source_tag() -> str:
 @functools.cache
 def engine_version() -> str:
     """The engine's version: ``_source_tag()`` of its sources, once per process (it names the
-    kernel cache folder; workers report it, ``backend.worker_registry``)."""
-    return _source_tag()
+    kernel cache folder; workers report it, ``backend.worker_registry``), with ``-superlu``
+    appended where the housing build has no CHOLMOD (``housing.sparse_spd``): its housing
+    differs in the last bits, so a run-up on it can differ by per cent in the whirl."""
+    tag = _source_tag()
+    return tag if importlib.util.find_spec("cholespy") is not None else f"{tag}-superlu"
 
 
 def _default_cache_base() -> str:

@@ -4,7 +4,7 @@ The dense eigen-decompositions and products of the reductions gave other last bi
 OpenBLAS threads (2026-12-13), and the weakly chaotic run-up grows such bits to per cent: workers
 with other core counts disagreed on the same design. On one thread the reduction is the same on
 every machine with the same BLAS kernels; it takes a second or so either way (the Craig-Bampton
-build's time is in SuperLU, single-threaded anyway).
+build's time is in the sparse factorisation, ``sparse_spd``, single-threaded anyway).
 """
 
 from __future__ import annotations

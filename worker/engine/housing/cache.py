@@ -14,10 +14,12 @@ from worker.engine.housing.fem import build_fe
 from worker.engine.housing.geometry import HousingGeometry
 from worker.engine.housing.interface import ReducedHousing, reduce_interface
 from worker.engine.housing.io import load_npz, save_npz
+from worker.engine.housing.sparse_spd import SOLVER
 
-CODE_VERSION = "3"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
+CODE_VERSION = "4"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
 # start vector, so two builds give the same file; 3: the sidecar with the build's sizes, which
-# a version-2 cache hit could not report)
+# a version-2 cache hit could not report; 4: the file names the sparse solver, whose last bits
+# differ: CHOLMOD or SuperLU, ``sparse_spd.SOLVER``)
 
 
 def cache_dir() -> Path:
@@ -32,7 +34,7 @@ def cb_cached(
     """Craig-Bampton housing for ``geo``; ``info`` tells whether it came from the cache and the
     build timings (s)."""
     d = directory if directory is not None else cache_dir()
-    path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}.npz"
+    path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}_{SOLVER}.npz"
     meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
     if path.exists():

@@ -2,8 +2,8 @@
 
 Reduced coordinates ``[u_m; eta]``: the physical interface DOFs followed by ``n_modes``
 mass-normalized fixed-interface modes. Constraint modes ``Psi = -K_oo^-1 K_om`` (dense n_o x n_m,
-~230 MB for the default housing) come from one sparse factorization of K_oo, reused as the
-shift-invert operator of the fixed-interface eigenproblem.
+~450 MB for the default housing) come from one sparse factorization of K_oo (``sparse_spd``),
+reused as the shift-invert operator of the fixed-interface eigenproblem.
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
 from worker.engine.housing.blas import ONE_BLAS_THREAD
 from worker.engine.housing.fem import HousingFE, InterfaceGrid
+from worker.engine.housing.sparse_spd import factor_spd, solve_columns
 
 FloatArray = NDArray[np.float64]
 
@@ -46,17 +46,6 @@ class CraigBamptonModel:
         return 3 * self.grid.n_nodes
 
 
-def factor_spd(A: sp.spmatrix) -> spla.SuperLU:
-    """SuperLU of a symmetric positive definite matrix: symmetric mode, no pivoting,
-    minimum degree on A^T + A (about 4x faster than the default COLAMD/partial pivoting)."""
-    return spla.splu(
-        sp.csc_matrix(A),
-        permc_spec="MMD_AT_PLUS_A",
-        diag_pivot_thresh=0.0,
-        options={"SymmetricMode": True},
-    )
-
-
 ARPACK_SEED = 20261213  # start vector and restart vectors of ``eigsh`` (SciPy's ``rng``)
 
 
@@ -72,7 +61,8 @@ def arpack_start(n: int) -> FloatArray:
 
 @ONE_BLAS_THREAD
 def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBamptonModel:
-    """Reduce ``fe`` to interface DOFs + ``n_modes`` fixed-interface modes (one LU of K_oo)."""
+    """Reduce ``fe`` to interface DOFs + ``n_modes`` fixed-interface modes (one factorisation
+    of K_oo, ``sparse_spd``)."""
     n_o = fe.n - fe.n_m
     K, M = fe.K, fe.M
     o, m = slice(0, n_o), slice(n_o, fe.n)
@@ -92,8 +82,7 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
     t2 = time.perf_counter()
     nb = fe.n_m
     psi = np.empty((n_o, nb))
-    for j in range(nb):  # one RHS at a time: ~2x faster than SuperLU's multi-RHS solve here
-        psi[:, j] = -lu.solve(Kom[:, j].toarray().ravel())
+    solve_columns(lu, Kom, psi, sign=-1.0)
     t3 = time.perf_counter()
     Kbb = K[m, m].toarray() + Kom.T @ psi
     Mbb = M[m, m].toarray() + Mom.T @ psi
@@ -112,7 +101,7 @@ def craig_bampton(fe: HousingFE, n_modes: int = 30, block: int = 96) -> CraigBam
         "t_eig_s": t2 - t1,
         "t_constraint_modes_s": t3 - t2,
         "t_project_s": t4 - t3,
-        "factor_nnz": int(lu.L.nnz + lu.U.nnz),
+        "sparse_solver": lu.name,
     }
     Kbb = 0.5 * (Kbb + Kbb.T)
     Mbb = 0.5 * (Mbb + Mbb.T)

@@ -1,0 +1,90 @@
+"""The housing's sparse SPD factorisations (CHOLMOD via cholespy, SuperLU) against a dense
+LAPACK solve, and the Craig-Bampton housing built with either."""
+
+from __future__ import annotations
+
+import importlib
+import platform
+import sys
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from worker.engine.housing import HousingGeometry, build_fe, craig_bampton, sparse_spd
+from worker.engine.housing.sparse_spd import BLOCK_RHS, solve_columns
+
+cb_module = importlib.import_module("worker.engine.housing.craig_bampton")  # (the package
+# exports the function under the module's name)
+SOLVERS: list[type] = [sparse_spd._SuperLU]
+if sparse_spd.cholespy is not None:
+    SOLVERS.append(sparse_spd._Cholmod)
+
+
+def _laplacian_3d(n: int) -> sp.csc_matrix:
+    """7-point 3D Laplacian on n³ nodes plus a small shift: sparse, SPD, badly conditioned."""
+    t = sp.diags([-np.ones(n - 1), 2 * np.ones(n), -np.ones(n - 1)], [-1, 0, 1])
+    eye = sp.identity(n)
+    a = (
+        sp.kron(sp.kron(t, eye), eye)
+        + sp.kron(sp.kron(eye, t), eye)
+        + sp.kron(sp.kron(eye, eye), t)
+    )
+    return sp.csc_matrix(a + 1e-3 * sp.identity(n**3))
+
+
+def test_the_x86_64_linux_install_has_cholmod() -> None:
+    """pyproject installs cholespy on x86-64 Linux: the housing build must not silently fall
+    back to SuperLU there (~3.5x slower on the default housing, docs/structure.md)."""
+    if platform.machine() != "x86_64" or not sys.platform.startswith("linux"):
+        pytest.skip("the wheel is only required on x86-64 Linux")
+    assert sparse_spd.SOLVER == "cholmod"
+
+
+def test_engine_version_names_a_superlu_engine(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Workers without CHOLMOD build a housing with other last bits: their engine version says
+    so, and the registry and the results' engine builds then show a mixed fleet."""
+    import worker.engine as engine
+
+    real = importlib.util.find_spec
+    assert engine.engine_version.__wrapped__() == (
+        engine._source_tag() if real("cholespy") else engine._source_tag() + "-superlu")
+    monkeypatch.setattr(importlib.util, "find_spec",
+                        lambda name, *a: None if name == "cholespy" else real(name, *a))
+    assert engine.engine_version.__wrapped__() == engine._source_tag() + "-superlu"
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=lambda s: s.__name__)
+def test_factorisation_solves_like_dense_lapack(solver) -> None:  # type: ignore[no-untyped-def]
+    a = _laplacian_3d(11)  # 1331 unknowns
+    rng = np.random.default_rng(7)
+    dense = a.toarray()
+    f = solver(a)
+    b1 = rng.standard_normal(a.shape[0])
+    x1 = f.solve(b1)
+    ref1 = np.linalg.solve(dense, b1)
+    assert np.abs(x1 - ref1).max() <= 1e-10 * np.abs(ref1).max()
+    # a sparse block of right-hand sides wider than one CHOLMOD block, negated (constraint modes)
+    k = BLOCK_RHS + 17
+    bs = sp.random(a.shape[0], k, density=0.01, random_state=3, format="csc")
+    out = np.empty((a.shape[0], k))
+    solve_columns(f, bs, out, sign=-1.0)
+    ref = -np.linalg.solve(dense, bs.toarray())
+    assert np.abs(out - ref).max() <= 1e-10 * np.abs(ref).max()
+
+
+@pytest.mark.skipif(sparse_spd.cholespy is None, reason="cholespy not installed")
+def test_craig_bampton_the_same_with_either_solver(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The coarse housing reduced with CHOLMOD and with SuperLU: the same model up to rounding
+    (the two differ only in the last bits, hence the solver in the cache file name)."""
+    fe = build_fe(HousingGeometry.coarse())
+    with_cholmod = craig_bampton(fe, n_modes=12)
+    monkeypatch.setattr(cb_module, "factor_spd", sparse_spd._SuperLU)
+    with_superlu = craig_bampton(fe, n_modes=12)
+    for name in ("K", "M", "output_rows"):
+        x, y = getattr(with_cholmod, name), getattr(with_superlu, name)
+        assert np.abs(x - y).max() <= 1e-9 * np.abs(y).max(), name
+    assert np.allclose(with_cholmod.fixed_interface_Hz, with_superlu.fixed_interface_Hz,
+                       rtol=1e-10)
+    assert (with_cholmod.info["sparse_solver"], with_superlu.info["sparse_solver"]) == (
+        "cholmod", "superlu")
