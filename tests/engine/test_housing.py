@@ -190,6 +190,36 @@ def test_cache_hit(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     assert again.info["n_fe_dofs"] == first.info["n_fe_dofs"]
 
 
+def test_cache_drops_the_least_recently_used_housing(tmp_path: Path,
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    """With room for about two housings, building a third drops the one used longest ago (a
+    hit renews a housing), never the one just built; a dropped housing is built again when
+    asked for. Reference: the files left in the folder."""
+    d = tmp_path / "housing"
+    geos = [HousingGeometry.coarse(h_max=h) for h in (20e-3, 21e-3, 22e-3)]
+    _, ia = cb_cached(geos[0], n_modes=6, directory=d)
+    one = sum(p.stat().st_size for p in d.iterdir())
+    monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", str(2.5 * one / 1e6))
+    _, ib = cb_cached(geos[1], n_modes=6, directory=d)
+    assert cb_cached(geos[0], n_modes=6, directory=d)[1]["cached"]  # A used after B
+    _, ic = cb_cached(geos[2], n_modes=6, directory=d)
+    assert ic["pruned"] == [Path(ib["path"]).name]
+    kept = {Path(i["path"]) for i in (ia, ic)}
+    assert set(d.iterdir()) == kept | {p.with_suffix(".json") for p in kept}
+    again, ib2 = cb_cached(geos[1], n_modes=6, directory=d)  # B again: now A is the oldest
+    assert not ib2["cached"] and again.K.shape[0] > 0
+    assert ib2["pruned"] == [Path(ia["path"]).name]
+    # a budget smaller than one housing keeps the one just built
+    monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "0.001")
+    assert cb_cached(geos[2], n_modes=6, directory=d)[1]["cached"]  # hits never prune
+    _, ic2 = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
+    assert [p for p in d.iterdir() if p.suffix == ".npz"] == [Path(ic2["path"])]
+    monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "lots")  # refused before building
+    with pytest.raises(ValueError, match="RINGWHIRL_HOUSING_CACHE_MB = 'lots'"):
+        cb_cached(HousingGeometry.coarse(h_max=24e-3), n_modes=6, directory=d)
+    assert len(list(d.glob("*.npz"))) == 1
+
+
 def test_build_is_reproducible(tmp_path: Path) -> None:
     """Two builds of one geometry give the same numbers, and a build runs on exactly what a
     later cache hit loads. Reference: bitwise equality. Fails with ARPACK's random start vector

@@ -1,7 +1,9 @@
-"""Build-or-load the Craig-Bampton housing, cached on disk by a hash of all its inputs."""
+"""Build-or-load the Craig-Bampton housing, cached on disk by a hash of all its inputs; the
+cache is kept within ``$RINGWHIRL_HOUSING_CACHE_MB`` by dropping the least recently used."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import time
@@ -22,10 +24,54 @@ CODE_VERSION = "4"  # bump when meshing/assembly/reduction changes the result (2
 # differ: CHOLMOD or SuperLU, ``sparse_spd.SOLVER``)
 
 
+DEFAULT_BUDGET_MB = 4000.0  # ~110 housings of the default size (36 MB each)
+
+
 def cache_dir() -> Path:
     """``$RINGWHIRL_CACHE_DIR`` or ``var/cache/housing`` under the current directory."""
     env = os.environ.get("RINGWHIRL_CACHE_DIR")
     return Path(env) if env else Path.cwd() / "var" / "cache" / "housing"
+
+
+def cache_budget_bytes() -> float:
+    """``$RINGWHIRL_HOUSING_CACHE_MB`` (default 4000 MB): the size the housing cache is pruned
+    to after each build; 0 or less keeps every housing."""
+    env = os.environ.get("RINGWHIRL_HOUSING_CACHE_MB", "")
+    try:
+        mb = float(env) if env.strip() else DEFAULT_BUDGET_MB
+    except ValueError as e:
+        raise ValueError(f"RINGWHIRL_HOUSING_CACHE_MB = {env!r}: must be a number of MB") from e
+    return mb * 1e6
+
+
+def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
+    """Delete the least recently used housings (``.npz`` and sidecar, by modification time,
+    which a cache hit renews) until the folder's housings fit ``budget_bytes``; never
+    ``keep``. Returns the deleted ``.npz`` files. A process that was about to read a deleted
+    file builds the housing again (``cb_cached``)."""
+    if budget_bytes <= 0:
+        return []
+    files = []
+    for f in directory.glob("housing_*.npz"):
+        try:
+            st = f.stat()
+        except FileNotFoundError:  # pruned by another process meanwhile
+            continue
+        side = f.with_suffix(".json")
+        size = st.st_size + (side.stat().st_size if side.exists() else 0)
+        files.append((st.st_mtime, f, size))
+    total = sum(size for _, _, size in files)
+    deleted = []
+    for _, f, size in sorted(files, key=lambda t: t[0]):
+        if total <= budget_bytes:
+            break
+        if f == keep:
+            continue
+        for part in (f, f.with_suffix(".json")):
+            part.unlink(missing_ok=True)
+        total -= size
+        deleted.append(f)
+    return deleted
 
 
 def cb_cached(
@@ -37,11 +83,17 @@ def cb_cached(
     path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}_{SOLVER}.npz"
     meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
+    hit = None
     if path.exists():
-        cb = load_npz(path)
-        _read_meta(meta, cb)
-        return cb, {"cached": True, "path": str(path), **_sizes(cb),
-                    "t_total_s": time.perf_counter() - t0}
+        with contextlib.suppress(FileNotFoundError):  # pruned by another process just now
+            hit = load_npz(path)
+    if hit is not None:
+        with contextlib.suppress(FileNotFoundError):
+            os.utime(path)  # recently used: the last to be pruned
+        _read_meta(meta, hit)
+        return hit, {"cached": True, "path": str(path), **_sizes(hit),
+                     "t_total_s": time.perf_counter() - t0}
+    budget = cache_budget_bytes()  # (a bad setting fails before the build, not after it)
     fe = build_fe(geo)
     t1 = time.perf_counter()
     cb = craig_bampton(fe, n_modes)
@@ -51,6 +103,7 @@ def cb_cached(
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     save_npz(cb, tmp, compressed=False)  # read by every run and fanned-out point
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
+    pruned = prune(d, path, budget)
     # run on what later runs load (the file's grid is recomputed from the node coordinates,
     # which differs from the built one in the last bits)
     built, cb = cb, load_npz(path)
@@ -61,6 +114,7 @@ def cb_cached(
         "t_mesh_assemble_s": t1 - t0,
         "t_reduce_s": t2 - t1,
         "t_total_s": time.perf_counter() - t0,
+        "pruned": [p.name for p in pruned],
         **_sizes(cb),
     }
     return cb, info
