@@ -74,6 +74,12 @@ def test_factorisation_solves_like_dense_lapack(solver) -> None:  # type: ignore
 
 
 @pytest.mark.skipif(sparse_spd.cholespy is None, reason="cholespy not installed")
+def test_an_indefinite_matrix_is_refused_with_the_reason() -> None:
+    with pytest.raises(ValueError, match="not positive definite"):
+        sparse_spd._Cholmod(sp.diags([1.0, -1.0, 2.0]).tocsc())
+
+
+@pytest.mark.skipif(sparse_spd.cholespy is None, reason="cholespy not installed")
 def test_craig_bampton_the_same_with_either_solver(monkeypatch: pytest.MonkeyPatch) -> None:
     """The coarse housing reduced with CHOLMOD and with SuperLU: the same model up to rounding
     (the two differ only in the last bits, hence the solver in the cache file name)."""

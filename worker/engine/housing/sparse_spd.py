@@ -45,13 +45,19 @@ class _Cholmod:
     def __init__(self, A: sp.spmatrix) -> None:
         c = sp.coo_matrix(A)
         assert cholespy is not None
-        self._solver = cholespy.CholeskySolverD(
-            c.shape[0],
-            np.ascontiguousarray(c.row, dtype=np.int32),
-            np.ascontiguousarray(c.col, dtype=np.int32),
-            np.ascontiguousarray(c.data, dtype=np.float64),
-            cholespy.MatrixType.COO,
-        )
+        try:
+            self._solver = cholespy.CholeskySolverD(
+                c.shape[0],
+                np.ascontiguousarray(c.row, dtype=np.int32),
+                np.ascontiguousarray(c.col, dtype=np.int32),
+                np.ascontiguousarray(c.data, dtype=np.float64),
+                cholespy.MatrixType.COO,
+            )
+        except ValueError as e:  # CHOLMOD: "Matrix is not positive definite!"
+            raise ValueError(
+                "the housing's stiffness matrix is not positive definite (a housing that is not "
+                f"held, or a degenerate mesh): {e}"
+            ) from e
 
     def solve(self, b: FloatArray) -> FloatArray:
         rhs = np.ascontiguousarray(b, dtype=np.float64)
