@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -209,15 +210,21 @@ def test_cache_drops_the_least_recently_used_housing(tmp_path: Path,
     again, ib2 = cb_cached(geos[1], n_modes=6, directory=d)  # B again: now A is the oldest
     assert not ib2["cached"] and again.K.shape[0] > 0
     assert ib2["pruned"] == [Path(ia["path"]).name]
-    # a budget smaller than one housing keeps the one just built
+    # a budget smaller than one housing keeps the one just built, and another process's
+    # build being written (its temporary file)
+    writing = d / (Path(ia["path"]).stem + ".tmp4242.npz")
+    writing.write_bytes(b"x" * 1000)
+    crashed = d / (Path(ia["path"]).stem + ".tmp4243.npz")
+    crashed.write_bytes(b"x" * 1000)
+    os.utime(crashed, (0, time.time() - 7200))
     monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "0.001")
     assert cb_cached(geos[2], n_modes=6, directory=d)[1]["cached"]  # hits never prune
     _, ic2 = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
-    assert [p for p in d.iterdir() if p.suffix == ".npz"] == [Path(ic2["path"])]
+    assert sorted(d.glob("*.npz")) == sorted([Path(ic2["path"]), writing])
     monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "lots")  # refused before building
     with pytest.raises(ValueError, match="RINGWHIRL_HOUSING_CACHE_MB = 'lots'"):
         cb_cached(HousingGeometry.coarse(h_max=24e-3), n_modes=6, directory=d)
-    assert len(list(d.glob("*.npz"))) == 1
+    assert len(list(d.glob("*.npz"))) == 2
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:

@@ -25,6 +25,7 @@ CODE_VERSION = "4"  # bump when meshing/assembly/reduction changes the result (2
 
 
 DEFAULT_BUDGET_MB = 4000.0  # ~110 housings of the default size (36 MB each)
+STALE_TMP_S = 3600.0  # a build's temporary file this old is a crashed build's: pruned
 
 
 def cache_dir() -> Path:
@@ -47,12 +48,18 @@ def cache_budget_bytes() -> float:
 def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
     """Delete the least recently used housings (``.npz`` and sidecar, by modification time,
     which a cache hit renews) until the folder's housings fit ``budget_bytes``; never
-    ``keep``. Returns the deleted ``.npz`` files. A process that was about to read a deleted
+    ``keep`` nor a build being written (temporary files older than STALE_TMP_S are a crashed
+    build's and go). Returns the deleted ``.npz`` files. A process that was about to read a deleted
     file builds the housing again (``cb_cached``)."""
     if budget_bytes <= 0:
         return []
     files = []
     for f in directory.glob("housing_*.npz"):
+        if ".tmp" in f.name:  # another process's build being written, or a crashed one's
+            with contextlib.suppress(FileNotFoundError):
+                if time.time() - f.stat().st_mtime > STALE_TMP_S:
+                    f.unlink()
+            continue
         try:
             st = f.stat()
         except FileNotFoundError:  # pruned by another process meanwhile
@@ -89,7 +96,8 @@ def cb_cached(
             hit = load_npz(path)
     if hit is not None:
         with contextlib.suppress(FileNotFoundError):
-            os.utime(path)  # recently used: the last to be pruned
+            now = time.time_ns()  # recently used: the last to be pruned (an explicit time:
+            os.utime(path, ns=(now, now))  # the file system's "now" is a coarse clock tick)
         _read_meta(meta, hit)
         return hit, {"cached": True, "path": str(path), **_sizes(hit),
                      "t_total_s": time.perf_counter() - t0}
