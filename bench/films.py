@@ -71,7 +71,7 @@ def make_solver(nx: int, nz: int, model: str, tol: float = 1e-6) -> FilmSolver:
     )
     return FilmSolver(
         FilmGeometry(R, C, LEN), FilmGrid(nx, nz), model, Supply(feeds=feeds), kernel=KERNEL,
-        tol=tol, **SINGLE,
+        **{"tol": tol, **SINGLE},
     )  # fmt: skip
 
 

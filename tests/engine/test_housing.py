@@ -217,10 +217,18 @@ def test_cache_drops_the_least_recently_used_housing(tmp_path: Path,
     crashed = d / (Path(ia["path"]).stem + ".tmp4243.npz")
     crashed.write_bytes(b"x" * 1000)
     os.utime(crashed, (0, time.time() - 7200))
+    orphan = d / "housing_0123_m6_v4_cholmod.json"  # a crashed build's sidecar
+    orphan.write_text("{}")
+    os.utime(orphan, (0, time.time() - 7200))
     monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "0.001")
     assert cb_cached(geos[2], n_modes=6, directory=d)[1]["cached"]  # hits never prune
     _, ic2 = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
     assert sorted(d.glob("*.npz")) == sorted([Path(ic2["path"]), writing])
+    assert not orphan.exists() and not crashed.exists()
+    # a damaged cache file is built again, not a failed run
+    Path(ic2["path"]).write_bytes(b"not a zip file")
+    rebuilt, info = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
+    assert not info["cached"] and rebuilt.K.shape[0] > 0
     monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "lots")  # refused before building
     with pytest.raises(ValueError, match="RINGWHIRL_HOUSING_CACHE_MB = 'lots'"):
         cb_cached(HousingGeometry.coarse(h_max=24e-3), n_modes=6, directory=d)

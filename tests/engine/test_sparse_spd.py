@@ -4,6 +4,7 @@ LAPACK solve, and the Craig-Bampton housing built with either."""
 from __future__ import annotations
 
 import importlib
+import os
 import platform
 import sys
 
@@ -43,15 +44,22 @@ def test_the_x86_64_linux_install_has_cholmod() -> None:
 
 def test_engine_version_names_a_superlu_engine(monkeypatch: pytest.MonkeyPatch) -> None:
     """Workers without CHOLMOD build a housing with other last bits: their engine version says
-    so, and the registry and the results' engine builds then show a mixed fleet."""
+    so (and the registry and the results' engine builds then show a mixed fleet), by the same
+    test that picks the solver. Reference: a cholespy that cannot be imported (a None entry
+    in sys.modules makes ``import`` raise ImportError); the kernel cache folder keeps the
+    sources' hash, since the kernels do not depend on the solver."""
     import worker.engine as engine
 
-    real = importlib.util.find_spec
-    assert engine.engine_version.__wrapped__() == (
-        engine._source_tag() if real("cholespy") else engine._source_tag() + "-superlu")
-    monkeypatch.setattr(importlib.util, "find_spec",
-                        lambda name, *a: None if name == "cholespy" else real(name, *a))
-    assert engine.engine_version.__wrapped__() == engine._source_tag() + "-superlu"
+    tag = engine._source_tag()
+    assert engine.engine_version() == (tag if engine.has_cholmod() else tag + "-superlu")
+    monkeypatch.setitem(sys.modules, "cholespy", None)
+    engine.has_cholmod.cache_clear()
+    try:
+        assert engine.has_cholmod() is False
+        assert engine.engine_version.__wrapped__() == tag + "-superlu"
+    finally:
+        engine.has_cholmod.cache_clear()
+    assert engine.CACHE_PREFIX + tag in os.environ.get("NUMBA_CACHE_DIR", "")
 
 
 @pytest.mark.parametrize("solver", SOLVERS, ids=lambda s: s.__name__)

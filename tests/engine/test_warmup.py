@@ -53,10 +53,10 @@ def test_a_run_on_a_cold_cache_equals_a_run_on_the_warm_cache(tmp_path: Path) ->
     Importing the entry points (engine, Celery tasks) must compile nothing: a kernel compiled
     then, on the cold cache, is this process's own and not the child's (the quick kernels were,
     until 2026-12-13: their signatures compile them on import)."""
-    from worker.engine import CACHE_PREFIX, engine_version
+    from worker.engine import CACHE_PREFIX, _source_tag
     from worker.engine.warmup import FILLED_MARK
 
-    folder = tmp_path / "numba" / f"{CACHE_PREFIX}{engine_version()}"
+    folder = tmp_path / "numba" / f"{CACHE_PREFIX}{_source_tag()}"
     (folder / "films_x").mkdir(parents=True)
     stray = folder / "films_x" / "fast.fast_step-1.py311.nbi"
     stray.write_text("compiled by another process")

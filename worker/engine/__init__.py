@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -42,12 +41,23 @@ def _source_tag() -> str:
 
 @functools.cache
 def engine_version() -> str:
-    """The engine's version: ``_source_tag()`` of its sources, once per process (it names the
-    kernel cache folder; workers report it, ``backend.worker_registry``), with ``-superlu``
+    """The engine's version: ``_source_tag()`` of its sources (which names the kernel cache
+    folder), once per process (workers report it, ``backend.worker_registry``), with ``-superlu``
     appended where the housing build has no CHOLMOD (``housing.sparse_spd``): its housing
     differs in the last bits, so a run-up on it can differ by per cent in the whirl."""
     tag = _source_tag()
-    return tag if importlib.util.find_spec("cholespy") is not None else f"{tag}-superlu"
+    return tag if has_cholmod() else f"{tag}-superlu"
+
+
+@functools.cache
+def has_cholmod() -> bool:
+    """Whether CHOLMOD (the ``cholespy`` wheel) imports here: the housing build's sparse solver
+    (``housing.sparse_spd``) and ``engine_version`` both go by this one test."""
+    try:
+        import cholespy  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def _default_cache_base() -> str:
@@ -65,7 +75,7 @@ def _version_the_cache() -> None:
     p = Path(base)
     if p.name.startswith(CACHE_PREFIX):  # inherited from a parent process: its base
         p = p.parent
-    d = str(p / f"{CACHE_PREFIX}{engine_version()}")
+    d = str(p / f"{CACHE_PREFIX}{_source_tag()}")  # (the kernels do not depend on the solver)
     os.environ["NUMBA_CACHE_DIR"] = d
     if "numba" in sys.modules:  # read at decoration time, so this still applies
         import numba

@@ -7,6 +7,8 @@ import contextlib
 import json
 import os
 import time
+import uuid
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -45,27 +47,37 @@ def cache_budget_bytes() -> float:
     return mb * 1e6
 
 
+def _drop_if_older(f: Path, age_s: float) -> None:
+    """Delete f if it was last modified more than age_s ago (by this machine's clock)."""
+    with contextlib.suppress(FileNotFoundError):
+        if time.time() - f.stat().st_mtime > age_s:
+            f.unlink()
+
+
 def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
     """Delete the least recently used housings (``.npz`` and sidecar, by modification time,
     which a cache hit renews) until the folder's housings fit ``budget_bytes``; never
-    ``keep`` nor a build being written (temporary files older than STALE_TMP_S are a crashed
-    build's and go). Returns the deleted ``.npz`` files. A process that was about to read a deleted
-    file builds the housing again (``cb_cached``)."""
+    ``keep`` nor a build being written (temporary files, and sidecars without their housing,
+    older than STALE_TMP_S are a crashed build's and go). Returns the deleted ``.npz`` files.
+    A process that was about to read a deleted file builds the housing again (``cb_cached``);
+    a build reads its own file before publishing it."""
     if budget_bytes <= 0:
         return []
     files = []
-    for f in directory.glob("housing_*.npz"):
-        if ".tmp" in f.name:  # another process's build being written, or a crashed one's
-            with contextlib.suppress(FileNotFoundError):
-                if time.time() - f.stat().st_mtime > STALE_TMP_S:
-                    f.unlink()
+    for f in directory.glob("housing_*"):
+        if ".tmp" in f.name or (f.suffix == ".json" and not f.with_suffix(".npz").exists()):
+            # a file being written or its sidecar written first; stale: a crashed build's
+            _drop_if_older(f, STALE_TMP_S)
+            continue
+        if f.suffix != ".npz":
             continue
         try:
             st = f.stat()
         except FileNotFoundError:  # pruned by another process meanwhile
             continue
-        side = f.with_suffix(".json")
-        size = st.st_size + (side.stat().st_size if side.exists() else 0)
+        size = st.st_size
+        with contextlib.suppress(FileNotFoundError):
+            size += f.with_suffix(".json").stat().st_size
         files.append((st.st_mtime, f, size))
     total = sum(size for _, _, size in files)
     deleted = []
@@ -90,14 +102,9 @@ def cb_cached(
     path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}_{SOLVER}.npz"
     meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
-    hit = None
-    if path.exists():
-        with contextlib.suppress(FileNotFoundError):  # pruned by another process just now
-            hit = load_npz(path)
+    hit = _read_cached(path)
     if hit is not None:
-        with contextlib.suppress(FileNotFoundError):
-            now = time.time_ns()  # recently used: the last to be pruned (an explicit time:
-            os.utime(path, ns=(now, now))  # the file system's "now" is a coarse clock tick)
+        _mark_used(path)
         _read_meta(meta, hit)
         return hit, {"cached": True, "path": str(path), **_sizes(hit),
                      "t_total_s": time.perf_counter() - t0}
@@ -108,14 +115,15 @@ def cb_cached(
     t2 = time.perf_counter()
     _write_atomic(meta, json.dumps({"cb_info": cb.info,
                                     "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}))
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    tmp = path.with_suffix(f"{_tmp_tag()}.npz")
     save_npz(cb, tmp, compressed=False)  # read by every run and fanned-out point
+    # run on what later runs load (the file's grid is recomputed from the node coordinates,
+    # which differs from the built one in the last bits), read before it is published: once
+    # published, another process's prune may delete it
+    built, cb = cb, load_npz(tmp)
+    cb.fixed_interface_Hz, cb.info = built.fixed_interface_Hz, built.info
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
     pruned = prune(d, path, budget)
-    # run on what later runs load (the file's grid is recomputed from the node coordinates,
-    # which differs from the built one in the last bits)
-    built, cb = cb, load_npz(path)
-    cb.fixed_interface_Hz, cb.info = built.fixed_interface_Hz, built.info
     info = {
         "cached": False,
         "path": str(path),
@@ -134,9 +142,42 @@ def _sizes(cb: CraigBamptonModel) -> dict:
             "n_constrained_dofs": cb.info.get("n_constrained_dofs"), "n_cb": cb.M.shape[0]}
 
 
+def _tmp_tag() -> str:
+    """Suffix of a file being written: unique across processes and machines (containers on
+    several hosts sharing the cache folder can have the same pid)."""
+    return f".tmp{uuid.uuid4().hex[:12]}"
+
+
+def _read_cached(path: Path) -> CraigBamptonModel | None:
+    """The cached housing at ``path``, or None when it is not there or cannot be read: pruned
+    by another process just now (FileNotFoundError; ESTALE on a network file system) or a
+    damaged file. The caller then builds it again."""
+    if not path.exists():
+        return None
+    try:
+        return load_npz(path)
+    except (OSError, ValueError, zipfile.BadZipFile):
+        return None
+
+
+def _mark_used(path: Path) -> None:
+    """Renew a cached housing's modification time, the prune's recency. An explicit time (the
+    file system's "now" is a coarse clock tick, which tied with the last write), which only
+    the owner may set; else "now" (anyone who may write); else left as it is (a read-only
+    cache, or one pruned meanwhile)."""
+    now = time.time_ns()
+    try:
+        os.utime(path, ns=(now, now))
+    except PermissionError:
+        with contextlib.suppress(OSError):
+            os.utime(path)
+    except OSError:
+        pass
+
+
 def _write_atomic(path: Path, text: str) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp = path.with_suffix(_tmp_tag())
     tmp.write_text(text)
     os.replace(tmp, path)
 

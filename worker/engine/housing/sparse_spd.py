@@ -1,12 +1,12 @@
 """Sparse symmetric positive definite factorisation for the housing reductions.
 
-CHOLMOD's supernodal Cholesky (Chen, Davis, Hager & Rajamanickam, ACM TOMS 35 (2008) 22,
-through the ``cholespy`` wheel, which bundles CHOLMOD with the reference BLAS: single-threaded,
-the same last bits on every x86-64 machine) where it is installed, else SuperLU in symmetric
-mode. Supernodal Cholesky solves many right-hand sides at once with dense block kernels: the
-default housing's 1440 constraint modes take ~5× less time than SuperLU's one-at-a-time solves
-(docs/structure.md). The two give results that differ in the last bits, so the housing cache
-names the solver (``SOLVER``).
+CHOLMOD's sparse Cholesky (Chen, Davis, Hager & Rajamanickam, ACM TOMS 35 (2008) 22; it picks
+supernodal or simplicial itself) through the ``cholespy`` wheel, which bundles CHOLMOD with
+the reference BLAS (single-threaded: the same last bits on every x86-64 machine), where it is
+installed (``worker.engine.has_cholmod``); else SuperLU in symmetric mode. CHOLMOD solves many
+right-hand sides at once with dense block kernels: the default housing's 1440 constraint modes
+take ~5× less time than SuperLU's one-at-a-time solves (docs/structure.md). The two give
+results that differ in the last bits, so the housing cache names the solver (``SOLVER``).
 """
 
 from __future__ import annotations
@@ -18,15 +18,19 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 
-try:
+from worker.engine import has_cholmod
+
+if has_cholmod():
     import cholespy
-except ImportError:  # pragma: no cover - platforms without the wheel
+else:  # pragma: no cover - platforms without the wheel
     cholespy = None
 
 FloatArray = NDArray[np.float64]
 
 SOLVER = "cholmod" if cholespy is not None else "superlu"
-BLOCK_RHS = 240  # right-hand sides per CHOLMOD solve (memory: n × BLOCK_RHS × 8 B twice)
+BLOCK_RHS = 240  # right-hand sides per CHOLMOD solve (memory: ~4 × n × BLOCK_RHS × 8 B, the
+# right-hand side, cholespy's column-major copy, CHOLMOD's result and ours: ~300 MB for the
+# default housing)
 
 
 class SpdFactor(Protocol):
