@@ -30,6 +30,18 @@ def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> 
     html = (tmp_path / "out" / "report.html").read_text()
     assert "Plotly.newPlot" in html and "<script src=" not in html  # plotly.js inlined
     assert "fig-campbell_floating_rings" in html and "fig-mode_shapes" in html
+    from worker.engine import engine_version
+
+    assert summary["engine_builds"] == [engine_version()]
+    assert f"engine build {engine_version()}" in html and "different engine builds" not in html
+
+
+def test_report_warns_when_points_came_from_different_builds() -> None:
+    from backend.report import render_report
+
+    two = render_report("d", {"engine_builds": ["aaaa", "bbbb"], "speed_points": []}, {})
+    assert "engine builds aaaa, bbbb" in two and "different engine builds" in two
+    assert "engine build not recorded" in render_report("d", {"speed_points": []}, {})
 
 
 def test_run_with_workers_fans_the_points_out_over_processes(tmp_path: Path) -> None:
