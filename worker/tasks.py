@@ -23,6 +23,7 @@ from backend.settings import get_settings
 from backend.spec import Design, format_errors
 from worker.celery_app import celery_app
 from worker.engine.results import RunupResult
+from worker.housing_store import shared_housing
 from worker.partial import housing_modes, result_of_points
 
 log = logging.getLogger(__name__)
@@ -152,7 +153,8 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     repo.heartbeat(session, lease, 0, run.n_points, speed_in_progress(design, 0, run.n_points))
     t0 = time.perf_counter()
     try:
-        result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
+        with shared_housing(session, design):
+            result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
         repo.store_result(session, run, result.summary(), result.arrays(), complete=True,
                           lease=lease)
     except repo.Superseded:
@@ -253,7 +255,8 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
     try:
-        result = _single_point(design, point.idx, should_cancel)
+        with shared_housing(session, design):
+            result = _single_point(design, point.idx, should_cancel)
     except RunCancelled:
         repo.end_point(session, lease, "cancelled", "cancelled by user")
     except EngineFailure as exc:

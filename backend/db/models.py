@@ -1,5 +1,6 @@
 """Tables: designs (what a user submitted, kept verbatim), runs (the source of truth for a
-run's state and progress) and run results (summary JSON + arrays as an .npz blob)."""
+run's state and progress), run results (summary JSON + arrays as an .npz blob), and the built
+housings that workers share."""
 
 from __future__ import annotations
 
@@ -79,6 +80,23 @@ class StudyRow(Base):
     values: Mapped[list[Any]] = mapped_column(JSON)
     run_ids: Mapped[list[int]] = mapped_column(JSON)
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class HousingFileRow(Base):
+    """A built housing (Craig-Bampton ``.npz`` and its JSON sidecar) under its cache file name,
+    which holds every input, the code version and the sparse solver: the worker that built it
+    publishes it, workers on other machines load it instead of building it (``worker/
+    housing_store.py``)."""
+
+    __tablename__ = "housing_files"
+
+    name: Mapped[str] = mapped_column(String(200), primary_key=True)
+    npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    sidecar: Mapped[str] = mapped_column(Text, default="")
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    created_by: Mapped[str] = mapped_column(String(200), default="")
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    used_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
 class RunPointRow(Base):

@@ -19,10 +19,18 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from sqlalchemy import ColumnElement, func, or_, select, update
+from sqlalchemy import ColumnElement, delete, func, or_, select, update
+from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
-from backend.db.models import DesignRow, RunPointRow, RunResultRow, RunRow, utcnow
+from backend.db.models import (
+    DesignRow,
+    HousingFileRow,
+    RunPointRow,
+    RunResultRow,
+    RunRow,
+    utcnow,
+)
 
 TERMINAL = ("succeeded", "failed", "cancelled")
 ACTIVE = ("queued", "running", "assembling")
@@ -403,3 +411,51 @@ def stale_points(session: Session, run: RunRow) -> list[RunPointRow]:
     """Points of a fanned-out run that have not ended (their messages may be lost)."""
     session.refresh(run)
     return [p for p in run.points if p.status not in TERMINAL]
+
+
+def housing_file(session: Session, name: str) -> HousingFileRow | None:
+    """The shared built housing of that cache file name, if any worker published it; marks it
+    used (``prune_housing_files`` drops the least recently used)."""
+    row = session.get(HousingFileRow, name)
+    if row is not None:
+        row.used_at = utcnow()
+        session.commit()
+    return row
+
+
+def prune_housing_files(session: Session, budget_bytes: float) -> list[str]:
+    """Delete the least recently used shared housings until the rest fit ``budget_bytes``
+    (≤ 0: keep all); the names deleted. A worker that wanted one builds it again."""
+    if budget_bytes <= 0:
+        return []
+    rows = session.execute(select(HousingFileRow.name, HousingFileRow.size_bytes)
+                           .order_by(HousingFileRow.used_at.desc())).all()
+    total, drop = 0, []
+    for k, (name, size) in enumerate(rows):  # most recently used first
+        total += size
+        if k > 0 and total > budget_bytes:  # (the most recent one always stays)
+            drop.append(name)
+    if drop:
+        session.execute(delete(HousingFileRow).where(HousingFileRow.name.in_(drop)))
+        session.commit()
+    return drop
+
+
+def has_housing_file(session: Session, name: str) -> bool:
+    """Whether a housing of that cache file name is published (without reading its blob)."""
+    row = session.scalar(select(HousingFileRow.name).where(HousingFileRow.name == name))
+    return row is not None
+
+
+def publish_housing_file(session: Session, name: str, npz: bytes, sidecar: str,
+                         created_by: str) -> bool:
+    """Publish a built housing; False if another worker published it first (the same inputs,
+    code and solver: either copy serves)."""
+    session.add(HousingFileRow(name=name, npz=npz, sidecar=sidecar, size_bytes=len(npz),
+                               created_by=created_by))
+    try:
+        session.commit()
+    except IntegrityError:
+        session.rollback()
+        return False
+    return True

@@ -204,7 +204,7 @@ class FullModel:
         return np.concatenate([typ_u, typ_u * om, [om, om]])
 
 
-def _housing_geometry(design: Design, inputs: EngineInputs) -> Any:
+def housing_geometry(design: Design, inputs: EngineInputs) -> Any:
     from worker.engine.housing import HousingGeometry
 
     hs = design.housing
@@ -241,7 +241,7 @@ def build_housing(design: Design, inputs: EngineInputs) -> HousingPart:
         assert hs.npz_path is not None
         red = reduce_interface(load_npz(hs.npz_path), damping_ratio=hs.damping_ratio)
     else:
-        red = housing(_housing_geometry(design, inputs), n_modes=hs.n_modes,
+        red = housing(housing_geometry(design, inputs), n_modes=hs.n_modes,
                       damping_ratio=hs.damping_ratio)
     gr = design.analysis.full.outer_grid
     nt, nz = gr.n_theta, gr.n_z

@@ -36,15 +36,21 @@ def cache_dir() -> Path:
     return Path(env) if env else Path.cwd() / "var" / "cache" / "housing"
 
 
-def cache_budget_bytes() -> float:
-    """``$RINGWHIRL_HOUSING_CACHE_MB`` (default 4000 MB): the size the housing cache is pruned
-    to after each build; 0 or less keeps every housing."""
-    env = os.environ.get("RINGWHIRL_HOUSING_CACHE_MB", "")
+def budget_from_env(name: str) -> float:
+    """The size budget in environment variable ``name`` (MB; default DEFAULT_BUDGET_MB)."""
+    env = os.environ.get(name, "")
     try:
         mb = float(env) if env.strip() else DEFAULT_BUDGET_MB
     except ValueError as e:
-        raise ValueError(f"RINGWHIRL_HOUSING_CACHE_MB = {env!r}: must be a number of MB") from e
+        raise ValueError(f"{name} = {env!r}: must be a number of MB") from e
     return mb * 1e6
+
+
+def cache_budget_bytes() -> float:
+    """``$RINGWHIRL_HOUSING_CACHE_MB`` (default 4000 MB): the size the housing cache is pruned
+    to after each build; 0 or less keeps every housing."""
+    return budget_from_env("RINGWHIRL_HOUSING_CACHE_MB")
+
 
 
 def _drop_if_older(f: Path, age_s: float) -> None:
@@ -93,13 +99,27 @@ def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
     return deleted
 
 
+def cache_path(geo: HousingGeometry, n_modes: int = 30, directory: Path | None = None) -> Path:
+    """The cache file of ``geo``'s Craig-Bampton housing (sidecar: the same name, ``.json``)."""
+    d = directory if directory is not None else cache_dir()
+    return d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}_{SOLVER}.npz"
+
+
+def publish_atomic(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` so that readers never see a partial file."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(_tmp_tag() + path.suffix)
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
 def cb_cached(
     geo: HousingGeometry, n_modes: int = 30, directory: Path | None = None
 ) -> tuple[CraigBamptonModel, dict]:
     """Craig-Bampton housing for ``geo``; ``info`` tells whether it came from the cache and the
     build timings (s)."""
-    d = directory if directory is not None else cache_dir()
-    path = d / f"housing_{geo.key()}_m{n_modes}_v{CODE_VERSION}_{SOLVER}.npz"
+    path = cache_path(geo, n_modes, directory)
+    d = path.parent
     meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
     hit = _read_cached(path)
@@ -176,10 +196,7 @@ def _mark_used(path: Path) -> None:
 
 
 def _write_atomic(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(_tmp_tag())
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    publish_atomic(path, text.encode())
 
 
 def _read_meta(meta: Path, cb: CraigBamptonModel) -> None:

@@ -1,0 +1,106 @@
+"""Built housings shared through the database (worker/housing_store.py) on real SQLite and
+PostgreSQL: a housing one worker built is published, a worker with an empty cache folder
+(another machine) fetches it instead of building it and runs on the same bits; the shared
+housings are kept within their budget by use; a database without the table never fails a run.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+from pathlib import Path
+
+import numpy as np
+import pytest
+from sqlalchemy import delete, select
+
+from backend.db import repo
+from backend.db.migrate import upgrade
+from backend.db.models import HousingFileRow
+from backend.db.session import session_factory
+from tests.engine.test_full_linear import design
+from worker.engine.full.model import housing_geometry
+from worker.engine.housing.cache import cb_cached
+from worker.engine.params import from_design
+from worker.housing_store import housing_cache_file, shared_housing
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    if request.param == "sqlite":
+        url = f"sqlite:///{tmp_path / 'store.db'}"
+    else:
+        url = request.getfixturevalue("pg_url")
+    upgrade(url)
+    return url
+
+
+def _build(d) -> tuple[np.ndarray, dict]:  # type: ignore[no-untyped-def]
+    """What the engine does for the design's housing: the cached Craig-Bampton build."""
+    cb, info = cb_cached(housing_geometry(d, from_design(d)), d.housing.n_modes)
+    return cb.K, info
+
+
+def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    d = design(0.1, housing="builtin")
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_a"))
+    with session_factory(db_url)() as s:
+        with shared_housing(s, d):
+            k_built, info = _build(d)
+        assert not info["cached"]
+        path_a = housing_cache_file(d)
+        assert path_a is not None and path_a.parent == tmp_path / "machine_a"
+        assert repo.has_housing_file(s, path_a.name)
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_b"))  # empty
+    with session_factory(db_url)() as s:
+        with shared_housing(s, d):
+            path_b = housing_cache_file(d)
+            assert path_b is not None and path_b.exists()  # fetched before the engine runs
+            k_fetched, info = _build(d)
+        assert info["cached"]  # loaded, not built
+    assert np.array_equal(k_fetched, k_built)
+    assert path_b.read_bytes() == path_a.read_bytes()
+    assert path_b.with_suffix(".json").read_text() == path_a.with_suffix(".json").read_text()
+
+
+def test_no_housing_to_share_for_quick_rigid_or_imported() -> None:
+    assert housing_cache_file(design(0.1, housing="rigid")) is None
+    d = design(0.1, housing="builtin")
+    d.analysis.fidelity = "quick"  # type: ignore[assignment]
+    assert housing_cache_file(d) is None
+
+
+def test_shared_housings_keep_within_their_budget_by_use(db_url: str,
+                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+    """Three published housings of 1 MB with room for two: the least recently used goes,
+    reading one renews it, the most recent always stays."""
+    with session_factory(db_url)() as s:
+        s.execute(delete(HousingFileRow))  # (the PostgreSQL database is the module's)
+        for k, name in enumerate(("a", "b", "c")):
+            assert repo.publish_housing_file(s, name, b"x" * 1_000_000, "{}", "host")
+            s.get(HousingFileRow, name).used_at = (  # type: ignore[union-attr]
+                dt.datetime(2026, 1, 1, tzinfo=dt.UTC) + dt.timedelta(hours=k))
+        s.commit()
+        assert not repo.publish_housing_file(s, "a", b"y", "{}", "other")  # first one stays
+        assert repo.housing_file(s, "a") is not None  # a is now the most recently used
+        assert repo.prune_housing_files(s, 2.5e6) == ["b"]
+        assert sorted(s.scalars(select(HousingFileRow.name))) == ["a", "c"]
+        assert repo.prune_housing_files(s, 10.0) == ["c"]  # the most recent one stays
+        assert repo.prune_housing_files(s, 0.0) == []  # 0: keep all
+        assert repo.housing_file(s, "a").npz == b"x" * 1_000_000  # type: ignore[union-attr]
+
+
+def test_a_database_without_the_table_does_not_fail_the_run(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """An older database (not migrated): fetch and publish fail, are logged, and the engine
+    builds the housing as before."""
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "cache"))
+    d = design(0.1, housing="builtin")
+    ran = []
+    with session_factory(f"sqlite:///{tmp_path / 'old.db'}")() as s, shared_housing(s, d):
+        ran.append(_build(d)[1]["cached"])
+    assert ran == [False]
+    said = [r.getMessage() for r in caplog.records]
+    assert "could not fetch the shared housing" in said
+    assert "could not publish the built housing" in said

@@ -1,0 +1,102 @@
+"""Built housings shared through the database, so that a worker on another machine loads the
+housing one machine built instead of building it again (~45 s for the standard housing), and
+the machines run on the same housing bits, which builds on machines with other BLAS kernels
+need not give (machines without CHOLMOD have their own files: the name holds the solver).
+
+The engine keeps its own on-disk cache (``worker.engine.housing.cache``); this adapter only
+fills it from the ``housing_files`` table before a run (``fetch``) and publishes a file the run
+built (``publish``). The cache file's name holds every input, the code version and the sparse
+solver, so it is the key. Failures here never fail a run: the engine then builds as before.
+"""
+
+from __future__ import annotations
+
+import logging
+import socket
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+from sqlalchemy.orm import Session
+
+from backend.db import repo
+from backend.spec.design import Design
+
+log = logging.getLogger(__name__)
+
+
+def housing_cache_file(design: Design) -> Path | None:
+    """The cache file of the design's built-in housing; None for fidelity "quick", a rigid
+    housing or an imported one (an ``.npz`` the user gave)."""
+    if design.analysis.fidelity != "full" or design.housing.model != "builtin":
+        return None
+    from worker.engine.full.model import housing_geometry
+    from worker.engine.housing.cache import cache_path
+    from worker.engine.params import from_design
+
+    return cache_path(housing_geometry(design, from_design(design)), design.housing.n_modes)
+
+
+def fetch(session: Session, path: Path) -> bool:
+    """Write the published housing of ``path``'s name into the local cache if it is not there;
+    True if it was fetched."""
+    if path.exists():
+        return False
+    row = repo.housing_file(session, path.name)
+    if row is None:
+        return False
+    from worker.engine.housing.cache import publish_atomic
+
+    publish_atomic(path.with_suffix(".json"), row.sidecar.encode())
+    publish_atomic(path, row.npz)
+    session.expunge(row)  # (the blob is not kept in the session)
+    return True
+
+
+def publish(session: Session, path: Path) -> bool:
+    """Publish the local cache file ``path`` unless it is missing or already published; True if
+    this call published it."""
+    if not path.exists() or repo.has_housing_file(session, path.name):
+        return False
+    side = path.with_suffix(".json")
+    try:
+        npz = path.read_bytes()
+        sidecar = side.read_text() if side.exists() else ""
+    except FileNotFoundError:  # pruned meanwhile
+        return False
+    done = repo.publish_housing_file(session, path.name, npz, sidecar, socket.gethostname())
+    if done:
+        for name in repo.prune_housing_files(session, shared_budget_bytes()):
+            log.info("housing %s dropped from the database (RINGWHIRL_SHARED_HOUSINGS_MB)", name)
+    return done
+
+
+def shared_budget_bytes() -> float:
+    """``$RINGWHIRL_SHARED_HOUSINGS_MB`` (default 4000 MB): the size the housings shared
+    through the database are pruned to after each publish (least recently used first)."""
+    from worker.engine.housing.cache import budget_from_env
+
+    return budget_from_env("RINGWHIRL_SHARED_HOUSINGS_MB")
+
+
+@contextmanager
+def shared_housing(session: Session, design: Design) -> Iterator[None]:
+    """Around a run of ``design``: its housing fetched before, published after (if this
+    worker built it), also when the run fails. Errors of either are logged, not raised."""
+    path = None
+    try:
+        path = housing_cache_file(design)
+        if path is not None and fetch(session, path):
+            log.info("housing %s fetched from the database", path.name)
+    except Exception:  # noqa: BLE001 - the engine builds it instead
+        session.rollback()
+        log.warning("could not fetch the shared housing", exc_info=True)
+    try:
+        yield
+    finally:  # (a run that fails after the build still publishes the housing)
+        try:
+            if path is not None and publish(session, path):
+                log.info("housing %s published to the database", path.name)
+        except Exception:  # noqa: BLE001 - the run's result is what matters
+            session.rollback()
+            log.warning("could not publish the built housing", exc_info=True)
