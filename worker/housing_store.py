@@ -4,22 +4,28 @@ the machines run on the same housing bits, which builds on machines with other B
 need not give (machines without CHOLMOD have their own files: the name holds the solver).
 
 The engine keeps its own on-disk cache (``worker.engine.housing.cache``); this adapter only
-fills it from the ``housing_files`` table before a run (``fetch``) and publishes a file the run
-built (``publish``). The cache file's name holds every input, the code version and the sparse
-solver, so it is the key. Failures here never fail a run: the engine then builds as before.
+fills it from the ``housing_files`` table before a run (``fetch``) and publishes the file after
+it (``publish``, which also marks the housing used, the table's pruning order). Machines that
+built one housing at the same time keep their own copy for that run; the ones that lost the
+publish race then take the published copy for their later runs. The cache file's name holds
+every input, the code version and the sparse solver, so it is the key. Failures here never
+fail a run (but Celery's soft time limit passes): the engine then builds as before.
 """
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from celery.exceptions import SoftTimeLimitExceeded
 from sqlalchemy.orm import Session
 
 from backend.db import repo
+from backend.db.models import HousingFileRow
 from backend.spec.design import Design
 
 log = logging.getLogger(__name__)
@@ -38,31 +44,53 @@ def housing_cache_file(design: Design) -> Path | None:
 
 
 def fetch(session: Session, path: Path) -> bool:
-    """Write the published housing of ``path``'s name into the local cache if it is not there;
-    True if it was fetched."""
+    """Write the published housing of ``path``'s name into the local cache if it is not there
+    (then keep the local cache within its budget); True if it was fetched."""
     if path.exists():
         return False
     row = repo.housing_file(session, path.name)
     if row is None:
         return False
+    from worker.engine.housing.cache import cache_budget_bytes, prune
+
+    _install(row, path)
+    session.expunge(row)  # (the blob is not kept in the session)
+    prune(path.parent, path, cache_budget_bytes())
+    return True
+
+
+def _install(row: HousingFileRow, path: Path) -> None:
+    """The published housing into the local cache: sidecar first, so that no reader sees the
+    housing without it."""
     from worker.engine.housing.cache import publish_atomic
 
     publish_atomic(path.with_suffix(".json"), row.sidecar.encode())
     publish_atomic(path, row.npz)
-    session.expunge(row)  # (the blob is not kept in the session)
-    return True
 
 
 def publish(session: Session, path: Path) -> bool:
-    """Publish the local cache file ``path`` unless it is missing or already published; True if
-    this call published it."""
-    if not path.exists() or repo.has_housing_file(session, path.name):
-        return False
+    """Publish the local cache file ``path`` (a readable housing with its sidecar) unless it is
+    published already; True if this call published it. When another machine published the
+    same housing first with other bits (both built it at once), the local file is replaced by
+    the published one, so that later runs here run on the same bits as everywhere."""
+    from worker.engine.housing.cache import read_cached
+
     side = path.with_suffix(".json")
     try:
         npz = path.read_bytes()
-        sidecar = side.read_text() if side.exists() else ""
-    except FileNotFoundError:  # pruned meanwhile
+        sidecar = side.read_text()
+    except FileNotFoundError:  # not built here, or pruned meanwhile
+        return False
+    published = repo.housing_file_digest(session, path.name)  # (marks it used)
+    if published is not None:
+        if published != hashlib.sha256(npz).hexdigest():
+            row = repo.housing_file(session, path.name)
+            if row is not None:
+                _install(row, path)
+                session.expunge(row)
+                log.info("housing %s: the published copy replaces this machine's", path.name)
+        return False
+    if read_cached(path) is None:  # a damaged file is not shared
         return False
     done = repo.publish_housing_file(session, path.name, npz, sidecar, socket.gethostname())
     if done:
@@ -88,6 +116,8 @@ def shared_housing(session: Session, design: Design) -> Iterator[None]:
         path = housing_cache_file(design)
         if path is not None and fetch(session, path):
             log.info("housing %s fetched from the database", path.name)
+    except SoftTimeLimitExceeded:
+        raise
     except Exception:  # noqa: BLE001 - the engine builds it instead
         session.rollback()
         log.warning("could not fetch the shared housing", exc_info=True)
@@ -97,6 +127,8 @@ def shared_housing(session: Session, design: Design) -> Iterator[None]:
         try:
             if path is not None and publish(session, path):
                 log.info("housing %s published to the database", path.name)
+        except SoftTimeLimitExceeded:
+            raise
         except Exception:  # noqa: BLE001 - the run's result is what matters
             session.rollback()
             log.warning("could not publish the built housing", exc_info=True)

@@ -93,6 +93,7 @@ class HousingFileRow(Base):
     name: Mapped[str] = mapped_column(String(200), primary_key=True)
     npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     sidecar: Mapped[str] = mapped_column(Text, default="")
+    sha256: Mapped[str] = mapped_column(String(64))  # of npz
     size_bytes: Mapped[int] = mapped_column(Integer)
     created_by: Mapped[str] = mapped_column(String(200), default="")
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)

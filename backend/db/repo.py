@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from sqlalchemy import ColumnElement, delete, func, or_, select, update
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, undefer
 
 from backend.db.models import (
     DesignRow,
@@ -414,13 +414,24 @@ def stale_points(session: Session, run: RunRow) -> list[RunPointRow]:
 
 
 def housing_file(session: Session, name: str) -> HousingFileRow | None:
-    """The shared built housing of that cache file name, if any worker published it; marks it
-    used (``prune_housing_files`` drops the least recently used)."""
-    row = session.get(HousingFileRow, name)
+    """The shared built housing of that cache file name (its blob loaded), if any worker
+    published it; marks it used (``prune_housing_files`` drops the least recently used)."""
+    row = session.get(HousingFileRow, name, options=[undefer(HousingFileRow.npz)])
     if row is not None:
         row.used_at = utcnow()
         session.commit()
     return row
+
+
+def housing_file_digest(session: Session, name: str) -> str | None:
+    """The published housing's SHA-256 (without reading its blob), marking it used; None if
+    none is published under that name."""
+    row = session.get(HousingFileRow, name)
+    if row is None:
+        return None
+    row.used_at = utcnow()
+    session.commit()
+    return row.sha256
 
 
 def prune_housing_files(session: Session, budget_bytes: float) -> list[str]:
@@ -441,18 +452,12 @@ def prune_housing_files(session: Session, budget_bytes: float) -> list[str]:
     return drop
 
 
-def has_housing_file(session: Session, name: str) -> bool:
-    """Whether a housing of that cache file name is published (without reading its blob)."""
-    row = session.scalar(select(HousingFileRow.name).where(HousingFileRow.name == name))
-    return row is not None
-
-
 def publish_housing_file(session: Session, name: str, npz: bytes, sidecar: str,
                          created_by: str) -> bool:
     """Publish a built housing; False if another worker published it first (the same inputs,
     code and solver: either copy serves)."""
     session.add(HousingFileRow(name=name, npz=npz, sidecar=sidecar, size_bytes=len(npz),
-                               created_by=created_by))
+                               sha256=hashlib.sha256(npz).hexdigest(), created_by=created_by))
     try:
         session.commit()
     except IntegrityError:

@@ -7,6 +7,7 @@ housings are kept within their budget by use; a database without the table never
 from __future__ import annotations
 
 import datetime as dt
+import os
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +19,9 @@ from backend.db.migrate import upgrade
 from backend.db.models import HousingFileRow
 from backend.db.session import session_factory
 from tests.engine.test_full_linear import design
-from worker.engine.full.model import housing_geometry
-from worker.engine.housing.cache import cb_cached
+from worker.engine.full.model import build_housing
 from worker.engine.params import from_design
-from worker.housing_store import housing_cache_file, shared_housing
+from worker.housing_store import fetch, housing_cache_file, publish, shared_housing
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
@@ -35,9 +35,10 @@ def db_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
 
 
 def _build(d) -> tuple[np.ndarray, dict]:  # type: ignore[no-untyped-def]
-    """What the engine does for the design's housing: the cached Craig-Bampton build."""
-    cb, info = cb_cached(housing_geometry(d, from_design(d)), d.housing.n_modes)
-    return cb.K, info
+    """The engine's own housing step for the design (``build_housing``: cached Craig-Bampton,
+    then the interface reduction): its stiffness and whether it came from the cache."""
+    part = build_housing(d, from_design(d))
+    return part.K, part.info
 
 
 def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Path,
@@ -50,7 +51,7 @@ def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Pa
         assert not info["cached"]
         path_a = housing_cache_file(d)
         assert path_a is not None and path_a.parent == tmp_path / "machine_a"
-        assert repo.has_housing_file(s, path_a.name)
+        assert repo.housing_file_digest(s, path_a.name) is not None
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_b"))  # empty
     with session_factory(db_url)() as s:
         with shared_housing(s, d):
@@ -79,7 +80,7 @@ def test_shared_housings_keep_within_their_budget_by_use(db_url: str,
         for k, name in enumerate(("a", "b", "c")):
             assert repo.publish_housing_file(s, name, b"x" * 1_000_000, "{}", "host")
             s.get(HousingFileRow, name).used_at = (  # type: ignore[union-attr]
-                dt.datetime(2026, 1, 1, tzinfo=dt.UTC) + dt.timedelta(hours=k))
+                dt.datetime.now(dt.UTC) - dt.timedelta(hours=3 - k))
         s.commit()
         assert not repo.publish_housing_file(s, "a", b"y", "{}", "other")  # first one stays
         assert repo.housing_file(s, "a") is not None  # a is now the most recently used
@@ -104,3 +105,65 @@ def test_a_database_without_the_table_does_not_fail_the_run(
     said = [r.getMessage() for r in caplog.records]
     assert "could not fetch the shared housing" in said
     assert "could not publish the built housing" in said
+
+
+def test_a_machine_that_lost_the_publish_race_adopts_the_published_housing(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two machines built the same housing at once and A published first: B's later runs run
+    on A's bits (B's own file, here other bits, is replaced when B tries to publish)."""
+    d = design(0.1, housing="builtin")
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "a"))
+    with session_factory(db_url)() as s:
+        s.execute(delete(HousingFileRow))
+        s.commit()
+        with shared_housing(s, d):
+            _build(d)
+    path_a = housing_cache_file(d)
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
+    path_b = housing_cache_file(d)
+    assert path_a is not None and path_b is not None
+    other = design(0.1, housing="builtin")  # a valid housing with other bits stands for B's
+    other.housing.outer_radius_mm *= 1.1
+    _build(other)
+    path_other = housing_cache_file(other)
+    assert path_other is not None
+    path_b.write_bytes(path_other.read_bytes())
+    path_b.with_suffix(".json").write_text(path_other.with_suffix(".json").read_text())
+    with session_factory(db_url)() as s:
+        assert not publish(s, path_b)
+    assert path_b.read_bytes() == path_a.read_bytes()
+
+
+def test_nothing_is_published_without_the_sidecar_or_from_a_damaged_file(
+        db_url: str, tmp_path: Path) -> None:
+    p = tmp_path / "housing_0123_m30_v4_cholmod.npz"
+    p.write_bytes(b"not a zip file")
+    with session_factory(db_url)() as s:
+        assert not publish(s, p)  # no sidecar
+        p.with_suffix(".json").write_text("{}")
+        assert not publish(s, p)  # damaged
+        assert repo.housing_file_digest(s, p.name) is None
+
+
+def test_a_fetch_keeps_the_local_cache_within_its_budget(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A machine that only fetches prunes its cache too (the budget is not only a builder's)."""
+    d = design(0.1, housing="builtin")
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "a"))
+    with session_factory(db_url)() as s:
+        s.execute(delete(HousingFileRow))
+        s.commit()
+        with shared_housing(s, d):
+            _build(d)
+    path = housing_cache_file(d)
+    assert path is not None
+    local = tmp_path / "b"
+    local.mkdir()
+    old = local / "housing_old_m30_v4_cholmod.npz"
+    old.write_bytes(b"x" * 100)
+    os.utime(old, (0, 0))
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(local))
+    monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", str(path.stat().st_size / 1e6))  # < both
+    with session_factory(db_url)() as s:
+        assert fetch(s, local / path.name)
+    assert not old.exists() and (local / path.name).exists()

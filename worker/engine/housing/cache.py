@@ -122,7 +122,7 @@ def cb_cached(
     d = path.parent
     meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
-    hit = _read_cached(path)
+    hit = read_cached(path)
     if hit is not None:
         _mark_used(path)
         _read_meta(meta, hit)
@@ -168,7 +168,7 @@ def _tmp_tag() -> str:
     return f".tmp{uuid.uuid4().hex[:12]}"
 
 
-def _read_cached(path: Path) -> CraigBamptonModel | None:
+def read_cached(path: Path) -> CraigBamptonModel | None:
     """The cached housing at ``path``, or None when it is not there or cannot be read: pruned
     by another process just now (FileNotFoundError; ESTALE on a network file system) or a
     damaged file. The caller then builds it again."""
