@@ -107,10 +107,10 @@ def test_a_database_without_the_table_does_not_fail_the_run(
     assert "could not publish the built housing" in said
 
 
-def test_a_machine_that_lost_the_publish_race_adopts_the_published_housing(
-        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """Two machines built the same housing at once and A published first: B's later runs run
-    on A's bits (B's own file, here other bits, is replaced when B tries to publish)."""
+def _published_by_machine_a(db_url: str, tmp_path: Path,
+                            monkeypatch: pytest.MonkeyPatch):  # type: ignore[no-untyped-def]
+    """The test design, its housing built and published by "machine A" (cache folder a) on
+    an otherwise empty table."""
     d = design(0.1, housing="builtin")
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "a"))
     with session_factory(db_url)() as s:
@@ -118,6 +118,14 @@ def test_a_machine_that_lost_the_publish_race_adopts_the_published_housing(
         s.commit()
         with shared_housing(s, d):
             _build(d)
+    return d
+
+
+def test_a_machine_that_lost_the_publish_race_adopts_the_published_housing(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Two machines built the same housing at once and A published first: B's later runs run
+    on A's bits (B's own file, here other bits, is replaced when B tries to publish)."""
+    d = _published_by_machine_a(db_url, tmp_path, monkeypatch)
     path_a = housing_cache_file(d)
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
     path_b = housing_cache_file(d)
@@ -148,13 +156,7 @@ def test_nothing_is_published_without_the_sidecar_or_from_a_damaged_file(
 def test_a_fetch_keeps_the_local_cache_within_its_budget(
         db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A machine that only fetches prunes its cache too (the budget is not only a builder's)."""
-    d = design(0.1, housing="builtin")
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "a"))
-    with session_factory(db_url)() as s:
-        s.execute(delete(HousingFileRow))
-        s.commit()
-        with shared_housing(s, d):
-            _build(d)
+    d = _published_by_machine_a(db_url, tmp_path, monkeypatch)
     path = housing_cache_file(d)
     assert path is not None
     local = tmp_path / "b"
