@@ -52,7 +52,6 @@ def cache_budget_bytes() -> float:
     return budget_from_env("RINGWHIRL_HOUSING_CACHE_MB")
 
 
-
 def _drop_if_older(f: Path, age_s: float) -> None:
     """Delete f if it was last modified more than age_s ago (by this machine's clock)."""
     with contextlib.suppress(FileNotFoundError):
@@ -133,8 +132,9 @@ def cb_cached(
     t1 = time.perf_counter()
     cb = craig_bampton(fe, n_modes)
     t2 = time.perf_counter()
-    _write_atomic(meta, json.dumps({"cb_info": cb.info,
-                                    "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}))
+    publish_atomic(meta, json.dumps({"cb_info": cb.info,
+                                     "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}
+                                    ).encode())
     tmp = path.with_suffix(f"{_tmp_tag()}.npz")
     save_npz(cb, tmp, compressed=False)  # read by every run and fanned-out point
     # run on what later runs load (the file's grid is recomputed from the node coordinates,
@@ -193,10 +193,6 @@ def _mark_used(path: Path) -> None:
             os.utime(path)
     except OSError:
         pass
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    publish_atomic(path, text.encode())
 
 
 def _read_meta(meta: Path, cb: CraigBamptonModel) -> None:
