@@ -106,12 +106,12 @@ def get_study(study_id: int, session: SessionDep, speed_rpm: float | None = None
               location: str | None = None) -> dict[str, Any]:
     """The study's runs and, per value, the amplitude spectrum at the speed point nearest
     ``speed_rpm`` (default: the highest) at ``location`` (housing when the runs have one, else
-    compressor)."""
+    compressor); the engine builds per value and over the study."""
     study = session.get(StudyRow, study_id) if 0 < study_id <= MAX_ID else None
     if study is None:
         raise HTTPException(404, f"study {study_id} not found")
     out = _study_out(session, study)
-    traces, trend = [], []
+    traces, trend, builds = [], [], set()
     for value, run_id in zip(study.values, study.run_ids, strict=True):
         run = session.get(RunRow, run_id)
         if run is None or run.result is None or run.status in repo.ACTIVE:
@@ -130,13 +130,19 @@ def get_study(study_id: int, session: SessionDep, speed_rpm: float | None = None
         f1 = speeds[i] / 60.0
         j = int(np.argmin(np.abs(arrays["frequencies_Hz"] - f1)))
         sub = arrays["frequencies_Hz"] < 0.9 * f1
+        run_builds = list(run.result.summary.get("engine_builds") or ["unknown"])
+        builds.update(run_builds)
         trend.append({"value": value, "speed_rpm": float(speeds[i]),
                       "amplitude_1x_mm_s": float(spec[max(j - 1, 0):j + 2].max()),
-                      "subsync_max_mm_s": float(spec[sub].max()) if sub.any() else None})
+                      "subsync_max_mm_s": float(spec[sub].max()) if sub.any() else None,
+                      "engine_builds": run_builds})
     out["spectra"] = {"data": traces, "layout": {
         "title": {"text": f"Spectra per value of {study.field}"},
         "xaxis": {"title": {"text": "frequency (Hz)"}},
         "yaxis": {"title": {"text": "velocity amplitude (mm/s)"}},
         "legend": {"orientation": "h", "y": -0.3}}}
     out["trend"] = trend
+    # the engine builds of the runs shown: with more than one, the trend may carry the builds'
+    # differences (the whirl's scatter) as well as the parameter's ("unknown": not recorded)
+    out["engine_builds"] = sorted(builds)
     return out

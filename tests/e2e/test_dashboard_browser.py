@@ -199,6 +199,12 @@ def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-d
     page.wait_for_url(re.compile(r".*#/studies/\d+$"), timeout=20_000)
     page.wait_for_selector("[data-figure=study_spectra].drawn", timeout=180_000)
     assert page.locator("[data-figure=study_spectra] .scatterlayer .trace").count() == 2
+    # each value names the engine build that computed it; one build: no warning
+    from worker.engine import engine_version
+
+    builds = page.locator("#study-trend tbody tr td:last-child").all_inner_texts()
+    assert builds == [engine_version()] * 2
+    assert page.locator("#study-builds-differ").count() == 0
     Path("var/screenshots").mkdir(parents=True, exist_ok=True)
     page.screenshot(path="var/screenshots/study_page.png", full_page=True)
     assert not page.js_errors, page.js_errors

@@ -84,9 +84,12 @@ export async function studyPage(ctx, main, id, query) {
       const card = figureCard("study_spectra");
       clear(figSlot).append(h("h2", "Spectra per value"),
         h("p.muted.small", `At ${speeds.map((s) => `${Math.round(s)} rpm`).join(", ") || "—"}; choose another speed with `, h("code", "?speed=RPM"), " in the URL."),
-        card, h("table.data", h("thead", h("tr", h("th", "value"), h("th", "speed (rpm)"), h("th", "1X (mm/s)"), h("th", "sub-synchronous max (mm/s)"))),
+        card, h("table.data#study-trend", h("thead", h("tr", h("th", "value"), h("th", "speed (rpm)"), h("th", "1X (mm/s)"), h("th", "sub-synchronous max (mm/s)"), h("th", "engine build"))),
           h("tbody", ...study.trend.map((t) => h("tr", h("td", String(t.value)), h("td", fmtNum(t.speed_rpm, 6)),
-            h("td", fmtNum(t.amplitude_1x_mm_s, 4)), h("td", fmtNum(t.subsync_max_mm_s, 4)))))));
+            h("td", fmtNum(t.amplitude_1x_mm_s, 4)), h("td", fmtNum(t.subsync_max_mm_s, 4)),
+            h("td", h("code", (t.engine_builds || []).join(", ") || "—")))))),
+        ...((study.engine_builds || []).length > 1 ? [h("p.warn#study-builds-differ", `The runs were computed by ${study.engine_builds.length} engine builds `
+          + `(${study.engine_builds.join(", ")}): the trend may show the builds' differences as well as the parameter's.`)] : []));
       drawFigure(card.plot, study.spectra).catch((err) => figureError(card.plot, err));
     } else {
       clear(figSlot).append(h("h2", "Spectra per value"), h("p.muted", "Waiting for the runs to finish…"));
