@@ -4,12 +4,13 @@ the machines run on the same housing bits, which builds on machines with other B
 need not give (machines without CHOLMOD have their own files: the name holds the solver).
 
 The engine keeps its own on-disk cache (``worker.engine.housing.cache``); this adapter only
-fills it from the ``housing_files`` table before a run (``fetch``) and publishes the file after
-it (``publish``, which also marks the housing used, the table's pruning order). Machines that
-built one housing at the same time keep their own copy for that run; the ones that lost the
-publish race then take the published copy for their later runs. The cache file's name holds
-every input, the code version and the sparse solver, so it is the key. Failures here never
-fail a run (but Celery's soft time limit passes): the engine then builds as before.
+fills it from the ``housing_files`` table before a run (``fetch``) and, after it, publishes a
+file the run built (``publish``) or marks the housing used (the table's pruning order).
+Machines that built one housing at the same time keep their own copy for that run; the ones
+that lost the publish race then take the published copy for their later runs. The cache
+file's name holds every input, the code version and the sparse solver, so it is the key.
+Failures here never fail a run (but Celery's soft time limit passes): the engine then builds
+as before.
 """
 
 from __future__ import annotations
@@ -81,7 +82,7 @@ def publish(session: Session, path: Path) -> bool:
         sidecar = side.read_text()
     except FileNotFoundError:  # not built here, or pruned meanwhile
         return False
-    published = repo.housing_file_digest(session, path.name)  # (marks it used)
+    published = repo.mark_housing_used(session, path.name)
     if published is not None:
         if published != hashlib.sha256(npz).hexdigest():
             row = repo.housing_file(session, path.name)
@@ -109,13 +110,17 @@ def shared_budget_bytes() -> float:
 
 @contextmanager
 def shared_housing(session: Session, design: Design) -> Iterator[None]:
-    """Around a run of ``design``: its housing fetched before, published after (if this
-    worker built it), also when the run fails. Errors of either are logged, not raised."""
+    """Around a run of ``design``: its housing fetched before; after, also when the run fails,
+    published if this run built it, else marked used. Errors are logged, not raised."""
     path = None
+    built_here = False  # (only a housing this run builds is published: the others are either
+    # fetched or were published by the run that built them, and reading 36 MB per run to
+    # check would be wasted; they are only marked used)
     try:
         path = housing_cache_file(design)
         if path is not None and fetch(session, path):
             log.info("housing %s fetched from the database", path.name)
+        built_here = path is not None and not path.exists()
     except SoftTimeLimitExceeded:
         raise
     except Exception:  # noqa: BLE001 - the engine builds it instead
@@ -125,8 +130,10 @@ def shared_housing(session: Session, design: Design) -> Iterator[None]:
         yield
     finally:  # (a run that fails after the build still publishes the housing)
         try:
-            if path is not None and publish(session, path):
+            if built_here and path is not None and publish(session, path):
                 log.info("housing %s published to the database", path.name)
+            elif path is not None and not built_here:
+                repo.mark_housing_used(session, path.name)
         except SoftTimeLimitExceeded:
             raise
         except Exception:  # noqa: BLE001 - the run's result is what matters

@@ -417,21 +417,21 @@ def housing_file(session: Session, name: str) -> HousingFileRow | None:
     """The shared built housing of that cache file name (its blob loaded), if any worker
     published it; marks it used (``prune_housing_files`` drops the least recently used)."""
     row = session.get(HousingFileRow, name, options=[undefer(HousingFileRow.npz)])
+    return _used(session, row)
+
+
+def mark_housing_used(session: Session, name: str) -> str | None:
+    """Mark the shared housing of that name used (without reading its blob); its SHA-256, or
+    None if none is published under that name."""
+    row = _used(session, session.get(HousingFileRow, name))
+    return None if row is None else row.sha256
+
+
+def _used(session: Session, row: HousingFileRow | None) -> HousingFileRow | None:
     if row is not None:
         row.used_at = utcnow()
         session.commit()
     return row
-
-
-def housing_file_digest(session: Session, name: str) -> str | None:
-    """The published housing's SHA-256 (without reading its blob), marking it used; None if
-    none is published under that name."""
-    row = session.get(HousingFileRow, name)
-    if row is None:
-        return None
-    row.used_at = utcnow()
-    session.commit()
-    return row.sha256
 
 
 def prune_housing_files(session: Session, budget_bytes: float) -> list[str]:

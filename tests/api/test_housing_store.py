@@ -51,7 +51,7 @@ def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Pa
         assert not info["cached"]
         path_a = housing_cache_file(d)
         assert path_a is not None and path_a.parent == tmp_path / "machine_a"
-        assert repo.housing_file_digest(s, path_a.name) is not None
+        assert repo.mark_housing_used(s, path_a.name) is not None
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_b"))  # empty
     with session_factory(db_url)() as s:
         with shared_housing(s, d):
@@ -60,6 +60,17 @@ def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Pa
             k_fetched, info = _build(d)
         assert info["cached"]  # loaded, not built
     assert np.array_equal(k_fetched, k_built)
+    # a later run on machine B (the housing local now) only marks it used
+    with session_factory(db_url)() as s:
+        row = s.get(HousingFileRow, path_b.name)
+        assert row is not None
+        row.used_at = dt.datetime.now(dt.UTC) - dt.timedelta(days=1)
+        s.commit()
+        with shared_housing(s, d):
+            assert _build(d)[1]["cached"]
+        s.refresh(row)
+        used = row.used_at.replace(tzinfo=row.used_at.tzinfo or dt.UTC)  # (SQLite: naive UTC)
+        assert used > dt.datetime.now(dt.UTC) - dt.timedelta(hours=1)
     assert path_b.read_bytes() == path_a.read_bytes()
     assert path_b.with_suffix(".json").read_text() == path_a.with_suffix(".json").read_text()
 
@@ -150,7 +161,7 @@ def test_nothing_is_published_without_the_sidecar_or_from_a_damaged_file(
         assert not publish(s, p)  # no sidecar
         p.with_suffix(".json").write_text("{}")
         assert not publish(s, p)  # damaged
-        assert repo.housing_file_digest(s, p.name) is None
+        assert repo.mark_housing_used(s, p.name) is None
 
 
 def test_a_fetch_keeps_the_local_cache_within_its_budget(
