@@ -5,6 +5,7 @@ All tests share one coarse mesh (module fixture); the default mesh runs only in 
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -220,11 +221,14 @@ def test_cache_drops_the_least_recently_used_housing(tmp_path: Path,
     orphan = d / "housing_0123_m6_v4_cholmod.json"  # a crashed build's sidecar
     orphan.write_text("{}")
     os.utime(orphan, (0, time.time() - 7200))
+    dead_lock = orphan.with_suffix(".lock")  # a killed build's lock file
+    dead_lock.write_text("")
+    os.utime(dead_lock, (0, time.time() - 7200))
     monkeypatch.setenv("RINGWHIRL_HOUSING_CACHE_MB", "0.001")
     assert cb_cached(geos[2], n_modes=6, directory=d)[1]["cached"]  # hits never prune
     _, ic2 = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
     assert sorted(d.glob("*.npz")) == sorted([Path(ic2["path"]), writing])
-    assert not orphan.exists() and not crashed.exists()
+    assert not orphan.exists() and not crashed.exists() and not dead_lock.exists()
     # a damaged cache file is built again, not a failed run
     Path(ic2["path"]).write_bytes(b"not a zip file")
     rebuilt, info = cb_cached(HousingGeometry.coarse(h_max=23e-3), n_modes=6, directory=d)
@@ -233,6 +237,50 @@ def test_cache_drops_the_least_recently_used_housing(tmp_path: Path,
     with pytest.raises(ValueError, match="RINGWHIRL_HOUSING_CACHE_MB = 'lots'"):
         cb_cached(HousingGeometry.coarse(h_max=24e-3), n_modes=6, directory=d)
     assert len(list(d.glob("*.npz"))) == 2
+
+
+_BUILD = """
+import json, sys, time
+from pathlib import Path
+import worker.engine.housing.cache as cache
+from worker.engine.housing.geometry import HousingGeometry
+real = cache.craig_bampton
+def slow(*a, **k):  # a build that takes a while, and says when it has begun
+    Path(sys.argv[2]).write_text("building")
+    time.sleep(float(sys.argv[3]))
+    return real(*a, **k)
+cache.craig_bampton = slow
+_, info = cache.cb_cached(HousingGeometry.coarse(h_max=20e-3), n_modes=6,
+                          directory=Path(sys.argv[1]))
+print(json.dumps({k: info.get(k) for k in ("cached", "waited_for_build_s")}))
+"""
+
+
+def test_a_second_process_waits_for_the_build(tmp_path: Path) -> None:
+    """Two processes (two pool processes of a worker) asking for one housing that is not
+    cached: the second waits for the first one's build and loads it, instead of building it
+    too. Reference: which process built (without the lock both do) and the files left."""
+    root = Path(__file__).resolve().parents[2]
+    d, begun = tmp_path / "housing", tmp_path / "begun"
+    env = dict(os.environ, PYTHONPATH=str(root))
+
+    def start(marker: Path, sleep_s: float) -> subprocess.Popen[str]:
+        return subprocess.Popen([sys.executable, "-c", _BUILD, str(d), str(marker),
+                                 str(sleep_s)], env=env, cwd=root, text=True,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+    first = start(begun, 4.0)
+    deadline = time.monotonic() + 120
+    while not begun.exists():  # the first holds the lock once its build has begun
+        assert first.poll() is None and time.monotonic() < deadline, first.communicate()
+        time.sleep(0.05)
+    second = start(tmp_path / "unused", 0.0)
+    outs = [p.communicate(timeout=300) for p in (first, second)]
+    assert [p.returncode for p in (first, second)] == [0, 0], outs
+    a, b = (json.loads(out.strip().splitlines()[-1]) for out, _ in outs)
+    assert a["cached"] is False and b["cached"] is True
+    assert b["waited_for_build_s"] > 0.5
+    assert sorted(f.suffix for f in d.iterdir()) == [".json", ".npz"]  # the lock file gone
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:

@@ -9,6 +9,7 @@ import os
 import time
 import uuid
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,11 @@ from worker.engine.housing.geometry import HousingGeometry
 from worker.engine.housing.interface import ReducedHousing, reduce_interface
 from worker.engine.housing.io import load_npz, save_npz
 from worker.engine.housing.sparse_spd import SOLVER
+
+try:
+    import fcntl
+except ImportError:  # Windows: no build lock, each process builds (as before)
+    fcntl = None  # type: ignore[assignment]
 
 CODE_VERSION = "4"  # bump when meshing/assembly/reduction changes the result (2: fixed ARPACK
 # start vector, so two builds give the same file; 3: the sidecar with the build's sizes, which
@@ -70,8 +76,10 @@ def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
         return []
     files = []
     for f in directory.glob("housing_*"):
-        if ".tmp" in f.name or (f.suffix == ".json" and not f.with_suffix(".npz").exists()):
-            # a file being written or its sidecar written first; stale: a crashed build's
+        if ".tmp" in f.name or f.suffix == ".lock" or (
+                f.suffix == ".json" and not f.with_suffix(".npz").exists()):
+            # a file being written, a build's lock, or its sidecar written first; stale: a
+            # crashed build's
             _drop_if_older(f, STALE_TMP_S)
             continue
         if f.suffix != ".npz":
@@ -118,16 +126,51 @@ def cb_cached(
     """Craig-Bampton housing for ``geo``; ``info`` tells whether it came from the cache and the
     build timings (s)."""
     path = cache_path(geo, n_modes, directory)
-    d = path.parent
-    meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
     t0 = time.perf_counter()
     hit = read_cached(path)
-    if hit is not None:
-        _mark_used(path)
-        _read_meta(meta, hit)
-        return hit, {"cached": True, "path": str(path), **_sizes(hit),
-                     "t_total_s": time.perf_counter() - t0}
-    budget = cache_budget_bytes()  # (a bad setting fails before the build, not after it)
+    waited = 0.0
+    if hit is None:
+        budget = cache_budget_bytes()  # (a bad setting fails before the build, not after it)
+        with build_lock(path) as waited:
+            hit = read_cached(path)  # built by the process that held the lock
+            if hit is None:
+                return _build(geo, n_modes, path, budget, t0)
+    _mark_used(path)
+    _read_meta(path.with_suffix(".json"), hit)
+    return hit, {"cached": True, "path": str(path), **_sizes(hit),
+                 "waited_for_build_s": waited, "t_total_s": time.perf_counter() - t0}
+
+
+@contextlib.contextmanager
+def build_lock(path: Path) -> Iterator[float]:
+    """Hold an exclusive lock on ``path``'s ``.lock`` file (POSIX record lock) while its
+    housing is built, so that the processes of a machine, and of machines sharing the cache
+    folder on a file system with POSIX locks, wait for one build (~45 s, 1.3 GB for the
+    standard housing) instead of each building it. Yields the seconds waited for the lock.
+    Where the file cannot be locked the caller builds anyway, as without the lock. The lock
+    file is deleted by its holder when done (a waiter then re-checks the cache)."""
+    lock = path.with_suffix(".lock")
+    t0 = time.perf_counter()
+    fd = None
+    if fcntl is not None:
+        with contextlib.suppress(OSError):
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+            fcntl.lockf(fd, fcntl.LOCK_EX)
+    try:
+        yield time.perf_counter() - t0
+    finally:
+        if fd is not None:
+            with contextlib.suppress(OSError):
+                lock.unlink()
+            os.close(fd)  # (releases the lock)
+
+
+def _build(geo: HousingGeometry, n_modes: int, path: Path, budget: float, t0: float
+           ) -> tuple[CraigBamptonModel, dict]:
+    """Build, cache and reload the Craig-Bampton housing (``cb_cached`` without a hit)."""
+    meta = path.with_suffix(".json")  # the build's sizes and fixed-interface frequencies
+    t_start = time.perf_counter()  # (t0: when the caller asked, before any wait for the lock)
     fe = build_fe(geo)
     t1 = time.perf_counter()
     cb = craig_bampton(fe, n_modes)
@@ -143,11 +186,11 @@ def cb_cached(
     built, cb = cb, load_npz(tmp)
     cb.fixed_interface_Hz, cb.info = built.fixed_interface_Hz, built.info
     os.replace(tmp, path)  # atomic: concurrent workers never read half a file
-    pruned = prune(d, path, budget)
+    pruned = prune(path.parent, path, budget)
     info = {
         "cached": False,
         "path": str(path),
-        "t_mesh_assemble_s": t1 - t0,
+        "t_mesh_assemble_s": t1 - t_start,
         "t_reduce_s": t2 - t1,
         "t_total_s": time.perf_counter() - t0,
         "pruned": [p.name for p in pruned],
