@@ -11,16 +11,26 @@ that lost the publish race then take the published copy for their later runs. Th
 file's name holds every input, the code version and the sparse solver, so it is the key.
 Failures here never fail a run (but Celery's soft time limit passes): the engine then builds
 as before.
+
+One build per housing across the fleet: before a run, a worker that finds the housing neither
+in its cache nor in the table claims its build (``housing_builds``), builds it, publishes it
+and releases the claim; the workers on other machines that want it meanwhile wait for the
+published copy (the run page says so) instead of building it too (~45 s and 1.3 GB each for
+the standard housing). A claim whose builder stopped beating for ``CLAIM_STALE_S`` is taken
+over. (On one machine the engine's own lock on the cache file does the same.)
 """
 
 from __future__ import annotations
 
 import hashlib
 import logging
+import os
 import socket
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from celery.exceptions import SoftTimeLimitExceeded
 from sqlalchemy.orm import Session
@@ -28,20 +38,47 @@ from sqlalchemy.orm import Session
 from backend.db import repo
 from backend.db.models import HousingFileRow
 from backend.spec.design import Design
+from worker.periodic import Periodic
 
 log = logging.getLogger(__name__)
 
+CLAIM_STALE_S = 120.0  # a build claim not renewed for this long is a dead builder's: taken over
+CLAIM_BEAT_S = 10.0  # the builder renews its claim this often
+POLL_S = 2.0  # a waiting worker looks for the published housing this often
+BUILDING = "building the housing model (first run of this housing geometry: about a minute)"
 
-def housing_cache_file(design: Design) -> Path | None:
-    """The cache file of the design's built-in housing; None for fidelity "quick", a rigid
-    housing or an imported one (an ``.npz`` the user gave)."""
+
+def waiting_for(builder: str) -> str:
+    """The phase of a run waiting for another worker's build of its housing."""
+    return f"waiting for {builder} to build the housing model (first run of this geometry)"
+
+
+def _housing_geometry(design: Design) -> tuple[Any, int] | None:
+    """(geometry, n_modes) of the design's built-in housing; None for fidelity "quick", a
+    rigid housing or an imported one (an ``.npz`` the user gave)."""
     if design.analysis.fidelity != "full" or design.housing.model != "builtin":
         return None
     from worker.engine.full.model import housing_geometry
-    from worker.engine.housing.cache import cache_path
     from worker.engine.params import from_design
 
-    return cache_path(housing_geometry(design, from_design(design)), design.housing.n_modes)
+    return housing_geometry(design, from_design(design)), design.housing.n_modes
+
+
+def housing_cache_file(design: Design) -> Path | None:
+    """The cache file of the design's built-in housing (None: see ``_housing_geometry``)."""
+    from worker.engine.housing.cache import cache_path
+
+    geo = _housing_geometry(design)
+    return None if geo is None else cache_path(*geo)
+
+
+def _build(design: Design) -> None:
+    """Build the design's housing into this machine's cache (where the engine finds it)."""
+    from worker.engine.housing.cache import cb_cached
+
+    geo = _housing_geometry(design)
+    assert geo is not None
+    cb_cached(*geo)
 
 
 def fetch(session: Session, path: Path) -> bool:
@@ -108,34 +145,109 @@ def shared_budget_bytes() -> float:
     return budget_from_env("RINGWHIRL_SHARED_HOUSINGS_MB")
 
 
+class _ClaimBeat(Periodic):
+    """Renew a build claim from a side thread (its own session on the run's database) while
+    the housing builds."""
+
+    def __init__(self, session: Session, name: str, builder: str) -> None:
+        super().__init__(CLAIM_BEAT_S)
+        self.bind, self.name, self.builder = session.get_bind(), name, builder
+
+    def beat(self) -> bool:
+        try:
+            with Session(self.bind) as s:
+                repo.beat_housing_build(s, self.name, self.builder)
+        except Exception:  # noqa: BLE001 - a missed beat is retried next period
+            log.warning("could not renew the build claim of %s", self.name, exc_info=True)
+        return True
+
+
+def _claim_or_fetch(session: Session, path: Path, builder: str,
+                    on_phase: Callable[[str | None], None],
+                    should_cancel: Callable[[], bool] | None) -> bool:
+    """Wait until the housing of ``path`` is in the local cache (fetched when another worker
+    published it) or this worker holds its build claim (True: it builds it). While another
+    worker builds it: ``on_phase(waiting_for(builder))`` and :class:`RunCancelled` if
+    ``should_cancel()`` says so."""
+    from worker.engine.failures import RunCancelled
+
+    while True:
+        if path.exists():
+            return False
+        if fetch(session, path):
+            log.info("housing %s fetched from the database", path.name)
+            return False
+        holder = repo.claim_housing_build(session, path.name, builder, CLAIM_STALE_S)
+        if holder is None:
+            return True
+        on_phase(waiting_for(holder))
+        if should_cancel is not None and should_cancel():
+            raise RunCancelled()  # (before any speed point)
+        time.sleep(POLL_S)
+
+
+def _quiet(_phase: str | None) -> None:
+    pass
+
+
 @contextmanager
-def shared_housing(session: Session, design: Design) -> Iterator[None]:
-    """Around a run of ``design``: its housing fetched before; after, also when the run fails,
-    published if this run built it, else marked used. Errors are logged, not raised."""
-    path = None
-    built_here = False  # (only a housing this run builds is published: the others are either
-    # fetched or were published by the run that built them, and reading 36 MB per run to
-    # check would be wasted; they are only marked used)
+def shared_housing(session: Session, design: Design,
+                   on_phase: Callable[[str | None], None] = _quiet,
+                   should_cancel: Callable[[], bool] | None = None) -> Iterator[None]:
+    """Around a run of ``design``: its housing fetched, or built under the fleet's build
+    claim and published, or waited for while another worker builds it (``on_phase`` says
+    which, and None once the run computes); after the run it is marked used (or published,
+    if the engine had to build it because the database failed here). Database errors are
+    logged, not raised; an error of the build itself is the engine's and is raised."""
+    from worker.engine.failures import RunCancelled
+
+    said: list[str | None] = []
+
+    def say(phase: str | None) -> None:
+        said.append(phase)
+        on_phase(phase)
+
+    path, claimed, builder = None, False, f"{socket.gethostname()}:{os.getpid()}"
     try:
         path = housing_cache_file(design)
-        if path is not None and fetch(session, path):
-            log.info("housing %s fetched from the database", path.name)
-        built_here = path is not None and not path.exists()
-    except SoftTimeLimitExceeded:
+        claimed = path is not None and _claim_or_fetch(session, path, builder, say,
+                                                       should_cancel)
+    except (SoftTimeLimitExceeded, RunCancelled, repo.Superseded):
         raise
     except Exception:  # noqa: BLE001 - the engine builds it instead
         session.rollback()
         log.warning("could not fetch the shared housing", exc_info=True)
+    if claimed and path is not None:
+        try:
+            say(BUILDING)
+            with _ClaimBeat(session, path.name, builder):
+                _build(design)
+            if _logged(session, "publish the built housing", publish, session, path):
+                log.info("housing %s published to the database", path.name)
+        finally:
+            _logged(session, "release the build claim", repo.release_housing_build, session,
+                    path.name, builder)
+    if said:
+        _logged(session, "clear the run's phase", on_phase, None)
+    built_by_engine = path is not None and not path.exists()  # (the database failed above)
     try:
         yield
-    finally:  # (a run that fails after the build still publishes the housing)
-        try:
-            if built_here and path is not None and publish(session, path):
-                log.info("housing %s published to the database", path.name)
-            elif path is not None and not built_here:
-                repo.mark_housing_used(session, path.name)
-        except SoftTimeLimitExceeded:
-            raise
-        except Exception:  # noqa: BLE001 - the run's result is what matters
-            session.rollback()
-            log.warning("could not publish the built housing", exc_info=True)
+    finally:  # (a run that fails after the engine's build still publishes the housing)
+        if built_by_engine and path is not None:
+            _logged(session, "publish the built housing", publish, session, path)
+        elif path is not None and not claimed:
+            _logged(session, "mark the housing used", repo.mark_housing_used, session,
+                    path.name)
+
+
+def _logged(session: Session, doing: str, fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)``; an error is logged and rolled back (None: the run matters more), but
+    Celery's soft time limit and a lost lease pass."""
+    try:
+        return fn(*args)
+    except (SoftTimeLimitExceeded, repo.Superseded):
+        raise
+    except Exception:  # noqa: BLE001
+        session.rollback()
+        log.warning("could not %s", doing, exc_info=True)
+        return None

@@ -25,6 +25,7 @@ from worker.celery_app import celery_app
 from worker.engine.results import RunupResult
 from worker.housing_store import shared_housing
 from worker.partial import housing_modes, result_of_points
+from worker.periodic import Periodic
 
 log = logging.getLogger(__name__)
 
@@ -61,36 +62,27 @@ def _superseded(exc: repo.Superseded) -> str:
     return "superseded"
 
 
-class _Heartbeat:
+class _Heartbeat(Periodic):
     """Touch the run (and point) row from a side thread while a long speed point computes, so
     that a live run never looks orphaned to the reconciler or to another worker. A beat that
     finds the lease superseded stops beating and sets ``lost`` (the task stops at the next
     speed point)."""
 
     def __init__(self, lease: repo.Lease | repo.PointLease, period_s: float) -> None:
-        self.lease, self.period_s = lease, max(period_s, 0.5)
+        super().__init__(max(period_s, 0.5))
+        self.lease = lease
         self.lost = threading.Event()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._beat, daemon=True)
 
-    def _beat(self) -> None:
-        while not self._stop.wait(self.period_s):
-            try:
-                with session_factory()() as s:
-                    if not repo.touch(s, self.lease):
-                        log.warning("heartbeat: %s superseded", self.lease)
-                        self.lost.set()
-                        return
-            except Exception:  # noqa: BLE001 - a missed beat is retried next period
-                log.warning("heartbeat of %s failed", self.lease, exc_info=True)
-
-    def __enter__(self) -> _Heartbeat:
-        self._thread.start()
-        return self
-
-    def __exit__(self, *_exc: object) -> None:
-        self._stop.set()
-        self._thread.join(timeout=5)
+    def beat(self) -> bool:
+        try:
+            with session_factory()() as s:
+                if not repo.touch(s, self.lease):
+                    log.warning("heartbeat: %s superseded", self.lease)
+                    self.lost.set()
+                    return False
+        except Exception:  # noqa: BLE001 - a missed beat is retried next period
+            log.warning("heartbeat of %s failed", self.lease, exc_info=True)
+        return True
 
 
 SO_FAR_MIN_INTERVAL_S = 5.0  # a serial run's points-so-far store, at most this often
@@ -153,7 +145,8 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     repo.heartbeat(session, lease, 0, run.n_points, speed_in_progress(design, 0, run.n_points))
     t0 = time.perf_counter()
     try:
-        with shared_housing(session, design):
+        with shared_housing(session, design, lambda ph: repo.set_phase(session, lease, ph),
+                            should_cancel):
             result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
         repo.store_result(session, run, result.summary(), result.arrays(), complete=True,
                           lease=lease)
@@ -255,7 +248,8 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
     try:
-        with shared_housing(session, design):
+        with shared_housing(session, design, lambda ph: repo.set_phase(session, lease, ph),
+                            should_cancel):
             result = _single_point(design, point.idx, should_cancel)
     except RunCancelled:
         repo.end_point(session, lease, "cancelled", "cancelled by user")

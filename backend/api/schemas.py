@@ -71,6 +71,9 @@ class Progress(BaseModel):
     points_done: int
     n_points: int
     current_speed_rpm: float | None
+    phase: str | None = Field(None, description="what a running run does besides computing "
+                              "speed points: building its housing model, or waiting for "
+                              "another worker's build of it; null while it computes them")
 
 
 class RunOut(BaseModel):
@@ -103,7 +106,8 @@ class RunOut(BaseModel):
             id=run.id, design_id=run.design_id, design_name=run.design.name,
             fidelity=run.fidelity, status=run.status,
             progress=Progress(fraction=run.progress_fraction, points_done=run.points_done,
-                              n_points=run.n_points, current_speed_rpm=run.current_speed_rpm),
+                              n_points=run.n_points, current_speed_rpm=run.current_speed_rpm,
+                              phase=run.phase if run.status == "running" else None),
             error=run.error, attempts=run.attempts, worker=run.worker,
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,

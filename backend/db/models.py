@@ -52,6 +52,8 @@ class RunRow(Base):
     heartbeat_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    # what a running run does besides computing speed points (building its housing), or None
+    phase: Mapped[str | None] = mapped_column(String(200), nullable=True)
     # A few headline numbers for tables (from the summary when results are stored).
     key_results: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     # Stepped run-ups may fan out: one task per speed point, assembled when all have ended.
@@ -98,6 +100,19 @@ class HousingFileRow(Base):
     created_by: Mapped[str] = mapped_column(String(200), default="")
     created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
     used_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
+class HousingBuildRow(Base):
+    """A worker building a housing (the ``housing_files`` name it will publish): workers on
+    other machines wanting the same housing wait for it instead of building it too, as long
+    as the builder's heartbeat is fresh (``worker/housing_store.py``)."""
+
+    __tablename__ = "housing_builds"
+
+    name: Mapped[str] = mapped_column(String(200), primary_key=True)
+    builder: Mapped[str] = mapped_column(String(200))  # host:pid
+    started_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+    heartbeat_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
 class RunPointRow(Base):

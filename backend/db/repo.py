@@ -25,6 +25,7 @@ from sqlalchemy.orm import Session, undefer
 
 from backend.db.models import (
     DesignRow,
+    HousingBuildRow,
     HousingFileRow,
     RunPointRow,
     RunResultRow,
@@ -148,7 +149,7 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
         .where(RunRow.cancel_requested == 0)
         .where(RunRow.attempts < max_attempts)
         .values(status="running", attempts=RunRow.attempts + 1, worker=worker,
-                started_at=now, heartbeat_at=now, error=None)
+                started_at=now, heartbeat_at=now, error=None, phase=None)
         .execution_options(**_FETCH)
     )
     session.commit()
@@ -186,6 +187,20 @@ def heartbeat(session: Session, lease: Lease, points_done: int, n_points: int,
     _fenced(session, lease, points_done=points_done, n_points=n_points,
             progress_fraction=points_done / max(n_points, 1),
             current_speed_rpm=current_speed_rpm, heartbeat_at=utcnow())
+    session.commit()
+
+
+def set_phase(session: Session, lease: Lease | PointLease, phase: str | None) -> None:
+    """Say what the run does besides computing speed points (``phase``: building its housing,
+    waiting for another machine's build), None once it computes them; for the run page. A
+    fanned-out run's point writes it on its run while the point's lease holds. Nothing is
+    written once the lease is lost (no error: the next fenced write raises)."""
+    if isinstance(lease, PointLease):
+        held = select(RunPointRow.run_id).where(lease.holds()).exists()
+        stmt = update(RunRow).where(RunRow.id == lease.run_id, RunRow.status == "running", held)
+    else:
+        stmt = update(RunRow).where(lease.holds())
+    session.execute(stmt.values(phase=phase).execution_options(**_FETCH))
     session.commit()
 
 
@@ -265,7 +280,8 @@ def store_result(session: Session, run: RunRow, summary: dict[str, Any],
 def finish(session: Session, lease: Lease, status: str, error: str | None = None) -> None:
     """End the run under ``lease``; :class:`Superseded` (nothing written) if it lost it."""
     now = utcnow()
-    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
+    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now,
+                              "phase": None}
     values.update(_wall_time(session, RunRow.started_at, RunRow.id == lease.run_id, now=now))
     if status == "succeeded":
         values["progress_fraction"] = 1.0
@@ -464,3 +480,47 @@ def publish_housing_file(session: Session, name: str, npz: bytes, sidecar: str,
         session.rollback()
         return False
     return True
+
+
+def claim_housing_build(session: Session, name: str, builder: str, stale_s: float
+                        ) -> str | None:
+    """Claim the build of the housing ``name`` for ``builder``: None when it is now
+    ``builder``'s (no claim there, or a claim whose heartbeat is older than ``stale_s``: its
+    builder died), else the builder holding it."""
+    for _ in range(3):  # (a claim that ends between the insert and the read is claimed again)
+        session.add(HousingBuildRow(name=name, builder=builder))
+        try:
+            session.commit()
+            return None
+        except IntegrityError:
+            session.rollback()
+        now = utcnow()
+        res = session.execute(
+            update(HousingBuildRow)
+            .where(HousingBuildRow.name == name,
+                   HousingBuildRow.heartbeat_at < now - dt.timedelta(seconds=stale_s))
+            .values(builder=builder, started_at=now, heartbeat_at=now))
+        session.commit()
+        if res.rowcount == 1:  # type: ignore[attr-defined]
+            return None
+        holder = session.scalar(select(HousingBuildRow.builder)
+                                .where(HousingBuildRow.name == name))
+        if holder is not None:
+            return holder
+    return "another worker"  # (claims coming and going: the caller asks again later)
+
+
+def beat_housing_build(session: Session, name: str, builder: str) -> bool:
+    """Renew ``builder``'s claim on the build of ``name``; False if it no longer holds it."""
+    res = session.execute(update(HousingBuildRow)
+                          .where(HousingBuildRow.name == name, HousingBuildRow.builder == builder)
+                          .values(heartbeat_at=utcnow()))
+    session.commit()
+    return res.rowcount == 1  # type: ignore[attr-defined]
+
+
+def release_housing_build(session: Session, name: str, builder: str) -> None:
+    """End ``builder``'s claim on the build of ``name`` (published, or the build failed)."""
+    session.execute(delete(HousingBuildRow)
+                    .where(HousingBuildRow.name == name, HousingBuildRow.builder == builder))
+    session.commit()

@@ -43,7 +43,7 @@ def test_submit_enqueues_and_reports_queued(api_client) -> None:  # type: ignore
     run = api_client.post(f"/api/v1/designs/{design_id}/runs", json={}).json()
     assert run["status"] == "queued"
     assert run["progress"] == {"fraction": 0.0, "points_done": 0, "n_points": 3,
-                               "current_speed_rpm": None}
+                               "current_speed_rpm": None, "phase": None}
     assert _queue_len(api_client) == before + 1
     # a queued run can be cancelled; the worker will then skip its message
     cancelled = api_client.post(f"/api/v1/runs/{run['id']}/cancel").json()

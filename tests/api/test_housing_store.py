@@ -1,27 +1,41 @@
 """Built housings shared through the database (worker/housing_store.py) on real SQLite and
 PostgreSQL: a housing one worker built is published, a worker with an empty cache folder
-(another machine) fetches it instead of building it and runs on the same bits; the shared
-housings are kept within their budget by use; a database without the table never fails a run.
+(another machine) fetches it instead of building it and runs on the same bits; while one
+machine builds a housing the others wait for it (a dead builder's claim is taken over); the
+shared housings are kept within their budget by use; a database without the table never
+fails a run.
 """
 
 from __future__ import annotations
 
 import datetime as dt
 import os
+import threading
+import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from sqlalchemy import delete, select
+from sqlalchemy import delete, select, update
 
 from backend.db import repo
 from backend.db.migrate import upgrade
-from backend.db.models import HousingFileRow
+from backend.db.models import HousingBuildRow, HousingFileRow
 from backend.db.session import session_factory
 from tests.engine.test_full_linear import design
+from worker import housing_store
+from worker.engine.failures import RunCancelled
 from worker.engine.full.model import build_housing
+from worker.engine.housing.cache import cb_cached
 from worker.engine.params import from_design
-from worker.housing_store import fetch, housing_cache_file, publish, shared_housing
+from worker.housing_store import (
+    BUILDING,
+    fetch,
+    housing_cache_file,
+    publish,
+    shared_housing,
+    waiting_for,
+)
 
 
 @pytest.fixture(params=["sqlite", "postgresql"])
@@ -45,13 +59,18 @@ def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Pa
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     d = design(0.1, housing="builtin")
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_a"))
+    path_a = housing_cache_file(d)
+    assert path_a is not None and path_a.parent == tmp_path / "machine_a"
+    phases: list[str | None] = []
     with session_factory(db_url)() as s:
-        with shared_housing(s, d):
+        _empty_tables(s)
+        with shared_housing(s, d, phases.append):
+            assert path_a.exists()  # built (and published) before the engine runs
+            assert repo.mark_housing_used(s, path_a.name) is not None
             k_built, info = _build(d)
-        assert not info["cached"]
-        path_a = housing_cache_file(d)
-        assert path_a is not None and path_a.parent == tmp_path / "machine_a"
-        assert repo.mark_housing_used(s, path_a.name) is not None
+        assert info["cached"]
+        assert phases == [BUILDING, None]  # the run page says so, then computes
+        assert s.get(HousingBuildRow, path_a.name) is None  # the build claim ended
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_b"))  # empty
     with session_factory(db_url)() as s:
         with shared_housing(s, d):
@@ -118,6 +137,13 @@ def test_a_database_without_the_table_does_not_fail_the_run(
     assert "could not publish the built housing" in said
 
 
+def _empty_tables(s) -> None:  # type: ignore[no-untyped-def]
+    """(The PostgreSQL database is the module's: earlier tests' rows go.)"""
+    s.execute(delete(HousingFileRow))
+    s.execute(delete(HousingBuildRow))
+    s.commit()
+
+
 def _published_by_machine_a(db_url: str, tmp_path: Path,
                             monkeypatch: pytest.MonkeyPatch):  # type: ignore[no-untyped-def]
     """The test design, its housing built and published by "machine A" (cache folder a) on
@@ -125,8 +151,7 @@ def _published_by_machine_a(db_url: str, tmp_path: Path,
     d = design(0.1, housing="builtin")
     monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "a"))
     with session_factory(db_url)() as s:
-        s.execute(delete(HousingFileRow))
-        s.commit()
+        _empty_tables(s)
         with shared_housing(s, d):
             _build(d)
     return d
@@ -180,3 +205,105 @@ def test_a_fetch_keeps_the_local_cache_within_its_budget(
     with session_factory(db_url)() as s:
         assert fetch(s, local / path.name)
     assert not old.exists() and (local / path.name).exists()
+
+
+def _machine_b(db_url: str, d, phases: list, should_cancel=None) -> threading.Thread:  # type: ignore[no-untyped-def]
+    """A run of ``d`` on "machine B" in a thread: its phases, then whether its housing was in
+    its cache when the engine would start (or the exception that ended it)."""
+    path = housing_cache_file(d)
+    assert path is not None
+
+    def run() -> None:
+        try:
+            with session_factory(db_url)() as s, shared_housing(s, d, phases.append,
+                                                                should_cancel):
+                phases.append(("engine starts", path.exists()))
+        except Exception as exc:  # noqa: BLE001 - reported to the test
+            phases.append(exc)
+
+    t = threading.Thread(target=run)
+    t.start()
+    return t
+
+
+def _wait_until(cond, timeout_s: float = 60.0) -> None:  # type: ignore[no-untyped-def]
+    deadline = time.monotonic() + timeout_s
+    while not cond():
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+
+
+def _claimed_by_machine_a(s, tmp_path: Path, monkeypatch: pytest.MonkeyPatch):  # type: ignore[no-untyped-def]
+    """The test design and its housing's cache file on "machine B" (cache folder b), on
+    empty tables where "machine-a:1" holds the housing's build claim (it is building it)."""
+    d = design(0.1, housing="builtin")
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
+    path = housing_cache_file(d)
+    assert path is not None
+    _empty_tables(s)
+    assert repo.claim_housing_build(s, path.name, "machine-a:1", 120.0) is None
+    return d, path
+
+
+def test_a_machine_waits_for_another_machines_build(db_url: str, tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """Machine A holds the build claim of a housing (it is building it). Machine B wants the
+    same housing: it waits, saying for whom, and starts on A's published copy instead of
+    building it too. Reference: what B said, what it built (nothing) and the bits it got."""
+    built_on_b: list = []
+    monkeypatch.setattr(housing_store, "_build", built_on_b.append)
+    with session_factory(db_url)() as s:
+        d, path_b = _claimed_by_machine_a(s, tmp_path, monkeypatch)
+        assert repo.claim_housing_build(s, path_b.name, "machine-c:1", 120.0) == "machine-a:1"
+        phases: list = []
+        b = _machine_b(db_url, d, phases)
+        _wait_until(lambda: waiting_for("machine-a:1") in phases)
+        assert b.is_alive()
+        geo = housing_store._housing_geometry(d)  # machine A builds it, publishes, ends claim
+        assert geo is not None
+        cb_cached(*geo, directory=tmp_path / "a")
+        path_a = tmp_path / "a" / path_b.name
+        assert publish(s, path_a)
+        repo.release_housing_build(s, path_b.name, "machine-a:1")
+        b.join(timeout=60)
+    assert not b.is_alive()
+    assert set(phases[:-2]) == {waiting_for("machine-a:1")}  # (once per poll)
+    assert phases[-2:] == [None, ("engine starts", True)]
+    assert built_on_b == []
+    assert path_b.read_bytes() == path_a.read_bytes()
+
+
+def test_a_dead_builders_claim_is_taken_over(db_url: str, tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    """A claim whose builder stopped renewing it (its machine died) is taken over: the run
+    builds the housing itself, publishes it and ends the claim."""
+    with session_factory(db_url)() as s:
+        d, path = _claimed_by_machine_a(s, tmp_path, monkeypatch)
+        s.execute(update(HousingBuildRow).values(
+            heartbeat_at=dt.datetime.now(dt.UTC) - dt.timedelta(seconds=121)))
+        s.commit()
+        phases: list = []
+        with shared_housing(s, d, phases.append):
+            assert path.exists()
+        assert phases == [BUILDING, None]
+        assert s.get(HousingBuildRow, path.name) is None
+        assert repo.mark_housing_used(s, path.name) is not None  # published
+
+
+def test_a_run_cancelled_while_waiting_stops_and_a_failed_build_ends_its_claim(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    with session_factory(db_url)() as s:
+        d, path = _claimed_by_machine_a(s, tmp_path, monkeypatch)
+        phases: list = []
+        _machine_b(db_url, d, phases, should_cancel=lambda: True).join(timeout=60)
+        assert phases[0] == waiting_for("machine-a:1")
+        assert isinstance(phases[-1], RunCancelled) and not path.exists()
+        repo.release_housing_build(s, path.name, "machine-a:1")
+
+        def broken(_d) -> None:  # type: ignore[no-untyped-def]
+            raise ValueError("the housing's stiffness matrix is not positive definite")
+
+        monkeypatch.setattr(housing_store, "_build", broken)
+        with pytest.raises(ValueError, match="not positive definite"), shared_housing(s, d):
+            pass  # (the engine's own error, raised as the engine would)
+        assert s.get(HousingBuildRow, path.name) is None  # others may claim it again

@@ -35,8 +35,8 @@ def test_migrations_create_the_tables(pg_client, pg_url: str) -> None:  # type: 
         version = c.execute(text("select version_num from alembic_version")).scalar_one()
     eng.dispose()
     assert {"designs", "runs", "run_results", "run_points", "housing_files",
-            "alembic_version"} <= tables
-    assert version == "0006"
+            "housing_builds", "alembic_version"} <= tables
+    assert version == "0007"
 
 
 def test_design_and_run_rows_on_postgres(pg_client) -> None:  # type: ignore[no-untyped-def]

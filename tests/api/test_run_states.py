@@ -9,6 +9,7 @@ import datetime as dt
 import pytest
 from sqlalchemy import update
 
+from backend.api.schemas import RunOut
 from backend.db import repo
 from backend.db.migrate import upgrade
 from backend.db.models import RunPointRow, RunResultRow, RunRow
@@ -258,3 +259,43 @@ def test_progress_names_the_speed_being_computed() -> None:
     assert n > 1
     assert [speed_in_progress(ramp, k, n) for k in range(n + 1)] == pytest.approx(
         [start for start, _ in segments] + [None])
+
+
+def test_phase_is_written_under_the_lease_and_cleared_when_the_run_ends(db_url: str) -> None:
+    """A run's phase (building its housing, waiting for another machine's build) reaches the
+    API while its lease holds, from the run's worker or a fanned-out point's; a superseded
+    holder's phase is not written; the end of the run clears it."""
+    upgrade(db_url)
+    with session_factory(db_url)() as s1, session_factory(db_url)() as s2:
+        design = repo.add_design(s1, "d", reduced_demo())
+        run_id = repo.add_run(s1, design, "full", [2e4]).id
+        run = repo.claim(s1, run_id, "w1", 300, 3)
+        assert run is not None
+        old = repo.Lease.of(run)
+        repo.set_phase(s1, old, "building the housing model")
+        s1.refresh(run)
+        assert RunOut.of(run).progress.phase == "building the housing model"
+        _go_stale(s1, RunRow, RunRow.id == run_id)
+        run2 = repo.claim(s2, run_id, "w2", 300, 3)  # the takeover starts without a phase
+        assert run2 is not None and run2.phase is None
+        repo.set_phase(s1, old, "attempt 1 woke up")  # refused quietly
+        s2.refresh(run2)
+        assert run2.phase is None
+        new = repo.Lease.of(run2)
+        repo.set_phase(s2, new, "waiting for m:1 to build the housing model")
+        repo.finish(s2, new, "succeeded")
+        s2.refresh(run2)
+        assert run2.phase is None and RunOut.of(run2).progress.phase is None
+
+        fan = repo.add_run(s1, design, "full", [2e4, 4e4], fan_out=True)
+        p_old = repo.claim_point(s1, fan.id, 0, "w1", 300, 3)
+        assert p_old is not None
+        point_lease = repo.PointLease.of(p_old)
+        repo.set_phase(s1, point_lease, "building the housing model")
+        s1.refresh(fan)
+        assert RunOut.of(fan).progress.phase == "building the housing model"
+        _go_stale(s1, RunPointRow, RunPointRow.run_id == fan.id, RunPointRow.idx == 0)
+        assert repo.claim_point(s2, fan.id, 0, "w2", 300, 3) is not None
+        repo.set_phase(s1, point_lease, "attempt 1 woke up")  # refused
+        s1.refresh(fan)
+        assert fan.phase == "building the housing model"

@@ -22,6 +22,7 @@ import pytest
 from backend.db import repo
 from backend.db.session import session_factory
 from tests.conftest import reduced_demo
+from worker.housing_store import BUILDING, waiting_for
 
 pytestmark = [pytest.mark.browser, pytest.mark.e2e]
 
@@ -386,6 +387,29 @@ def test_fanned_out_run_while_assembling(page, live_stack) -> None:  # type: ign
         expect(page.locator("#run-status")).to_have_text("succeeded", timeout=20_000)
         expect(page.locator("#results h2").first).to_have_text("Figures")
         page.locator("[data-figure=cascade_compressor].drawn").wait_for(timeout=20_000)
+    assert not page.js_errors, page.js_errors
+
+
+def test_run_page_says_when_the_housing_model_is_built(page, live_stack) -> None:  # type: ignore[no-untyped-def]
+    """While the run's worker waits for another machine's build of its housing model, then
+    builds one itself, the run page says so in place of the speed point (a first run of a
+    housing geometry spends ~45 s there); once the run computes, the speed point."""
+    expect = sync_api.expect
+    session, run = _seeded_run(live_stack)
+    with session:
+        run = repo.claim(session, run.id, "browser-test", 300, 3)
+        lease = repo.Lease.of(run)
+        repo.heartbeat(session, lease, 0, len(SPEEDS), SPEEDS[0])
+        repo.set_phase(session, lease, waiting_for("machine-a:1"))
+        page.goto(page.base + f"/#/runs/{run.id}")
+        speed = page.locator("#current-speed")
+        expect(speed).to_have_text(waiting_for("machine-a:1") + "…", timeout=20_000)
+        repo.set_phase(session, lease, BUILDING)
+        expect(speed).to_have_text(BUILDING + "…", timeout=20_000)
+        repo.set_phase(session, lease, None)
+        expect(speed).to_have_text(re.compile(r"current speed point: 20.?000 rpm"),
+                                   timeout=20_000)
+        repo.finish(session, lease, "cancelled", "ended by the test")
     assert not page.js_errors, page.js_errors
 
 

@@ -76,7 +76,8 @@ export async function runPage(ctx, main, id) {
     const done = p.points_done ?? 0;
     progressText.textContent = `${(frac * 100).toFixed(0)} %` + (p.n_points ? ` · ${done} of ${p.n_points} speed points` : "");
     const active = ACTIVE.has(run.status);
-    speedText.textContent = p.current_speed_rpm != null && active
+    speedText.textContent = p.phase && active ? `${p.phase}…`
+      : p.current_speed_rpm != null && active
       ? `current speed point: ${fmtNum(Math.round(p.current_speed_rpm))} rpm`
       : !active ? ""
       : run.status === "queued" ? `waiting for a worker…${noWorker ? " No worker is online: the run starts when one is." : ""}`
