@@ -27,6 +27,7 @@ import logging
 import os
 import socket
 import time
+import uuid
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -45,6 +46,10 @@ log = logging.getLogger(__name__)
 CLAIM_STALE_S = 120.0  # a build claim not renewed for this long is a dead builder's: taken over
 CLAIM_BEAT_S = 10.0  # the builder renews its claim this often
 POLL_S = 2.0  # a waiting worker looks for the published housing this often
+MAX_BUILD_S = 1800.0  # a build still going after this long stops renewing its claim (hung)
+# this process as a builder: host, pid and a tag, since a restarted container can come back
+# with the same host name and pid and must not take its dead predecessor's claim for its own
+_TAG = uuid.uuid4().hex[:6]
 BUILDING = "building the housing model (first run of this housing geometry: about a minute)"
 
 
@@ -147,19 +152,33 @@ def shared_budget_bytes() -> float:
 
 class _ClaimBeat(Periodic):
     """Renew a build claim from a side thread (its own session on the run's database) while
-    the housing builds."""
+    the housing builds; for at most MAX_BUILD_S, so that a hung build does not hold the
+    workers waiting for it forever (they take the claim over CLAIM_STALE_S later)."""
 
     def __init__(self, session: Session, name: str, builder: str) -> None:
         super().__init__(CLAIM_BEAT_S)
         self.bind, self.name, self.builder = session.get_bind(), name, builder
+        self.t0 = time.monotonic()
 
     def beat(self) -> bool:
+        if time.monotonic() - self.t0 > MAX_BUILD_S:
+            log.warning("housing %s: still building after %.0f s; no longer renewing the claim",
+                        self.name, MAX_BUILD_S)
+            return False
         try:
             with Session(self.bind) as s:
-                repo.beat_housing_build(s, self.name, self.builder)
+                if not repo.beat_housing_build(s, self.name, self.builder):
+                    log.warning("housing %s: build claim taken over by another worker",
+                                self.name)
+                    return False
         except Exception:  # noqa: BLE001 - a missed beat is retried next period
             log.warning("could not renew the build claim of %s", self.name, exc_info=True)
         return True
+
+
+def builder_id() -> str:
+    """This process as the holder of a build claim."""
+    return f"{socket.gethostname()}:{os.getpid()}:{_TAG}"
 
 
 def _claim_or_fetch(session: Session, path: Path, builder: str,
@@ -171,6 +190,7 @@ def _claim_or_fetch(session: Session, path: Path, builder: str,
     ``should_cancel()`` says so."""
     from worker.engine.failures import RunCancelled
 
+    waiting = ""
     while True:
         if path.exists():
             return False
@@ -179,7 +199,14 @@ def _claim_or_fetch(session: Session, path: Path, builder: str,
             return False
         holder = repo.claim_housing_build(session, path.name, builder, CLAIM_STALE_S)
         if holder is None:
+            if fetch(session, path):  # published between the look above and the claim
+                repo.release_housing_build(session, path.name, builder)
+                return False
+            log.info("housing %s: building it (build claimed by %s)", path.name, builder)
             return True
+        if holder != waiting:
+            log.info("housing %s: waiting for %s's build", path.name, holder)
+            waiting = holder
         on_phase(waiting_for(holder))
         if should_cancel is not None and should_cancel():
             raise RunCancelled()  # (before any speed point)
@@ -207,28 +234,31 @@ def shared_housing(session: Session, design: Design,
         said.append(phase)
         on_phase(phase)
 
-    path, claimed, builder = None, False, f"{socket.gethostname()}:{os.getpid()}"
+    path, claimed, builder = None, False, builder_id()
     try:
-        path = housing_cache_file(design)
-        claimed = path is not None and _claim_or_fetch(session, path, builder, say,
-                                                       should_cancel)
-    except (SoftTimeLimitExceeded, RunCancelled, repo.Superseded):
-        raise
-    except Exception:  # noqa: BLE001 - the engine builds it instead
-        session.rollback()
-        log.warning("could not fetch the shared housing", exc_info=True)
-    if claimed and path is not None:
         try:
-            say(BUILDING)
-            with _ClaimBeat(session, path.name, builder):
-                _build(design)
-            if _logged(session, "publish the built housing", publish, session, path):
-                log.info("housing %s published to the database", path.name)
-        finally:
-            _logged(session, "release the build claim", repo.release_housing_build, session,
-                    path.name, builder)
-    if said:
-        _logged(session, "clear the run's phase", on_phase, None)
+            path = housing_cache_file(design)
+            claimed = path is not None and _claim_or_fetch(session, path, builder, say,
+                                                           should_cancel)
+        except (SoftTimeLimitExceeded, RunCancelled, repo.Superseded):
+            session.rollback()
+            raise
+        except Exception:  # noqa: BLE001 - the engine builds it instead
+            session.rollback()
+            log.warning("could not fetch the shared housing", exc_info=True)
+        if claimed and path is not None:
+            try:
+                _logged(session, "say the run's phase", say, BUILDING)
+                with _ClaimBeat(session, path.name, builder):
+                    _build(design)
+                if _logged(session, "publish the built housing", publish, session, path):
+                    log.info("housing %s published to the database", path.name)
+            finally:
+                _logged(session, "release the build claim", repo.release_housing_build,
+                        session, path.name, builder)
+    finally:  # (also when the build failed, the run was cancelled while waiting, ...)
+        if said:
+            _logged(session, "clear the run's phase", on_phase, None)
     built_by_engine = path is not None and not path.exists()  # (the database failed above)
     try:
         yield

@@ -76,6 +76,15 @@ class Progress(BaseModel):
                               "another worker's build of it; null while it computes them")
 
 
+def _phase(run: RunRow) -> str | None:
+    """A running run's phase: its own, or a fanned-out run's first point that has one."""
+    if run.status != "running":
+        return None
+    if run.fan_out:
+        return next((p.phase for p in run.points if p.status == "running" and p.phase), None)
+    return run.phase
+
+
 class RunOut(BaseModel):
     id: int
     design_id: int
@@ -107,7 +116,7 @@ class RunOut(BaseModel):
             fidelity=run.fidelity, status=run.status,
             progress=Progress(fraction=run.progress_fraction, points_done=run.points_done,
                               n_points=run.n_points, current_speed_rpm=run.current_speed_rpm,
-                              phase=run.phase if run.status == "running" else None),
+                              phase=_phase(run)),
             error=run.error, attempts=run.attempts, worker=run.worker,
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,

@@ -133,6 +133,7 @@ class RunPointRow(Base):
     heartbeat_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     finished_at: Mapped[dt.datetime | None] = mapped_column(DateTime(timezone=True))
     wall_time_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    phase: Mapped[str | None] = mapped_column(String(200), nullable=True)  # as ``runs.phase``
 
     run: Mapped[RunRow] = relationship(back_populates="points")
 

@@ -191,16 +191,11 @@ def heartbeat(session: Session, lease: Lease, points_done: int, n_points: int,
 
 
 def set_phase(session: Session, lease: Lease | PointLease, phase: str | None) -> None:
-    """Say what the run does besides computing speed points (``phase``: building its housing,
-    waiting for another machine's build), None once it computes them; for the run page. A
-    fanned-out run's point writes it on its run while the point's lease holds. Nothing is
-    written once the lease is lost (no error: the next fenced write raises)."""
-    if isinstance(lease, PointLease):
-        held = select(RunPointRow.run_id).where(lease.holds()).exists()
-        stmt = update(RunRow).where(RunRow.id == lease.run_id, RunRow.status == "running", held)
-    else:
-        stmt = update(RunRow).where(lease.holds())
-    session.execute(stmt.values(phase=phase).execution_options(**_FETCH))
+    """Say what the run (or the fanned-out point) does besides computing speed points
+    (``phase``: building its housing, waiting for another machine's build), None once it
+    computes them; for the run page. Nothing is written once the lease is lost (no error:
+    the next fenced write raises). A claim and the end clear it."""
+    _update_held(session, lease, phase=phase)
     session.commit()
 
 
@@ -342,7 +337,7 @@ def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_hear
                    (RunPointRow.status == "running") & (RunPointRow.heartbeat_at < stale)))
         .where(RunPointRow.attempts < max_attempts)
         .values(status="running", attempts=RunPointRow.attempts + 1, worker=worker,
-                started_at=now, heartbeat_at=now, error=None)
+                started_at=now, heartbeat_at=now, error=None, phase=None)
         .execution_options(**_FETCH)
     )
     session.execute(
@@ -375,7 +370,8 @@ def end_point(session: Session, lease: PointLease, status: str, error: str | Non
 
     Raises :class:`Superseded` (nothing written) when a later attempt holds the point."""
     now = utcnow()
-    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now}
+    values: dict[str, Any] = {"status": status, "error": error, "finished_at": now,
+                              "phase": None}
     values.update(_wall_time(session, RunPointRow.started_at, RunPointRow.run_id == lease.run_id,
                              RunPointRow.idx == lease.idx, now=now))
     if summary is not None and arrays is not None:
@@ -488,12 +484,15 @@ def claim_housing_build(session: Session, name: str, builder: str, stale_s: floa
     ``builder``'s (no claim there, or a claim whose heartbeat is older than ``stale_s``: its
     builder died), else the builder holding it."""
     for _ in range(3):  # (a claim that ends between the insert and the read is claimed again)
-        session.add(HousingBuildRow(name=name, builder=builder))
         try:
+            session.add(HousingBuildRow(name=name, builder=builder))
             session.commit()
             return None
         except IntegrityError:
             session.rollback()
+        except BaseException:  # (a time limit: no pending claim left for a later commit)
+            session.rollback()
+            raise
         now = utcnow()
         res = session.execute(
             update(HousingBuildRow)

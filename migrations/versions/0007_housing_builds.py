@@ -1,4 +1,4 @@
-"""housing_builds: one machine builds a housing while the others wait; runs.phase
+"""housing_builds: one machine builds a housing while the others wait; runs/run_points.phase
 
 Revision ID: 0007
 Revises: 0006
@@ -21,11 +21,13 @@ def upgrade() -> None:
         sa.Column("heartbeat_at", sa.DateTime(timezone=True), nullable=False),
         sa.PrimaryKeyConstraint("name"),
     )
-    with op.batch_alter_table("runs") as batch:
-        batch.add_column(sa.Column("phase", sa.String(length=200), nullable=True))
+    for table in ("runs", "run_points"):
+        with op.batch_alter_table(table) as batch:
+            batch.add_column(sa.Column("phase", sa.String(length=200), nullable=True))
 
 
 def downgrade() -> None:
-    with op.batch_alter_table("runs") as batch:
-        batch.drop_column("phase")
+    for table in ("runs", "run_points"):
+        with op.batch_alter_table(table) as batch:
+            batch.drop_column("phase")
     op.drop_table("housing_builds")

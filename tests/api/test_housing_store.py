@@ -304,6 +304,31 @@ def test_a_run_cancelled_while_waiting_stops_and_a_failed_build_ends_its_claim(
             raise ValueError("the housing's stiffness matrix is not positive definite")
 
         monkeypatch.setattr(housing_store, "_build", broken)
-        with pytest.raises(ValueError, match="not positive definite"), shared_housing(s, d):
+        phases = []
+        with pytest.raises(ValueError, match="not positive definite"), shared_housing(
+                s, d, phases.append):
             pass  # (the engine's own error, raised as the engine would)
         assert s.get(HousingBuildRow, path.name) is None  # others may claim it again
+        assert phases == [BUILDING, None]  # (the run page no longer says "building")
+
+
+def test_a_housing_published_just_before_the_claim_is_fetched_not_built(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Machine A publishes the housing and ends its claim between machine B's look at the
+    table and B's claim: B's claim succeeds, and B must then fetch A's copy, not build."""
+    d = _published_by_machine_a(db_url, tmp_path, monkeypatch)
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
+    path = housing_cache_file(d)
+    assert path is not None
+    looks = []
+
+    def late_fetch(session, p):  # type: ignore[no-untyped-def]
+        looks.append(p)
+        return len(looks) > 1 and fetch(session, p)  # the first look: not yet published
+
+    monkeypatch.setattr(housing_store, "fetch", late_fetch)
+    monkeypatch.setattr(housing_store, "_build", lambda _d: pytest.fail("built it again"))
+    with session_factory(db_url)() as s:
+        with shared_housing(s, d):
+            assert path.exists()
+        assert len(looks) == 2 and s.get(HousingBuildRow, path.name) is None

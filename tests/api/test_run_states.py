@@ -288,14 +288,23 @@ def test_phase_is_written_under_the_lease_and_cleared_when_the_run_ends(db_url: 
         assert run2.phase is None and RunOut.of(run2).progress.phase is None
 
         fan = repo.add_run(s1, design, "full", [2e4, 4e4], fan_out=True)
-        p_old = repo.claim_point(s1, fan.id, 0, "w1", 300, 3)
+        p_old = repo.claim_point(s1, fan.id, 0, "w1", 300, 3)  # a point's phase is the run's
         assert p_old is not None
         point_lease = repo.PointLease.of(p_old)
         repo.set_phase(s1, point_lease, "building the housing model")
         s1.refresh(fan)
         assert RunOut.of(fan).progress.phase == "building the housing model"
         _go_stale(s1, RunPointRow, RunPointRow.run_id == fan.id, RunPointRow.idx == 0)
-        assert repo.claim_point(s2, fan.id, 0, "w2", 300, 3) is not None
+        p_new = repo.claim_point(s2, fan.id, 0, "w2", 300, 3)  # its worker died mid-build
+        assert p_new is not None
         repo.set_phase(s1, point_lease, "attempt 1 woke up")  # refused
         s1.refresh(fan)
-        assert fan.phase == "building the housing model"
+        for p in fan.points:
+            s1.refresh(p)
+        assert RunOut.of(fan).progress.phase is None  # the new attempt starts without one
+        repo.set_phase(s2, repo.PointLease.of(p_new), "waiting for m:1 to build it")
+        repo.end_point(s2, repo.PointLease.of(p_new), "failed", "x")
+        s1.refresh(fan)
+        for p in fan.points:
+            s1.refresh(p)
+        assert fan.points[0].phase is None

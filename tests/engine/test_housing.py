@@ -5,12 +5,15 @@ All tests share one coarse mesh (module fixture); the default mesh runs only in 
 
 from __future__ import annotations
 
+import contextlib
 import json
+import multiprocessing
 import os
 import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -29,7 +32,7 @@ from worker.engine.housing import (
     save_mtx,
     save_npz,
 )
-from worker.engine.housing.cache import cb_cached
+from worker.engine.housing.cache import build_lock, cb_cached
 from worker.engine.housing.craig_bampton import full_modes, full_static
 
 F_INTEREST = 6400.0  # Hz, the seed paper's measurement range
@@ -244,14 +247,20 @@ import json, sys, time
 from pathlib import Path
 import worker.engine.housing.cache as cache
 from worker.engine.housing.geometry import HousingGeometry
+folder, begun, ready = (Path(a) for a in sys.argv[1:4])
 real = cache.craig_bampton
-def slow(*a, **k):  # a build that takes a while, and says when it has begun
-    Path(sys.argv[2]).write_text("building")
-    time.sleep(float(sys.argv[3]))
+def slow(*a, **k):  # the first's build: says it has begun, waits for the second, then builds
+    begun.write_text("building")
+    deadline = time.monotonic() + 120
+    while not ready.exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    time.sleep(1.0)  # (the second is in cb_cached by now)
     return real(*a, **k)
-cache.craig_bampton = slow
-_, info = cache.cb_cached(HousingGeometry.coarse(h_max=20e-3), n_modes=6,
-                          directory=Path(sys.argv[1]))
+if sys.argv[4] == "first":
+    cache.craig_bampton = slow
+else:
+    ready.write_text("asking")
+_, info = cache.cb_cached(HousingGeometry.coarse(h_max=20e-3), n_modes=6, directory=folder)
 print(json.dumps({k: info.get(k) for k in ("cached", "waited_for_build_s")}))
 """
 
@@ -261,26 +270,64 @@ def test_a_second_process_waits_for_the_build(tmp_path: Path) -> None:
     cached: the second waits for the first one's build and loads it, instead of building it
     too. Reference: which process built (without the lock both do) and the files left."""
     root = Path(__file__).resolve().parents[2]
-    d, begun = tmp_path / "housing", tmp_path / "begun"
+    d, begun, ready = tmp_path / "housing", tmp_path / "begun", tmp_path / "ready"
     env = dict(os.environ, PYTHONPATH=str(root))
 
-    def start(marker: Path, sleep_s: float) -> subprocess.Popen[str]:
-        return subprocess.Popen([sys.executable, "-c", _BUILD, str(d), str(marker),
-                                 str(sleep_s)], env=env, cwd=root, text=True,
+    def start(role: str) -> subprocess.Popen[str]:
+        return subprocess.Popen([sys.executable, "-c", _BUILD, str(d), str(begun), str(ready),
+                                 role], env=env, cwd=root, text=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE)
 
-    first = start(begun, 4.0)
+    first = start("first")
     deadline = time.monotonic() + 120
     while not begun.exists():  # the first holds the lock once its build has begun
         assert first.poll() is None and time.monotonic() < deadline, first.communicate()
         time.sleep(0.05)
-    second = start(tmp_path / "unused", 0.0)
+    second = start("second")
     outs = [p.communicate(timeout=300) for p in (first, second)]
     assert [p.returncode for p in (first, second)] == [0, 0], outs
     a, b = (json.loads(out.strip().splitlines()[-1]) for out, _ in outs)
     assert a["cached"] is False and b["cached"] is True
     assert b["waited_for_build_s"] > 0.5
     assert sorted(f.suffix for f in d.iterdir()) == [".json", ".npz"]  # the lock file gone
+
+
+def _hold(path: Path, hold_s: float, name: str, events: Any, fail: bool) -> None:
+    """Hold ``build_lock(path)`` for hold_s (a build), noting when; a failed build raises."""
+    with contextlib.suppress(RuntimeError), build_lock(path):
+        events.put((time.time(), name, "in"))
+        time.sleep(hold_s)
+        events.put((time.time(), name, "out"))
+        if fail:
+            raise RuntimeError("build failed")
+
+
+def test_build_lock_has_one_holder_also_after_a_failed_build(tmp_path: Path) -> None:
+    """A's build fails while B waits for the lock; C asks after A has deleted its lock file:
+    B and C must not hold the lock at once (B got A's deleted file's lock, C a new file's).
+    Reference: the order of the holders' entries and exits."""
+    ctx = multiprocessing.get_context("fork")
+    events = ctx.Queue()
+    p = tmp_path / "housing_x.npz"
+    a = ctx.Process(target=_hold, args=(p, 1.0, "A", events, True))
+    a.start()
+    time.sleep(0.3)
+    b = ctx.Process(target=_hold, args=(p, 2.0, "B", events, False))  # waits on A's file
+    b.start()
+    time.sleep(1.2)  # A has failed, deleted its lock file and let go; B holds
+    c = ctx.Process(target=_hold, args=(p, 1.0, "C", events, False))
+    c.start()
+    for x in (a, b, c):
+        x.join(timeout=60)
+    seen = sorted(events.get(timeout=5) for _ in range(6))
+    inside: set[str] = set()
+    for _, name, what in seen:
+        if what == "in":
+            assert not inside, f"{name} entered while {inside} held the lock: {seen}"
+            inside.add(name)
+        else:
+            inside.discard(name)
+    assert not p.with_suffix(".lock").exists()
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:

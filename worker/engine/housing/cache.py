@@ -149,14 +149,9 @@ def build_lock(path: Path) -> Iterator[float]:
     standard housing) instead of each building it. Yields the seconds waited for the lock.
     Where the file cannot be locked the caller builds anyway, as without the lock. The lock
     file is deleted by its holder when done (a waiter then re-checks the cache)."""
-    lock = path.with_suffix(".lock")
     t0 = time.perf_counter()
-    fd = None
-    if fcntl is not None:
-        with contextlib.suppress(OSError):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
-            fcntl.lockf(fd, fcntl.LOCK_EX)
+    lock = path.with_suffix(".lock")
+    fd = _acquire(lock)
     try:
         yield time.perf_counter() - t0
     finally:
@@ -164,6 +159,38 @@ def build_lock(path: Path) -> Iterator[float]:
             with contextlib.suppress(OSError):
                 lock.unlink()
             os.close(fd)  # (releases the lock)
+
+
+def _acquire(lock: Path) -> int | None:
+    """A descriptor holding the exclusive lock of the file now at ``lock``; None where files
+    cannot be locked. A lock got on a file its holder deleted meanwhile (done, or failed) is
+    not the lock: the new file's is taken instead, so two processes never both hold it. The
+    holder renews the file's time, so that ``prune`` keeps a lock file in use."""
+    if fcntl is None:
+        return None
+    for _ in range(1000):  # (each round: a holder ended; bounded for safety)
+        try:
+            lock.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError:
+            return None
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX)
+            held, there = os.fstat(fd), os.stat(lock)
+            if (held.st_ino, held.st_dev) == (there.st_ino, there.st_dev):
+                with contextlib.suppress(OSError):
+                    os.utime(fd)
+                return fd
+        except FileNotFoundError:  # deleted by its holder: lock the next one
+            pass
+        except OSError:  # no locks on this file system
+            os.close(fd)
+            return None
+        except BaseException:  # (e.g. Celery's soft time limit while waiting)
+            os.close(fd)
+            raise
+        os.close(fd)
+    return None
 
 
 def _build(geo: HousingGeometry, n_modes: int, path: Path, budget: float, t0: float
