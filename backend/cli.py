@@ -75,6 +75,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     # kernels from the disk cache (filled in a child process): the same result on a cold cache
     warm_up(full=design.analysis.fidelity == "full")
+    from worker.housing_store import BUILDING, housing_cache_file
+
+    housing = housing_cache_file(design)
+    if housing is not None and not housing.exists():  # (~45 s before the first point)
+        print(f"  {BUILDING}", flush=True)
     t0 = time.perf_counter()
     code = 0
     try:

@@ -2,10 +2,12 @@
 
     .venv/bin/python bench/worker_runup.py [design.json] [--runs N] [--fan-out]
                                            [--concurrency N] [--env KEY=VALUE ...]
+                                           [--cold-housing]
 
 Starts its own stack (``backend.devstack``: a Redis on a free port, a Celery worker of the
 given concurrency, the API, SQLite, all in a temporary folder; the built-in housing's cache is
-copied from ``var/cache/housing`` when there), submits the design N times one after another
+copied from ``var/cache/housing`` when there, unless ``--cold-housing``: then the first run
+builds it, as on a fresh machine), submits the design N times one after another
 (``ringwhirl submit --wait``, serial chain or ``--fan-out``) and prints per run the time from
 submission to the finished result as the client sees it (it polls every second) and the
 worker's ``wall_time_s``, then
@@ -47,6 +49,8 @@ def main() -> None:
     ap.add_argument("--fan-out", action="store_true")
     ap.add_argument("--concurrency", type=int, default=2)
     ap.add_argument("--env", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--cold-housing", action="store_true",
+                    help="start without the built housings (the first run builds its housing)")
     a = ap.parse_args()
     from backend import devstack
 
@@ -56,7 +60,7 @@ def main() -> None:
     extra = dict(kv.split("=", 1) for kv in a.env)
     var = Path(tempfile.mkdtemp(prefix="ringwhirl-bench-"))
     housing = ROOT / "var" / "cache" / "housing"
-    if housing.is_dir():
+    if housing.is_dir() and not a.cold_housing:
         shutil.copytree(housing, var / "cache" / "housing")
     t0 = time.perf_counter()
     try:
@@ -68,7 +72,8 @@ def main() -> None:
         raise
     print(f"stack up in {time.perf_counter() - t0:.1f} s (worker concurrency {a.concurrency}"
           f"{', ' + ' '.join(a.env) if a.env else ''}); {'fanned out' if a.fan_out else 'serial'}"
-          f" runs of {Path(a.design).name}", flush=True)
+          f" runs of {Path(a.design).name}{', housing not built yet' if a.cold_housing else ''}",
+          flush=True)
     seen, worker = [], []
     try:
         for k in range(a.runs):
@@ -89,8 +94,10 @@ def main() -> None:
             worker.append(run["wall_time_s"])
             print(f"run {k + 1}: {dt:.1f} s submitted → result ({run['status']}), worker wall "
                   f"{run['wall_time_s']:.1f} s, load average {load:.2f}", flush=True)
-        pool_lines = sorted(set(re.findall(r"Numba threading layer .*", (var / "log" /
-                                                                  "worker.log").read_text())))
+        log_text = (var / "log" / "worker.log").read_text()
+        pool_lines = sorted(set(re.findall(r"Numba threading layer .*", log_text)))
+        housing_lines = re.findall(r"housing \S+(?: published|: building|: waiting| fetched).*",
+                                   log_text)
     finally:
         stack.stop()
         shutil.rmtree(var, ignore_errors=True)
@@ -98,6 +105,8 @@ def main() -> None:
         print(f"median of {len(seen)}: {statistics.median(seen):.1f} s as seen by the client, "
               f"{statistics.median(worker):.1f} s worker wall")
     print(f"machine: {_cpu()}; pool processes: {'; '.join(pool_lines) or 'no start-up line'}")
+    for line in housing_lines:  # (builds, waits and fetches of the shared housing)
+        print(f"worker: {line}")
 
 
 if __name__ == "__main__":
