@@ -28,7 +28,8 @@ def test_reduced_demo_runs_through_the_queue(live_stack) -> None:  # type: ignor
         done = _wait(client, run["id"])
         assert done["status"] == "succeeded", done["error"]
         assert done["progress"] == {"fraction": 1.0, "points_done": 3, "n_points": 3,
-                                    "current_speed_rpm": done["progress"]["current_speed_rpm"]}
+                                    "current_speed_rpm": done["progress"]["current_speed_rpm"],
+                                    "phase": None}
         assert done["wall_time_s"] > 0 and done["attempts"] == 1
 
         summary = client.get(f"/api/v1/runs/{run['id']}/summary").json()
