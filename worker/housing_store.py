@@ -199,7 +199,13 @@ def _claim_or_fetch(session: Session, path: Path, builder: str,
             return False
         holder = repo.claim_housing_build(session, path.name, builder, CLAIM_STALE_S)
         if holder is None:
-            if fetch(session, path):  # published between the look above and the claim
+            try:
+                published = fetch(session, path)  # between the look above and the claim?
+            except BaseException:
+                _logged(session, "release the build claim", repo.release_housing_build,
+                        session, path.name, builder)
+                raise
+            if published:
                 repo.release_housing_build(session, path.name, builder)
                 return False
             log.info("housing %s: building it (build claimed by %s)", path.name, builder)
@@ -207,7 +213,7 @@ def _claim_or_fetch(session: Session, path: Path, builder: str,
         if holder != waiting:
             log.info("housing %s: waiting for %s's build", path.name, holder)
             waiting = holder
-        on_phase(waiting_for(holder))
+        _logged(session, "say the run's phase", on_phase, waiting_for(holder))
         if should_cancel is not None and should_cancel():
             raise RunCancelled()  # (before any speed point)
         time.sleep(POLL_S)

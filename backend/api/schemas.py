@@ -6,8 +6,10 @@ import datetime as dt
 from typing import Annotated, Any, Literal, overload
 
 from pydantic import BaseModel, Field
+from sqlalchemy import select
+from sqlalchemy.orm import object_session
 
-from backend.db.models import DesignRow, RunRow
+from backend.db.models import DesignRow, RunPointRow, RunRow
 
 
 @overload
@@ -77,12 +79,17 @@ class Progress(BaseModel):
 
 
 def _phase(run: RunRow) -> str | None:
-    """A running run's phase: its own, or a fanned-out run's first point that has one."""
+    """A running run's phase: its own, or a fanned-out run's first point that has one (one
+    small query: the point rows carry their results)."""
     if run.status != "running":
         return None
-    if run.fan_out:
-        return next((p.phase for p in run.points if p.status == "running" and p.phase), None)
-    return run.phase
+    session = object_session(run)
+    if not run.fan_out or session is None:
+        return run.phase
+    return session.scalar(select(RunPointRow.phase)
+                          .where(RunPointRow.run_id == run.id, RunPointRow.status == "running",
+                                 RunPointRow.phase.is_not(None))
+                          .order_by(RunPointRow.idx).limit(1))
 
 
 class RunOut(BaseModel):

@@ -32,7 +32,7 @@ from worker.engine.housing import (
     save_mtx,
     save_npz,
 )
-from worker.engine.housing.cache import build_lock, cb_cached
+from worker.engine.housing.cache import build_lock, cb_cached, prune
 from worker.engine.housing.craig_bampton import full_modes, full_static
 
 F_INTEREST = 6400.0  # Hz, the seed paper's measurement range
@@ -328,6 +328,37 @@ def test_build_lock_has_one_holder_also_after_a_failed_build(tmp_path: Path) -> 
         else:
             inside.discard(name)
     assert not p.with_suffix(".lock").exists()
+
+
+def _hold_until(path: Path, started: Path, release: Path) -> None:
+    with build_lock(path):
+        started.write_text("holding")
+        deadline = time.monotonic() + 60
+        while not release.exists() and time.monotonic() < deadline:
+            time.sleep(0.02)
+
+
+def test_prune_never_deletes_a_lock_in_use(tmp_path: Path) -> None:
+    """A build that has held its lock for over an hour (a hung or very slow build): another
+    build's prune leaves its lock file, so nobody else can take the lock meanwhile; an old
+    lock file nobody holds (a killed build's) goes. Reference: the files left."""
+    held, started, release = tmp_path / "housing_a.npz", tmp_path / "started", tmp_path / "go"
+    child = multiprocessing.get_context("fork").Process(target=_hold_until,
+                                                        args=(held, started, release))
+    child.start()
+    deadline = time.monotonic() + 60
+    while not started.exists():
+        assert time.monotonic() < deadline and child.is_alive()
+        time.sleep(0.02)
+    dead = tmp_path / "housing_b.lock"
+    dead.write_text("")
+    for f in (held.with_suffix(".lock"), dead):
+        os.utime(f, (0, time.time() - 7200))
+    prune(tmp_path, tmp_path / "housing_c.npz", 1.0)
+    assert held.with_suffix(".lock").exists() and not dead.exists()
+    release.write_text("go")
+    child.join(timeout=60)
+    assert not held.with_suffix(".lock").exists()  # (deleted by its holder)
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:

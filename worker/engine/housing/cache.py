@@ -4,6 +4,7 @@ cache is kept within ``$RINGWHIRL_HOUSING_CACHE_MB`` by dropping the least recen
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import time
@@ -34,6 +35,8 @@ CODE_VERSION = "4"  # bump when meshing/assembly/reduction changes the result (2
 
 DEFAULT_BUDGET_MB = 4000.0  # ~110 housings of the default size (36 MB each)
 STALE_TMP_S = 3600.0  # a build's temporary file this old is a crashed build's: pruned
+LOCK_WAIT_S = 1800.0  # a process waits this long for another's build of a housing, then builds
+LOCK_POLL_S = 0.1  # how often a waiting process tries the build lock
 
 
 def cache_dir() -> Path:
@@ -65,6 +68,37 @@ def _drop_if_older(f: Path, age_s: float) -> None:
             f.unlink()
 
 
+def _drop_unheld_lock(f: Path, age_s: float) -> None:
+    """Delete the lock file ``f`` if it is older than age_s and nobody holds its lock (a
+    killed build's): taken without waiting first, so that a lock held by a build, however
+    long it runs, is never deleted under it."""
+    if fcntl is None:
+        return
+    try:
+        if time.time() - f.stat().st_mtime <= age_s:
+            return
+        fd = os.open(f, os.O_RDWR)
+    except OSError:
+        return
+    try:
+        fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        if _is_file_at(fd, f):
+            f.unlink()
+    except OSError:  # held by a build, or gone
+        pass
+    finally:
+        os.close(fd)
+
+
+def _is_file_at(fd: int, path: Path) -> bool:
+    """Whether the open file ``fd`` is the one at ``path`` now (not deleted or replaced)."""
+    try:
+        held, there = os.fstat(fd), os.stat(path)
+    except FileNotFoundError:
+        return False
+    return (held.st_ino, held.st_dev) == (there.st_ino, there.st_dev)
+
+
 def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
     """Delete the least recently used housings (``.npz`` and sidecar, by modification time,
     which a cache hit renews) until the folder's housings fit ``budget_bytes``; never
@@ -76,10 +110,12 @@ def prune(directory: Path, keep: Path, budget_bytes: float) -> list[Path]:
         return []
     files = []
     for f in directory.glob("housing_*"):
-        if ".tmp" in f.name or f.suffix == ".lock" or (
-                f.suffix == ".json" and not f.with_suffix(".npz").exists()):
-            # a file being written, a build's lock, or its sidecar written first; stale: a
-            # crashed build's
+        if f.suffix == ".lock":  # a build's lock: deleted only when nobody holds it
+            if f != keep.with_suffix(".lock"):  # (this process's own lock: never)
+                _drop_unheld_lock(f, STALE_TMP_S)
+            continue
+        if ".tmp" in f.name or (f.suffix == ".json" and not f.with_suffix(".npz").exists()):
+            # a file being written or its sidecar written first; stale: a crashed build's
             _drop_if_older(f, STALE_TMP_S)
             continue
         if f.suffix != ".npz":
@@ -157,40 +193,55 @@ def build_lock(path: Path) -> Iterator[float]:
     finally:
         if fd is not None:
             with contextlib.suppress(OSError):
-                lock.unlink()
+                if _is_file_at(fd, lock):  # (only its own lock file)
+                    lock.unlink()
             os.close(fd)  # (releases the lock)
 
 
 def _acquire(lock: Path) -> int | None:
     """A descriptor holding the exclusive lock of the file now at ``lock``; None where files
-    cannot be locked. A lock got on a file its holder deleted meanwhile (done, or failed) is
-    not the lock: the new file's is taken instead, so two processes never both hold it. The
-    holder renews the file's time, so that ``prune`` keeps a lock file in use."""
+    cannot be locked, or after LOCK_WAIT_S of waiting (a hung build: then the caller builds
+    too). A lock got on a file its holder deleted meanwhile (done, or failed) is not the
+    lock: the new file's is taken instead, so two processes never both hold it."""
     if fcntl is None:
         return None
-    for _ in range(1000):  # (each round: a holder ended; bounded for safety)
+    deadline = time.monotonic() + LOCK_WAIT_S
+    while True:
         try:
             lock.parent.mkdir(parents=True, exist_ok=True)
             fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o666)
         except OSError:
             return None
         try:
-            fcntl.lockf(fd, fcntl.LOCK_EX)
-            held, there = os.fstat(fd), os.stat(lock)
-            if (held.st_ino, held.st_dev) == (there.st_ino, there.st_dev):
+            got = _wait_for_lock(fd, deadline)
+            if got and _is_file_at(fd, lock):
                 with contextlib.suppress(OSError):
                     os.utime(fd)
                 return fd
-        except FileNotFoundError:  # deleted by its holder: lock the next one
-            pass
         except OSError:  # no locks on this file system
             os.close(fd)
             return None
         except BaseException:  # (e.g. Celery's soft time limit while waiting)
             os.close(fd)
             raise
-        os.close(fd)
-    return None
+        os.close(fd)  # (deleted by its holder meanwhile: lock the next one)
+        if not got:  # waited LOCK_WAIT_S for a hung build
+            return None
+
+
+def _wait_for_lock(fd: int, deadline: float) -> bool:
+    """Take the exclusive lock of ``fd``, polling (so that a wait ends at ``deadline``);
+    False at the deadline. Other errors (no locks here) raise OSError."""
+    while True:
+        try:
+            fcntl.lockf(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except OSError as e:
+            if e.errno not in (errno.EACCES, errno.EAGAIN):
+                raise
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(LOCK_POLL_S)
 
 
 def _build(geo: HousingGeometry, n_modes: int, path: Path, budget: float, t0: float
