@@ -5,15 +5,12 @@ All tests share one coarse mesh (module fixture); the default mesh runs only in 
 
 from __future__ import annotations
 
-import contextlib
 import json
-import multiprocessing
 import os
 import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -32,7 +29,7 @@ from worker.engine.housing import (
     save_mtx,
     save_npz,
 )
-from worker.engine.housing.cache import build_lock, cb_cached, prune
+from worker.engine.housing.cache import cb_cached, prune
 from worker.engine.housing.craig_bampton import full_modes, full_static
 
 F_INTEREST = 6400.0  # Hz, the seed paper's measurement range
@@ -292,73 +289,90 @@ def test_a_second_process_waits_for_the_build(tmp_path: Path) -> None:
     assert sorted(f.suffix for f in d.iterdir()) == [".json", ".npz"]  # the lock file gone
 
 
-def _hold(path: Path, hold_s: float, name: str, events: Any, fail: bool) -> None:
-    """Hold ``build_lock(path)`` for hold_s (a build), noting when; a failed build raises."""
-    with contextlib.suppress(RuntimeError), build_lock(path):
-        events.put((time.time(), name, "in"))
-        time.sleep(hold_s)
-        events.put((time.time(), name, "out"))
-        if fail:
+_HOLD = """
+import sys, time
+from pathlib import Path
+from worker.engine.housing.cache import build_lock
+path, name, events, fail = Path(sys.argv[1]), sys.argv[2], Path(sys.argv[3]), sys.argv[4]
+(events / f"{name}.asking").write_text("")
+try:
+    with build_lock(path):  # a build, until the test says it ends
+        (events / f"{name}.in").write_text("")
+        while not (events / f"{name}.release").exists():
+            time.sleep(0.02)
+        if fail == "fail":
             raise RuntimeError("build failed")
+except RuntimeError:
+    pass
+"""
+
+
+class _Holders:
+    """Processes that each take ``build_lock`` of one housing and hold it until released
+    (subprocesses: forking the test process, which runs threads, can hang the child)."""
+
+    def __init__(self, path: Path, events: Path) -> None:
+        self.path, self.events = path, events
+        self.procs: dict[str, subprocess.Popen[bytes]] = {}
+        events.mkdir()
+
+    def start(self, name: str, fail: bool = False) -> None:
+        root = Path(__file__).resolve().parents[2]
+        self.procs[name] = subprocess.Popen(
+            [sys.executable, "-c", _HOLD, str(self.path), name, str(self.events),
+             "fail" if fail else "ok"], env=dict(os.environ, PYTHONPATH=str(root)), cwd=root)
+        self.wait_for(f"{name}.asking")
+
+    def wait_for(self, marker: str) -> None:
+        deadline = time.monotonic() + 120
+        while not (self.events / marker).exists():
+            assert time.monotonic() < deadline, f"no {marker}"
+            time.sleep(0.02)
+
+    def holds(self, name: str) -> bool:
+        return (self.events / f"{name}.in").exists()
+
+    def release(self, name: str) -> None:
+        (self.events / f"{name}.release").write_text("")
+        assert self.procs[name].wait(timeout=60) == 0
 
 
 def test_build_lock_has_one_holder_also_after_a_failed_build(tmp_path: Path) -> None:
-    """A's build fails while B waits for the lock; C asks after A has deleted its lock file:
-    B and C must not hold the lock at once (B got A's deleted file's lock, C a new file's).
-    Reference: the order of the holders' entries and exits."""
-    ctx = multiprocessing.get_context("fork")
-    events = ctx.Queue()
-    p = tmp_path / "housing_x.npz"
-    a = ctx.Process(target=_hold, args=(p, 1.0, "A", events, True))
-    a.start()
-    time.sleep(0.3)
-    b = ctx.Process(target=_hold, args=(p, 2.0, "B", events, False))  # waits on A's file
-    b.start()
-    time.sleep(1.2)  # A has failed, deleted its lock file and let go; B holds
-    c = ctx.Process(target=_hold, args=(p, 1.0, "C", events, False))
-    c.start()
-    for x in (a, b, c):
-        x.join(timeout=60)
-    seen = sorted(events.get(timeout=5) for _ in range(6))
-    inside: set[str] = set()
-    for _, name, what in seen:
-        if what == "in":
-            assert not inside, f"{name} entered while {inside} held the lock: {seen}"
-            inside.add(name)
-        else:
-            inside.discard(name)
-    assert not p.with_suffix(".lock").exists()
-
-
-def _hold_until(path: Path, started: Path, release: Path) -> None:
-    with build_lock(path):
-        started.write_text("holding")
-        deadline = time.monotonic() + 60
-        while not release.exists() and time.monotonic() < deadline:
-            time.sleep(0.02)
+    """A's build fails while B waits for the lock; C asks after A has deleted its lock file
+    and B holds the lock: C must wait for B (B got A's deleted file's lock, C would get a new
+    file's at once). Reference: who holds the lock at each step."""
+    h = _Holders(tmp_path / "housing_x.npz", tmp_path / "events")
+    h.start("A", fail=True)
+    h.wait_for("A.in")
+    h.start("B")
+    time.sleep(0.5)
+    assert not h.holds("B")  # waiting on A's file
+    h.release("A")  # fails, deletes its lock file, lets go
+    h.wait_for("B.in")
+    h.start("C")
+    time.sleep(0.5)
+    assert not h.holds("C"), "C took the lock while B held it"
+    h.release("B")
+    h.wait_for("C.in")
+    h.release("C")
+    assert not h.path.with_suffix(".lock").exists()
 
 
 def test_prune_never_deletes_a_lock_in_use(tmp_path: Path) -> None:
     """A build that has held its lock for over an hour (a hung or very slow build): another
     build's prune leaves its lock file, so nobody else can take the lock meanwhile; an old
     lock file nobody holds (a killed build's) goes. Reference: the files left."""
-    held, started, release = tmp_path / "housing_a.npz", tmp_path / "started", tmp_path / "go"
-    child = multiprocessing.get_context("fork").Process(target=_hold_until,
-                                                        args=(held, started, release))
-    child.start()
-    deadline = time.monotonic() + 60
-    while not started.exists():
-        assert time.monotonic() < deadline and child.is_alive()
-        time.sleep(0.02)
+    h = _Holders(tmp_path / "housing_a.npz", tmp_path / "events")
+    h.start("A")
+    h.wait_for("A.in")
     dead = tmp_path / "housing_b.lock"
     dead.write_text("")
-    for f in (held.with_suffix(".lock"), dead):
+    for f in (h.path.with_suffix(".lock"), dead):
         os.utime(f, (0, time.time() - 7200))
     prune(tmp_path, tmp_path / "housing_c.npz", 1.0)
-    assert held.with_suffix(".lock").exists() and not dead.exists()
-    release.write_text("go")
-    child.join(timeout=60)
-    assert not held.with_suffix(".lock").exists()  # (deleted by its holder)
+    assert h.path.with_suffix(".lock").exists() and not dead.exists()
+    h.release("A")
+    assert not h.path.with_suffix(".lock").exists()  # (deleted by its holder)
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:
