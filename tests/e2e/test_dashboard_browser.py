@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from backend.db import repo
+from backend.db.models import RunResultRow
 from backend.db.session import session_factory
 from tests.conftest import reduced_demo
 from worker.housing_store import BUILDING, waiting_for
@@ -187,9 +188,10 @@ def test_compare_page_differences_and_overlays(page) -> None:  # type: ignore[no
     assert not page.js_errors, page.js_errors
 
 
-def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-def]
+def test_study_page_overlays_spectra(page, live_stack) -> None:  # type: ignore[no-untyped-def]
     """A parameter study started from the Studies page: two unbalance values of a reduced demo
-    (put in the editor's draft), both runs finish, the overlaid spectra are drawn."""
+    (put in the editor's draft), both runs finish, the overlaid spectra are drawn; each value
+    names its engine build, and the page warns once the runs came from two builds."""
     page.goto(page.base + "/#/studies")
     page.evaluate("d => sessionStorage.setItem('ringwhirl.draft', JSON.stringify(d))",
                   reduced_demo(speeds=(60000.0,), settle=0.02, record=0.02))
@@ -208,6 +210,21 @@ def test_study_page_overlays_spectra(page) -> None:  # type: ignore[no-untyped-d
     assert page.locator("#study-builds-differ").count() == 0
     Path("var/screenshots").mkdir(parents=True, exist_ok=True)
     page.screenshot(path="var/screenshots/study_page.png", full_page=True)
+    # the second value's run as if a worker of another build had computed it
+    study_id = int(page.url.rsplit("/", 1)[1])
+    with urllib.request.urlopen(f"{page.base}/api/v1/studies/{study_id}") as r:
+        second = json.load(r)["runs"][1]["id"]
+    with session_factory(live_stack.env["RINGWHIRL_DATABASE_URL"])() as s:
+        row = s.get(RunResultRow, second)
+        assert row is not None
+        row.summary = {**row.summary, "engine_builds": ["0ther0build0"]}
+        s.commit()
+    page.reload()
+    warn = page.locator("#study-builds-differ")
+    warn.wait_for(timeout=30_000)
+    assert "2 engine builds" in warn.inner_text() and "0ther0build0" in warn.inner_text()
+    builds = page.locator("#study-trend tbody tr td:last-child").all_inner_texts()
+    assert builds == [engine_version(), "0ther0build0"]
     assert not page.js_errors, page.js_errors
 
 
