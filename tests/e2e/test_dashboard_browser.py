@@ -430,6 +430,49 @@ def test_run_page_says_when_the_housing_model_is_built(page, live_stack) -> None
     assert not page.js_errors, page.js_errors
 
 
+def test_with_no_worker_online_the_run_page_says_so(page, live_stack, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """An API whose broker has no worker (its own Redis database and SQLite file, a real
+    second API process): a submitted run stays queued, and the run page and the top bar say
+    that no worker is online (the run starts when one is), instead of waiting in silence."""
+    import subprocess
+    import sys
+
+    from backend import devstack
+
+    port = devstack.free_port()
+    env = dict(live_stack.env, RINGWHIRL_BROKER_URL=live_stack.broker_url.rsplit("/", 1)[0] + "/7",
+               RINGWHIRL_DATABASE_URL=f"sqlite:///{tmp_path / 'alone.db'}",
+               RINGWHIRL_VAR_DIR=str(tmp_path))
+    cli = [sys.executable, "-m", "backend.cli"]
+    subprocess.run([*cli, "db", "upgrade"], env=env, cwd=ROOT, check=True, capture_output=True)
+    api = subprocess.Popen([*cli, "serve", "--port", str(port)], env=env, cwd=ROOT,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    base = f"http://127.0.0.1:{port}"
+    try:
+        devstack.wait_for(lambda: devstack.http_ok(base + "/health"), 60, "the second API")
+        req = urllib.request.Request(base + "/api/v1/designs", method="POST",
+                                     data=json.dumps({"spec": reduced_demo()}).encode(),
+                                     headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req) as r:
+            design_id = json.load(r)["id"]
+        req = urllib.request.Request(f"{base}/api/v1/designs/{design_id}/runs", method="POST",
+                                     data=b"{}", headers={"Content-Type": "application/json"})
+        with urllib.request.urlopen(req) as r:
+            run_id = json.load(r)["id"]
+        page.goto(f"{base}/#/runs/{run_id}")
+        sync_api.expect(page.locator("#current-speed")).to_have_text(
+            "waiting for a worker… No worker is online: the run starts when one is.",
+            timeout=20_000)
+        badge = page.locator("#health")
+        sync_api.expect(badge).to_contain_text("no worker online", timeout=20_000)
+        assert "warn" in (badge.get_attribute("class") or "")
+        sync_api.expect(page.locator("#run-status")).to_have_text("queued")
+    finally:
+        api.terminate()
+        api.wait(timeout=20)
+    assert not page.js_errors, page.js_errors
+
+
 def test_top_bar_shows_the_workers_online(page, live_stack) -> None:  # type: ignore[no-untyped-def]
     """The top bar's badge: the API, the workers online (the stack's, and any extra one another
     test started and has not yet withdrawn) and the queue; its tooltip names each worker's
