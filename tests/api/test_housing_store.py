@@ -297,6 +297,7 @@ def test_a_run_cancelled_while_waiting_stops_and_a_failed_build_ends_its_claim(
         phases: list = []
         _machine_b(db_url, d, phases, should_cancel=lambda: True).join(timeout=60)
         assert phases[0] == waiting_for("machine-a:1")
+        assert phases[-2] is None  # (the run page no longer says "waiting")
         assert isinstance(phases[-1], RunCancelled) and not path.exists()
         repo.release_housing_build(s, path.name, "machine-a:1")
 
