@@ -179,14 +179,18 @@ def cmd_submit(args: argparse.Namespace) -> int:
                               "dashboard": f"{base}/#/runs/{run['id']}"}), flush=True)
             if not args.wait:
                 return 0
+            said = ""
             while run["status"] in ACTIVE:
                 time.sleep(1.0)
                 got = client.get(f"/api/v1/runs/{run['id']}")
                 got.raise_for_status()
                 run = got.json()
                 p = run["progress"]
-                print(f"  {run['status']}: {p['points_done']}/{p['n_points']} speed points",
-                      file=sys.stderr, flush=True)
+                line = (f"  {run['status']}: {p['points_done']}/{p['n_points']} speed points"
+                        + (f" ({p['phase']})" if p.get("phase") else ""))
+                if line != said:  # (a line when something changed, not one per poll)
+                    print(line, file=sys.stderr, flush=True)
+                    said = line
     except (httpx.HTTPError, ValueError) as exc:  # ValueError: a reply that is not JSON
         _fail(f"{base}: {exc}", 1)
     print(json.dumps(run), flush=True)

@@ -186,6 +186,8 @@ def test_cli_submit_fans_out_and_waits(live_stack, tmp_path) -> None:  # type: i
     run = json.loads(done.stdout.strip().splitlines()[-1])
     assert run["status"] == "succeeded" and run["fan_out"] is True
     assert run["progress"]["points_done"] == 2
+    said = [ln for ln in done.stderr.splitlines() if ln.startswith("  ")]
+    assert all(a != b for a, b in zip(said, said[1:], strict=False)), said  # on change only
 
     ramp = reduced_demo()
     ramp["operating"] = {"mode": "ramp", "start_rpm": 20000.0, "end_rpm": 40000.0,
