@@ -223,45 +223,54 @@ def _quiet(_phase: str | None) -> None:
     pass
 
 
+def _prepare(session: Session, design: Design, say: Callable[[str | None], None],
+             should_cancel: Callable[[], bool] | None) -> tuple[Path | None, bool]:
+    """Before a run: the design's housing into the local cache, fetched, waited for, or built
+    under the fleet's build claim and published. (Its cache file, or None when it has no
+    built-in housing; whether this run built it.)"""
+    from worker.engine.failures import RunCancelled
+
+    path, claimed, builder = None, False, builder_id()
+    try:
+        path = housing_cache_file(design)
+        claimed = path is not None and _claim_or_fetch(session, path, builder, say,
+                                                       should_cancel)
+    except (SoftTimeLimitExceeded, RunCancelled, repo.Superseded):
+        session.rollback()
+        raise
+    except Exception:  # noqa: BLE001 - the engine builds it instead
+        session.rollback()
+        log.warning("could not fetch the shared housing", exc_info=True)
+    if claimed and path is not None:
+        try:
+            _logged(session, "say the run's phase", say, BUILDING)
+            with _ClaimBeat(session, path.name, builder):
+                _build(design)
+            if _logged(session, "publish the built housing", publish, session, path):
+                log.info("housing %s published to the database", path.name)
+        finally:
+            _logged(session, "release the build claim", repo.release_housing_build, session,
+                    path.name, builder)
+    return path, claimed
+
+
 @contextmanager
 def shared_housing(session: Session, design: Design,
                    on_phase: Callable[[str | None], None] = _quiet,
                    should_cancel: Callable[[], bool] | None = None) -> Iterator[None]:
-    """Around a run of ``design``: its housing fetched, or built under the fleet's build
-    claim and published, or waited for while another worker builds it (``on_phase`` says
-    which, and None once the run computes); after the run it is marked used (or published,
-    if the engine had to build it because the database failed here). Database errors are
-    logged, not raised; an error of the build itself is the engine's and is raised."""
-    from worker.engine.failures import RunCancelled
-
+    """Around a run of ``design``: its housing prepared (``_prepare``; ``on_phase`` says
+    what that does, and None once the run computes); after the run it is marked used (or
+    published, if the engine had to build it because the database failed before). Database
+    errors are logged, not raised; an error of the build itself is the engine's and is
+    raised."""
     said: list[str | None] = []
 
     def say(phase: str | None) -> None:
         said.append(phase)
         on_phase(phase)
 
-    path, claimed, builder = None, False, builder_id()
     try:
-        try:
-            path = housing_cache_file(design)
-            claimed = path is not None and _claim_or_fetch(session, path, builder, say,
-                                                           should_cancel)
-        except (SoftTimeLimitExceeded, RunCancelled, repo.Superseded):
-            session.rollback()
-            raise
-        except Exception:  # noqa: BLE001 - the engine builds it instead
-            session.rollback()
-            log.warning("could not fetch the shared housing", exc_info=True)
-        if claimed and path is not None:
-            try:
-                _logged(session, "say the run's phase", say, BUILDING)
-                with _ClaimBeat(session, path.name, builder):
-                    _build(design)
-                if _logged(session, "publish the built housing", publish, session, path):
-                    log.info("housing %s published to the database", path.name)
-            finally:
-                _logged(session, "release the build claim", repo.release_housing_build,
-                        session, path.name, builder)
+        path, claimed = _prepare(session, design, say, should_cancel)
     finally:  # (also when the build failed, the run was cancelled while waiting, ...)
         if said:
             _logged(session, "clear the run's phase", on_phase, None)
