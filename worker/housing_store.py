@@ -210,10 +210,10 @@ def _claim_or_fetch(session: Session, path: Path, builder: str,
                 return False
             log.info("housing %s: building it (build claimed by %s)", path.name, builder)
             return True
-        if holder != waiting:
+        if holder != waiting:  # (the phase written once per builder, not per poll)
             log.info("housing %s: waiting for %s's build", path.name, holder)
             waiting = holder
-        _logged(session, "say the run's phase", on_phase, waiting_for(holder))
+            _logged(session, "say the run's phase", on_phase, waiting_for(holder))
         if should_cancel is not None and should_cancel():
             raise RunCancelled()  # (before any speed point)
         time.sleep(POLL_S)

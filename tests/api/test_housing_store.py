@@ -267,7 +267,7 @@ def test_a_machine_waits_for_another_machines_build(db_url: str, tmp_path: Path,
         repo.release_housing_build(s, path_b.name, "machine-a:1")
         b.join(timeout=60)
     assert not b.is_alive()
-    assert set(phases[:-2]) == {waiting_for("machine-a:1")}  # (once per poll)
+    assert phases[:-2] == [waiting_for("machine-a:1")]  # (once per builder, not per poll)
     assert phases[-2:] == [None, ("engine starts", True)]
     assert built_on_b == []
     assert path_b.read_bytes() == path_a.read_bytes()

@@ -215,8 +215,6 @@ def _acquire(lock: Path) -> int | None:
         try:
             got = _wait_for_lock(fd, deadline)
             if got and _is_file_at(fd, lock):
-                with contextlib.suppress(OSError):
-                    os.utime(fd)
                 return fd
         except OSError:  # no locks on this file system
             os.close(fd)
