@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from backend.spec import Design
-from worker.engine.results import RunupResult, SpeedPointResult
+from worker.engine.results import RunupResult, SpeedPointResult, builds_of
 
 
 def result_of_points(design: Design, points: list[SpeedPointResult],
@@ -18,7 +18,8 @@ def result_of_points(design: Design, points: list[SpeedPointResult],
                        bearings=[b.name for b in design.bearings], points=list(points),
                        wall_time_s=wall_time_s,
                        engine_version=ENGINE_VERSION_FULL if full else ENGINE_VERSION,
-                       design_name=design.name, mode=design.operating.mode)
+                       design_name=design.name, mode=design.operating.mode,
+                       engine_builds=builds_of(design))
 
 
 def partial_result(design: Design, exc: BaseException, wall_time_s: float) -> RunupResult | None:

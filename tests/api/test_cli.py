@@ -30,10 +30,10 @@ def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> 
     html = (tmp_path / "out" / "report.html").read_text()
     assert "Plotly.newPlot" in html and "<script src=" not in html  # plotly.js inlined
     assert "fig-campbell_floating_rings" in html and "fig-mode_shapes" in html
-    from worker.engine import engine_version
+    from worker.engine import engine_build
 
-    assert summary["engine_builds"] == [engine_version()]
-    assert f"engine build {engine_version()}" in html and "different engine builds" not in html
+    assert summary["engine_builds"] == [engine_build(False)]
+    assert f"engine build {engine_build(False)}" in html and "different engine builds" not in html
 
 
 def test_report_warns_when_points_came_from_different_builds() -> None:

@@ -12,7 +12,7 @@ from backend.db.migrate import upgrade
 from backend.db.models import RunPointRow, RunRow
 from backend.db.session import session_factory
 from tests.conftest import reduced_demo
-from worker.engine import engine_version
+from worker.engine import engine_build
 from worker.engine.results import RunupResult
 
 OTHER = "0ther0build0"  # a worker on another engine version
@@ -33,7 +33,7 @@ def test_a_fanned_out_run_records_every_build_that_computed_its_points(
         point = s.scalars(select(RunPointRow).where(RunPointRow.run_id == run_id,
                                                     RunPointRow.idx == 0)).one()
         assert point.summary is not None
-        assert point.summary["engine_builds"] == [engine_version()]
+        assert point.summary["engine_builds"] == [engine_build(False)]
         point.summary = {**point.summary, "engine_builds": [OTHER]}
         s.commit()
     assert run_point(run_id, 1) == "assembled"
@@ -41,13 +41,13 @@ def test_a_fanned_out_run_records_every_build_that_computed_its_points(
     with session_factory(sqlite_url)() as s:
         run = s.get(RunRow, run_id)
         assert run is not None and run.status == "succeeded" and run.result is not None
-        assert run.result.summary["engine_builds"] == sorted([OTHER, engine_version()])
+        assert run.result.summary["engine_builds"] == sorted([OTHER, engine_build(False)])
         same = s.get(RunRow, same_id)
         assert same is not None and same.result is not None
-        assert same.result.summary["engine_builds"] == [engine_version()]
+        assert same.result.summary["engine_builds"] == [engine_build(False)]
 
     cmp = api_client.get(f"/api/v1/compare?runs={run_id},{same_id}").json()
-    assert cmp["engine_builds"] == [sorted([OTHER, engine_version()]), [engine_version()]]
+    assert cmp["engine_builds"] == [sorted([OTHER, engine_build(False)]), [engine_build(False)]]
 
 
 def test_a_result_stored_before_builds_were_recorded_reads_as_unknown() -> None:
@@ -65,7 +65,7 @@ def test_a_point_without_a_recorded_build_makes_the_merge_unknown() -> None:
     summary = {"fidelity": "quick", "bearings": ["a", "b"], "wall_time_s": 1.0,
                "engine_version": "quick-0.1.0", "speed_points": []}
     arrays = {"speeds_rpm": [], "frequencies_Hz": []}
-    new = RunupResult.from_arrays({**summary, "engine_builds": [engine_version()]}, arrays)
+    new = RunupResult.from_arrays({**summary, "engine_builds": [engine_build(False)]}, arrays)
     old = RunupResult.from_arrays(summary, arrays)
-    assert _merged_builds([new, old]) == sorted(["unknown", engine_version()])
-    assert _merged_builds([new, new]) == [engine_version()]
+    assert _merged_builds([new, old]) == sorted(["unknown", engine_build(False)])
+    assert _merged_builds([new, new]) == [engine_build(False)]

@@ -41,7 +41,7 @@ def test_study_names_the_engine_builds_of_its_runs(sqlite_url: str,
 
     from backend.db.models import RunResultRow
     from backend.db.session import session_factory
-    from worker.engine import engine_version
+    from worker.engine import engine_build
     from worker.tasks import run_design
 
     body = {"name": "u", "spec": reduced_demo(speeds=(20000.0, 60000.0)),
@@ -51,11 +51,11 @@ def test_study_names_the_engine_builds_of_its_runs(sqlite_url: str,
     for run_id in ids:
         assert run_design(run_id) == "succeeded"
     got = api_client.get(f"/api/v1/studies/{study['id']}").json()
-    assert [t["engine_builds"] for t in got["trend"]] == [[engine_version()]] * 2
-    assert got["engine_builds"] == [engine_version()]
+    assert [t["engine_builds"] for t in got["trend"]] == [[engine_build(False)]] * 2
+    assert got["engine_builds"] == [engine_build(False)]
     with session_factory(sqlite_url)() as s:
         row = s.scalars(select(RunResultRow).where(RunResultRow.run_id == ids[1])).one()
         row.summary = {**row.summary, "engine_builds": ["0ther0build0"]}
         s.commit()
     got = api_client.get(f"/api/v1/studies/{study['id']}").json()
-    assert got["engine_builds"] == sorted(["0ther0build0", engine_version()])
+    assert got["engine_builds"] == sorted(["0ther0build0", engine_build(False)])

@@ -62,6 +62,36 @@ def test_engine_version_names_a_superlu_engine(monkeypatch: pytest.MonkeyPatch) 
     assert engine.CACHE_PREFIX + tag in os.environ.get("NUMBA_CACHE_DIR", "")
 
 
+def test_only_runs_with_an_fe_housing_name_the_sparse_solver(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A quick run and a full run with a rigid housing build no housing, so they compute the
+    same with or without CHOLMOD and record the sources' hash alone: a mixed fleet's quick runs
+    then read as one build (the study page's "different builds" warning stays away). A full run
+    with an FE housing records the solver. Reference: a cholespy that cannot be imported."""
+    import worker.engine as engine
+    from backend.spec import Design
+    from tests.conftest import reduced_demo
+    from worker.engine.results import builds_of
+
+    tag = engine._source_tag()
+    quick = Design.model_validate(reduced_demo(speeds=(20000.0,)))
+    full = quick.model_copy(update={"analysis": quick.analysis.model_copy(
+        update={"fidelity": "full"})})
+    rigid = full.model_copy(update={"housing": full.housing.model_copy(
+        update={"model": "rigid"})})
+    assert full.housing.model != "rigid"
+    monkeypatch.setitem(sys.modules, "cholespy", None)
+    engine.has_cholmod.cache_clear()
+    engine.engine_version.cache_clear()
+    try:
+        assert builds_of(quick) == builds_of(rigid) == [tag]
+        assert builds_of(full) == [tag + "-superlu"]
+    finally:
+        engine.has_cholmod.cache_clear()
+        engine.engine_version.cache_clear()
+    assert builds_of(full) == [engine.engine_version()]
+
+
 @pytest.mark.parametrize("solver", SOLVERS, ids=lambda s: s.__name__)
 def test_factorisation_solves_like_dense_lapack(solver) -> None:  # type: ignore[no-untyped-def]
     a = _laplacian_3d(11)  # 1331 unknowns

@@ -29,8 +29,9 @@ from pathlib import Path
 CACHE_PREFIX = "engine-"
 
 
+@functools.cache
 def _source_tag() -> str:
-    """sha256 (12 hex) over the engine's Python sources, in path order."""
+    """sha256 (12 hex) over the engine's Python sources, in path order; once per process."""
     root = Path(__file__).resolve().parent
     h = hashlib.sha256()
     for f in sorted(root.rglob("*.py")):
@@ -47,6 +48,14 @@ def engine_version() -> str:
     differs in the last bits, so a run-up on it can differ by per cent in the whirl."""
     tag = _source_tag()
     return tag if has_cholmod() else f"{tag}-superlu"
+
+
+def engine_build(builds_fe_housing: bool) -> str:
+    """The engine build a run records (``RunupResult.engine_builds``): ``engine_version()`` when
+    the run builds a finite-element housing, whose last bits depend on the sparse solver; else
+    the sources' tag alone (fidelity "quick", or a rigid housing), which computes the same with
+    or without CHOLMOD, so a mixed fleet's runs of that kind name one build."""
+    return engine_version() if builds_fe_housing else _source_tag()
 
 
 @functools.cache
@@ -93,4 +102,4 @@ def warm_up() -> float:
     return _warm_up()
 
 
-__all__ = ["engine_version", "warm_up"]
+__all__ = ["engine_build", "engine_version", "warm_up"]

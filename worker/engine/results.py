@@ -7,11 +7,14 @@ worker and CLI; see docs/engine_quick.md. Units are in the names.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, TypedDict, cast
+from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 
-from . import engine_version
+from . import engine_build, engine_version
+
+if TYPE_CHECKING:
+    from backend.spec.design import Design
 
 ENGINE_VERSION = "quick-0.1.0"  # RunupResult.engine_version of each fidelity
 ENGINE_VERSION_FULL = "full-0.1.0"
@@ -103,6 +106,12 @@ def _pad_axis1(arrs: list[np.ndarray]) -> np.ndarray:
     return out
 
 
+def builds_of(design: Design) -> list[str]:
+    """``RunupResult.engine_builds`` of the design's run computed in this process
+    (``worker.engine.engine_build``: with the sparse solver only if it builds an FE housing)."""
+    return [engine_build(design.analysis.fidelity == "full" and design.housing.model != "rigid")]
+
+
 @dataclass
 class RunupResult:
     fidelity: str
@@ -115,9 +124,9 @@ class RunupResult:
     # full fidelity: the reduced housing's modes {frequencies_Hz, damping_ratio, highest_Hz,
     # n_coordinates, n_fe_dofs}
     housing: dict[str, Any] | None = None
-    # the engine builds (``worker.engine.engine_version()``: hash of the engine's sources) that
-    # computed the points: this process's; a fanned-out run's merged from its points; [] for a
-    # result stored before builds were recorded
+    # the engine builds (``builds_of``: hash of the engine's sources, with the sparse solver for
+    # an FE housing) that computed the points: this process's; a fanned-out run's merged from
+    # its points; [] for a result stored before builds were recorded
     engine_builds: list[str] = field(default_factory=lambda: [engine_version()])
 
     def summary(self) -> dict[str, Any]:

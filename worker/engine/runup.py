@@ -28,6 +28,7 @@ from worker.engine.results import (
     ENGINE_VERSION_FULL,
     RunupResult,
     SpeedPointResult,
+    builds_of,
 )
 
 __all__ = ["ENGINE_VERSION", "ENGINE_VERSION_FULL", "EngineFailure", "RunCancelled",
@@ -128,7 +129,8 @@ def _run_full(design: Design, t0: float,
     return RunupResult(fidelity="full", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION_FULL,
                        design_name=design.name, mode=inputs.mode,
-                       housing=housing_modes_summary(model.housing))
+                       housing=housing_modes_summary(model.housing),
+                       engine_builds=builds_of(design))
 
 
 def housing_modes_summary(h: Any) -> dict[str, Any] | None:

@@ -35,6 +35,7 @@ from worker.engine.results import (
     RunupResult,
     SpeedPointResult,
     bearing_statistics,
+    builds_of,
 )
 
 RTOL = 1e-6
@@ -188,7 +189,7 @@ def run_quick(design: Design, t0: float,
                  on_point, should_cancel)
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
-                       design_name=design.name, mode="stepped")
+                       design_name=design.name, mode="stepped", engine_builds=builds_of(design))
 
 
 def run_quick_point(design: Design, speed_rpm: float) -> SpeedPointResult:
@@ -271,4 +272,4 @@ def _run_ramp(model: QuickModel, design: Design, t0: float,
         model, job[0], job[1], t_seg, st, n_rev_orders=n_rev), state, on_point, should_cancel)
     return RunupResult(fidelity="quick", bearings=model.bearing_names, points=done,
                        wall_time_s=time.perf_counter() - t0, engine_version=ENGINE_VERSION,
-                       design_name=design.name, mode="ramp")
+                       design_name=design.name, mode="ramp", engine_builds=builds_of(design))
