@@ -69,7 +69,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     def on_point(i: int, n_points: int, point: Any) -> None:
         print(f"  speed point {i + 1}/{n_points}: {point.speed_rpm:.0f} rpm done", flush=True)
 
-    print(f"ringwhirl: running {design.name!r} ({n} speed points, "
+    print(f"ringwhirl: running {design.name!r} ({n} speed point{'' if n == 1 else 's'}, "
           f"fidelity {design.analysis.fidelity})", flush=True)
     from worker.engine.warmup import warm_up
 

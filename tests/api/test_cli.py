@@ -4,6 +4,7 @@ self-contained report), film solve and rotor modes (JSON contracts), exit 2 on b
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -11,9 +12,10 @@ from pathlib import Path
 from tests.conftest import ROOT, reduced_demo
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
+def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "backend.cli", *args], capture_output=True,
-                          text=True, cwd=ROOT, timeout=600)
+                          text=True, cwd=ROOT, timeout=600,
+                          env=None if env is None else {**os.environ, **env})
 
 
 def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> None:
@@ -34,6 +36,31 @@ def test_run_writes_summary_arrays_and_self_contained_report(tmp_path: Path) -> 
 
     assert summary["engine_builds"] == [engine_build(False)]
     assert f"engine build {engine_build(False)}" in html and "different engine builds" not in html
+
+
+def test_run_says_when_it_builds_the_housing_first(tmp_path: Path) -> None:
+    """A full run whose housing is not in the cache says so before its first point (the build
+    takes about a minute at the standard mesh), and a second run on the same cache does not:
+    the line follows the cache file the engine then writes. A coarse mesh and one short point
+    keep it quick."""
+    from tests.engine.test_full_linear import design
+    from worker.housing_store import BUILDING
+
+    spec = design(0.1, settle=0.004, record=0.01, housing="builtin").model_dump()
+    spec["operating"] = {"mode": "stepped", "speeds_rpm": [40000.0]}
+    (tmp_path / "d.json").write_text(json.dumps(spec))
+    env = {"RINGWHIRL_CACHE_DIR": str(tmp_path / "housing")}
+    first = _cli("run", str(tmp_path / "d.json"), "--out", str(tmp_path / "a"),
+                 "--no-structure", env=env)
+    assert first.returncode == 0, first.stderr
+    assert "(1 speed point, fidelity full)" in first.stdout
+    assert BUILDING in first.stdout
+    assert first.stdout.index(BUILDING) < first.stdout.index("speed point 1/1")
+    assert list((tmp_path / "housing").glob("*.npz"))
+    again = _cli("run", str(tmp_path / "d.json"), "--out", str(tmp_path / "b"),
+                 "--no-structure", env=env)
+    assert again.returncode == 0, again.stderr
+    assert "speed point 1/1" in again.stdout and BUILDING not in again.stdout
 
 
 def test_report_warns_when_points_came_from_different_builds() -> None:
