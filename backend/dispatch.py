@@ -7,7 +7,6 @@ import logging
 from sqlalchemy.orm import Session
 
 from backend.db import repo
-from backend.db.models import utcnow
 from backend.settings import get_settings
 
 TASK_NAME = "ringwhirl.run_design"
@@ -59,7 +58,7 @@ def reconcile(session: Session) -> list[int]:
         else:
             published = enqueue_run(run.id)
         if published:
-            run.enqueued_at = utcnow()
+            run.enqueued_at = repo.db_now(session)
             session.commit()
             ids.append(run.id)
     return ids

@@ -99,6 +99,18 @@ def _fenced(session: Session, lease: Lease | PointLease, **values: Any) -> None:
         raise Superseded(f"run {lease.run_id}: lease {lease} is no longer current")
 
 
+def db_now(session: Session) -> dt.datetime:
+    """The time by which every claim, heartbeat and staleness test is written and judged: the
+    PostgreSQL server's clock (workers on several machines share it, whereas their own clocks
+    may differ by more than a stale threshold, which would let a fast clock take a live run or
+    build claim over), this machine's clock on SQLite (one machine)."""
+    if session.get_bind().dialect.name == "postgresql":
+        now = session.scalar(select(func.clock_timestamp()))
+        assert isinstance(now, dt.datetime)
+        return now
+    return utcnow()
+
+
 def _wall_time(session: Session, started_col: Any, *where: Any, now: dt.datetime
                ) -> dict[str, float]:
     """{"wall_time_s": now − started} from the row's start time ({} before it started)."""
@@ -124,7 +136,7 @@ def add_run(session: Session, design: DesignRow, fidelity: str, speeds_rpm: list
             fan_out: bool = False) -> RunRow:
     """A queued run; with ``fan_out`` one queued point row per speed."""
     run = RunRow(design_id=design.id, fidelity=fidelity, status="queued",
-                 n_points=len(speeds_rpm), enqueued_at=utcnow(), fan_out=int(fan_out))
+                 n_points=len(speeds_rpm), enqueued_at=db_now(session), fan_out=int(fan_out))
     if fan_out:
         run.points = [RunPointRow(idx=i, speed_rpm=s, status="queued", attempts=0)
                       for i, s in enumerate(speeds_rpm)]
@@ -139,7 +151,7 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
 
     Returns None when another worker has it, it has ended, or it ran out of attempts (then it is
     marked failed with that reason)."""
-    now = utcnow()
+    now = db_now(session)
     stale = now - dt.timedelta(seconds=stale_heartbeat_s)
     res = session.execute(
         update(RunRow)
@@ -173,7 +185,7 @@ def claim(session: Session, run_id: int, worker: str, stale_heartbeat_s: int,
 def _end_if(session: Session, run_id: int, condition: Any, status: str, error: str) -> bool:
     """End a run only while ``condition`` holds (an atomic UPDATE, safe against a live worker)."""
     res = session.execute(update(RunRow).where(RunRow.id == run_id).where(condition)
-                          .values(status=status, error=error, finished_at=utcnow())
+                          .values(status=status, error=error, finished_at=db_now(session))
                           .execution_options(**_FETCH))
     session.commit()
     return res.rowcount == 1  # type: ignore[attr-defined]
@@ -186,7 +198,7 @@ def heartbeat(session: Session, lease: Lease, points_done: int, n_points: int,
     Raises :class:`Superseded` (nothing written) when the lease is no longer the run's."""
     _fenced(session, lease, points_done=points_done, n_points=n_points,
             progress_fraction=points_done / max(n_points, 1),
-            current_speed_rpm=current_speed_rpm, heartbeat_at=utcnow())
+            current_speed_rpm=current_speed_rpm, heartbeat_at=db_now(session))
     session.commit()
 
 
@@ -260,7 +272,7 @@ def store_result(session: Session, run: RunRow, summary: dict[str, Any],
     lock), so a stored result always belongs to the lease current when it was written."""
     blob = pack_arrays(arrays)
     if lease is not None:
-        _fenced(session, lease, key_results=key_results(summary), heartbeat_at=utcnow())
+        _fenced(session, lease, key_results=key_results(summary), heartbeat_at=db_now(session))
     else:
         run.key_results = key_results(summary)
     existing = session.get(RunResultRow, run.id)
@@ -274,7 +286,7 @@ def store_result(session: Session, run: RunRow, summary: dict[str, Any],
 
 def finish(session: Session, lease: Lease, status: str, error: str | None = None) -> None:
     """End the run under ``lease``; :class:`Superseded` (nothing written) if it lost it."""
-    now = utcnow()
+    now = db_now(session)
     values: dict[str, Any] = {"status": status, "error": error, "finished_at": now,
                               "phase": None}
     values.update(_wall_time(session, RunRow.started_at, RunRow.id == lease.run_id, now=now))
@@ -298,7 +310,7 @@ def request_cancel(session: Session, run: RunRow) -> RunRow:
 def touch(session: Session, lease: Lease | PointLease) -> bool:
     """Heartbeat while a long speed point computes (called from a side thread); False (nothing
     written) once the lease has been superseded. A point's beat also keeps its run fresh."""
-    now = utcnow()
+    now = db_now(session)
     held = _update_held(session, lease, heartbeat_at=now)
     if held and isinstance(lease, PointLease):
         session.execute(update(RunRow)
@@ -312,7 +324,7 @@ def runs_to_reconcile(session: Session, stale_queued_s: int, stale_heartbeat_s: 
                       ) -> list[RunRow]:
     """Runs the broker may have lost: never published (``enqueued_at`` NULL), queued for long,
     or running with a stale heartbeat."""
-    now = utcnow()
+    now = db_now(session)
     q = select(RunRow).where(or_(
         (RunRow.status == "queued")
         & (RunRow.enqueued_at.is_(None)
@@ -328,7 +340,7 @@ def claim_point(session: Session, run_id: int, idx: int, worker: str, stale_hear
                 max_attempts: int) -> RunPointRow | None:
     """Claim one speed point of a fanned-out run (atomic, like :func:`claim`); the run itself
     becomes running with the first claimed point."""
-    now = utcnow()
+    now = db_now(session)
     stale = now - dt.timedelta(seconds=stale_heartbeat_s)
     res = session.execute(
         update(RunPointRow)
@@ -369,7 +381,7 @@ def end_point(session: Session, lease: PointLease, status: str, error: str | Non
     """End a point under ``lease`` (with its result), then update the run's progress.
 
     Raises :class:`Superseded` (nothing written) when a later attempt holds the point."""
-    now = utcnow()
+    now = db_now(session)
     values: dict[str, Any] = {"status": status, "error": error, "finished_at": now,
                               "phase": None}
     values.update(_wall_time(session, RunPointRow.started_at, RunPointRow.run_id == lease.run_id,
@@ -386,7 +398,7 @@ def end_point(session: Session, lease: PointLease, status: str, error: str | Non
     session.execute(update(RunRow).where(RunRow.id == lease.run_id, RunRow.status == "running")
                     .values(points_done=n_ended, progress_fraction=n_ended / max(len(points), 1),
                             current_speed_rpm=running[0] if running else None,
-                            heartbeat_at=utcnow())
+                            heartbeat_at=db_now(session))
                     .execution_options(**_FETCH))
     session.commit()
 
@@ -400,7 +412,7 @@ def take_assembly(session: Session, run: RunRow) -> Lease | None:
     number = session.scalar(
         update(RunRow).where(RunRow.id == run.id, RunRow.status == "running")
         .values(status="assembling", assembly_attempts=RunRow.assembly_attempts + 1,
-                heartbeat_at=utcnow())
+                heartbeat_at=db_now(session))
         .returning(RunRow.assembly_attempts).execution_options(**_FETCH)
     )
     session.commit()
@@ -410,7 +422,7 @@ def take_assembly(session: Session, run: RunRow) -> Lease | None:
 def reopen_assembly(session: Session, run_id: int, stale_heartbeat_s: int) -> bool:
     """A fanned-out run whose assembler died (stale heartbeat while assembling) goes back to
     running so that a point task takes the assembly anew (with the next assembly number)."""
-    stale = utcnow() - dt.timedelta(seconds=stale_heartbeat_s)
+    stale = db_now(session) - dt.timedelta(seconds=stale_heartbeat_s)
     res = session.execute(update(RunRow)
                           .where(RunRow.id == run_id, RunRow.status == "assembling",
                                  RunRow.heartbeat_at < stale)
@@ -441,7 +453,7 @@ def mark_housing_used(session: Session, name: str) -> str | None:
 
 def _used(session: Session, row: HousingFileRow | None) -> HousingFileRow | None:
     if row is not None:
-        row.used_at = utcnow()
+        row.used_at = db_now(session)
         session.commit()
     return row
 
@@ -468,8 +480,10 @@ def publish_housing_file(session: Session, name: str, npz: bytes, sidecar: str,
                          created_by: str) -> bool:
     """Publish a built housing; False if another worker published it first (the same inputs,
     code and solver: either copy serves)."""
+    now = db_now(session)
     session.add(HousingFileRow(name=name, npz=npz, sidecar=sidecar, size_bytes=len(npz),
-                               sha256=hashlib.sha256(npz).hexdigest(), created_by=created_by))
+                               sha256=hashlib.sha256(npz).hexdigest(), created_by=created_by,
+                               created_at=now, used_at=now))
     try:
         session.commit()
     except IntegrityError:
@@ -485,7 +499,9 @@ def claim_housing_build(session: Session, name: str, builder: str, stale_s: floa
     builder died), else the builder holding it."""
     for _ in range(3):  # (a claim that ends between the insert and the read is claimed again)
         try:
-            session.add(HousingBuildRow(name=name, builder=builder))
+            now = db_now(session)
+            session.add(HousingBuildRow(name=name, builder=builder, started_at=now,
+                                        heartbeat_at=now))
             session.commit()
             return None
         except IntegrityError:
@@ -493,7 +509,7 @@ def claim_housing_build(session: Session, name: str, builder: str, stale_s: floa
         except BaseException:  # (a time limit: no pending claim left for a later commit)
             session.rollback()
             raise
-        now = utcnow()
+        now = db_now(session)
         res = session.execute(
             update(HousingBuildRow)
             .where(HousingBuildRow.name == name,
@@ -513,7 +529,7 @@ def beat_housing_build(session: Session, name: str, builder: str) -> bool:
     """Renew ``builder``'s claim on the build of ``name``; False if it no longer holds it."""
     res = session.execute(update(HousingBuildRow)
                           .where(HousingBuildRow.name == name, HousingBuildRow.builder == builder)
-                          .values(heartbeat_at=utcnow()))
+                          .values(heartbeat_at=db_now(session)))
     session.commit()
     return res.rowcount == 1  # type: ignore[attr-defined]
 

@@ -308,3 +308,33 @@ def test_phase_is_written_under_the_lease_and_cleared_when_the_run_ends(db_url: 
         for p in fan.points:
             s1.refresh(p)
         assert fan.points[0].phase is None
+
+
+@pytest.mark.postgres
+def test_a_worker_with_a_fast_clock_takes_over_no_live_claim(
+        pg_url: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Workers on several machines judge staleness by the PostgreSQL server's clock
+    (``repo.db_now``), not by their own: a worker whose clock runs 10 min ahead sees worker
+    A's fresh claims as fresh, so it takes over neither A's run, nor A's point of a fanned-out
+    run, nor A's housing build claim, and the reconciler does not list A's run. Reference: a
+    600 s skew is 2× and 5× the stale thresholds here (300 s, 120 s), so a worker judging by
+    its own clock would take all three. (SQLite is one machine's database: one clock.)"""
+    upgrade(pg_url)
+    with session_factory(pg_url)() as s:
+        design = repo.add_design(s, "skew", reduced_demo())
+        run = repo.add_run(s, design, "quick", [2e4])
+        fan = repo.add_run(s, design, "quick", [2e4, 4e4], fan_out=True)
+        assert repo.claim(s, run.id, "A", 300, 3) is not None
+        assert repo.claim_point(s, fan.id, 0, "A", 300, 3) is not None
+        assert repo.claim_housing_build(s, "skew-housing", "A", 120) is None
+
+        def fast_clock() -> dt.datetime:
+            return dt.datetime.now(dt.UTC) + dt.timedelta(seconds=600)
+
+        monkeypatch.setattr(repo, "utcnow", fast_clock)  # worker B's machine from here on
+        assert repo.claim(s, run.id, "B", 300, 3) is None
+        assert repo.claim_point(s, fan.id, 0, "B", 300, 3) is None
+        assert repo.claim_housing_build(s, "skew-housing", "B", 120) == "A"
+        assert run.id not in [r.id for r in repo.runs_to_reconcile(s, 3600, 300)]
+        s.refresh(run)
+        assert (run.status, run.worker, run.attempts) == ("running", "A", 1)
