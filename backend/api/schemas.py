@@ -3,24 +3,13 @@
 from __future__ import annotations
 
 import datetime as dt
-from typing import Annotated, Any, Literal, overload
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 from sqlalchemy import select
 from sqlalchemy.orm import object_session
 
-from backend.db.models import DesignRow, RunPointRow, RunRow
-
-
-@overload
-def utc(t: dt.datetime) -> dt.datetime: ...
-@overload
-def utc(t: None) -> None: ...
-def utc(t: dt.datetime | None) -> dt.datetime | None:
-    """SQLite hands back naive datetimes; every stored time is UTC."""
-    if t is None or t.tzinfo is not None:
-        return t
-    return t.replace(tzinfo=dt.UTC)
+from backend.db.models import DesignRow, RunPointRow, RunRow, utc
 
 
 class DesignIn(BaseModel):

@@ -12,10 +12,10 @@ from fastapi import APIRouter, HTTPException, status
 from pydantic import BaseModel, Field
 
 from backend.api.deps import MAX_ID, SessionDep
-from backend.api.schemas import RunOut, utc
+from backend.api.schemas import RunOut
 from backend.api.validation import validate_design
 from backend.db import repo
-from backend.db.models import RunRow, StudyRow
+from backend.db.models import RunRow, StudyRow, utc
 from backend.dispatch import enqueue_points, enqueue_run
 
 router = APIRouter(prefix="/studies", tags=["studies"])

@@ -30,6 +30,7 @@ from backend.db.models import (
     RunPointRow,
     RunResultRow,
     RunRow,
+    utc,
     utcnow,
 )
 
@@ -117,8 +118,7 @@ def _wall_time(session: Session, started_col: Any, *where: Any, now: dt.datetime
     started = session.scalar(select(started_col).where(*where))
     if started is None:
         return {}
-    start = started if started.tzinfo else started.replace(tzinfo=dt.UTC)
-    return {"wall_time_s": (now - start).total_seconds()}
+    return {"wall_time_s": (now - utc(started)).total_seconds()}
 
 
 def spec_sha256(spec: dict[str, Any]) -> str:
