@@ -108,7 +108,9 @@ def db_now(session: Session) -> dt.datetime:
     if session.get_bind().dialect.name == "postgresql":
         now = session.scalar(select(func.clock_timestamp()))
         assert isinstance(now, dt.datetime)
-        return now
+        # in UTC: psycopg gives the session's time zone, and Python's arithmetic on a zone with
+        # daylight saving is wall-clock arithmetic (an hour off across the change)
+        return now.astimezone(dt.UTC)
     return utcnow()
 
 
@@ -135,8 +137,9 @@ def add_design(session: Session, name: str, spec: dict[str, Any]) -> DesignRow:
 def add_run(session: Session, design: DesignRow, fidelity: str, speeds_rpm: list[float],
             fan_out: bool = False) -> RunRow:
     """A queued run; with ``fan_out`` one queued point row per speed."""
-    run = RunRow(design_id=design.id, fidelity=fidelity, status="queued",
-                 n_points=len(speeds_rpm), enqueued_at=db_now(session), fan_out=int(fan_out))
+    now = db_now(session)
+    run = RunRow(design_id=design.id, fidelity=fidelity, status="queued", created_at=now,
+                 n_points=len(speeds_rpm), enqueued_at=now, fan_out=int(fan_out))
     if fan_out:
         run.points = [RunPointRow(idx=i, speed_rpm=s, status="queued", attempts=0)
                       for i, s in enumerate(speeds_rpm)]

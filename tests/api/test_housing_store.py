@@ -280,7 +280,7 @@ def test_a_dead_builders_claim_is_taken_over(db_url: str, tmp_path: Path,
     with session_factory(db_url)() as s:
         d, path = _claimed_by_machine_a(s, tmp_path, monkeypatch)
         s.execute(update(HousingBuildRow).values(
-            heartbeat_at=dt.datetime.now(dt.UTC) - dt.timedelta(seconds=121)))
+            heartbeat_at=repo.db_now(s) - dt.timedelta(seconds=housing_store.CLAIM_STALE_S + 1)))
         s.commit()
         phases: list = []
         with shared_housing(s, d, phases.append):

@@ -338,3 +338,19 @@ def test_a_worker_with_a_fast_clock_takes_over_no_live_claim(
         assert run.id not in [r.id for r in repo.runs_to_reconcile(s, 3600, 300)]
         s.refresh(run)
         assert (run.status, run.worker, run.attempts) == ("running", "A", 1)
+
+
+@pytest.mark.postgres
+def test_the_database_clock_is_read_in_utc_whatever_the_session_time_zone(pg_url: str) -> None:
+    """``repo.db_now`` on a session in a zone with daylight saving (as a server's initdb or
+    PGTZ may set it) is UTC: Python's arithmetic on a ZoneInfo time is wall-clock arithmetic,
+    so a stale cutoff ``now − 300 s`` or a wall time would be an hour off across the change.
+    Reference: the local UTC clock on the same machine, within 5 s."""
+    from sqlalchemy import text
+
+    upgrade(pg_url)
+    with session_factory(pg_url)() as s:
+        s.execute(text("SET TIME ZONE 'Europe/Berlin'"))
+        now = repo.db_now(s)
+        assert now.utcoffset() == dt.timedelta(0) and now.tzinfo is dt.UTC
+        assert abs((now - dt.datetime.now(dt.UTC)).total_seconds()) < 5

@@ -64,10 +64,11 @@ def test_engine_version_names_a_superlu_engine(monkeypatch: pytest.MonkeyPatch) 
 
 def test_only_runs_with_an_fe_housing_name_the_sparse_solver(
         monkeypatch: pytest.MonkeyPatch) -> None:
-    """A quick run and a full run with a rigid housing build no housing, so they compute the
-    same with or without CHOLMOD and record the sources' hash alone: a mixed fleet's quick runs
-    then read as one build (the study page's "different builds" warning stays away). A full run
-    with an FE housing records the solver. Reference: a cholespy that cannot be imported."""
+    """A quick run and a full run with a rigid or an imported housing (reduced by dense LAPACK)
+    build no FE housing, so they compute the same with or without CHOLMOD and record the
+    sources' hash alone: a mixed fleet's runs of that kind then read as one build (the study
+    page's "different builds" warning stays away). A full run with the built-in FE housing
+    records the solver. Reference: a cholespy that cannot be imported."""
     import worker.engine as engine
     from backend.spec import Design
     from tests.conftest import reduced_demo
@@ -77,14 +78,14 @@ def test_only_runs_with_an_fe_housing_name_the_sparse_solver(
     quick = Design.model_validate(reduced_demo(speeds=(20000.0,)))
     full = quick.model_copy(update={"analysis": quick.analysis.model_copy(
         update={"fidelity": "full"})})
-    rigid = full.model_copy(update={"housing": full.housing.model_copy(
-        update={"model": "rigid"})})
+    rigid, imported = (full.model_copy(update={"housing": full.housing.model_copy(
+        update=h)}) for h in ({"model": "rigid"}, {"model": "npz", "npz_path": "cb.npz"}))
     assert full.housing.model != "rigid"
     monkeypatch.setitem(sys.modules, "cholespy", None)
     engine.has_cholmod.cache_clear()
     engine.engine_version.cache_clear()
     try:
-        assert builds_of(quick) == builds_of(rigid) == [tag]
+        assert builds_of(quick) == builds_of(rigid) == builds_of(imported) == [tag]
         assert builds_of(full) == [tag + "-superlu"]
     finally:
         engine.has_cholmod.cache_clear()

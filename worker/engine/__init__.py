@@ -53,8 +53,8 @@ def engine_version() -> str:
 def engine_build(builds_fe_housing: bool) -> str:
     """The engine build a run records (``RunupResult.engine_builds``): ``engine_version()`` when
     the run builds a finite-element housing, whose last bits depend on the sparse solver; else
-    the sources' tag alone (fidelity "quick", or a rigid housing), which computes the same with
-    or without CHOLMOD, so a mixed fleet's runs of that kind name one build."""
+    the sources' tag alone (fidelity "quick", a rigid or an imported housing), which computes
+    the same with or without CHOLMOD, so a mixed fleet's runs of that kind name one build."""
     return engine_version() if builds_fe_housing else _source_tag()
 
 

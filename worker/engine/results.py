@@ -108,8 +108,10 @@ def _pad_axis1(arrs: list[np.ndarray]) -> np.ndarray:
 
 def builds_of(design: Design) -> list[str]:
     """``RunupResult.engine_builds`` of the design's run computed in this process
-    (``worker.engine.engine_build``: with the sparse solver only if it builds an FE housing)."""
-    return [engine_build(design.analysis.fidelity == "full" and design.housing.model != "rigid")]
+    (``worker.engine.engine_build``: with the sparse solver only if it builds an FE housing,
+    i.e. the built-in one; an imported ``.npz`` housing is reduced by dense LAPACK)."""
+    return [engine_build(design.analysis.fidelity == "full"
+                         and design.housing.model == "builtin")]
 
 
 @dataclass
