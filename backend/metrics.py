@@ -11,6 +11,7 @@ either store being down (``ringwhirl_database_up``, ``ringwhirl_broker_up``).
 from __future__ import annotations
 
 import logging
+from collections import Counter
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -92,10 +93,7 @@ def broker_metrics(url: str) -> list[Metric]:
                                labels=["engine_version"])
     pool = GaugeMetricFamily("ringwhirl_worker_pool_processes",
                              "Pool processes (jobs at once) of the workers online")
-    versions: dict[str, int] = {}
-    for e in entries:
-        v = str(e.get("engine_version") or "unknown")
-        versions[v] = versions.get(v, 0) + 1
+    versions = Counter(str(e.get("engine_version") or "unknown") for e in entries)
     for v, n in sorted(versions.items()):
         online.add_metric([v], n)
     pool.add_metric([], sum(int(e.get("concurrency") or 0) for e in entries))
