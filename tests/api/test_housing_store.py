@@ -333,3 +333,72 @@ def test_a_housing_published_just_before_the_claim_is_fetched_not_built(
         with shared_housing(s, d):
             assert path.exists()
         assert len(looks) == 2 and s.get(HousingBuildRow, path.name) is None
+
+
+def test_a_time_limit_while_preparing_leaves_no_claim_behind(
+        db_url: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Celery's soft time limit arriving just after this worker claimed the build (in its
+    look for a copy published meanwhile), or during the build itself: the signal reaches the
+    task (a run out of time must end), the claim is gone, so that another worker builds the
+    housing at once instead of waiting CLAIM_STALE_S, and the session is usable for the
+    task's own ending (its ``finish`` commits nothing left over)."""
+    from celery.exceptions import SoftTimeLimitExceeded
+
+    d = design(0.1, housing="builtin")
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "c"))
+    path = housing_cache_file(d)
+    assert path is not None
+    looks = []
+
+    def timed_out_on_second_look(session, p):  # type: ignore[no-untyped-def]
+        looks.append(p)
+        if len(looks) == 2:  # (the first look is before the claim, the second after it)
+            raise SoftTimeLimitExceeded()
+        return False
+
+    def timed_out_build(_d) -> None:  # type: ignore[no-untyped-def]
+        raise SoftTimeLimitExceeded()
+
+    with session_factory(db_url)() as s:
+        _empty_tables(s)
+        for name, fault in (("fetch", timed_out_on_second_look), ("_build", timed_out_build)):
+            phases: list = []
+            with monkeypatch.context() as m:
+                m.setattr(housing_store, name, fault)
+                with pytest.raises(SoftTimeLimitExceeded), shared_housing(s, d, phases.append):
+                    pytest.fail("the run went on")
+            assert s.get(HousingBuildRow, path.name) is None
+            assert phases in ([], [BUILDING, None])  # (the phase cleared if it was said)
+        assert len(looks) == 2 and not path.exists()
+        s.execute(select(1))  # (the session was rolled back, not left failed)
+    with session_factory(db_url)() as s:
+        assert s.scalar(select(HousingBuildRow.name)) is None
+
+
+def test_a_build_running_past_its_limit_stops_renewing_its_claim(
+        db_url: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A hung build must not hold the workers waiting for it forever: after MAX_BUILD_S its
+    claim is no longer renewed, so it goes stale and another worker takes it over; before
+    that, each beat renews it. (MAX_BUILD_S is 30 min; here 0.5 s.)"""
+    with session_factory(db_url)() as s:
+        _empty_tables(s)
+        assert repo.claim_housing_build(s, "slow.npz", "m:1:t", 120) is None
+        old = repo.db_now(s) - dt.timedelta(seconds=60)
+        s.execute(update(HousingBuildRow).values(heartbeat_at=old))
+        s.commit()
+
+        def heartbeat() -> dt.datetime:
+            s.expire_all()
+            row = s.get(HousingBuildRow, "slow.npz")
+            assert row is not None
+            return row.heartbeat_at.replace(tzinfo=row.heartbeat_at.tzinfo or dt.UTC)
+
+        monkeypatch.setattr(housing_store, "MAX_BUILD_S", 0.5)
+        beat = housing_store._ClaimBeat(s, "slow.npz", "m:1:t")
+        assert beat.beat() is True and heartbeat() > old + dt.timedelta(seconds=30)
+        s.execute(update(HousingBuildRow).values(heartbeat_at=old))
+        s.commit()
+        time.sleep(0.6)
+        assert beat.beat() is False  # (the side thread stops)
+        assert heartbeat() == old
+        assert repo.claim_housing_build(s, "slow.npz", "other:2:u", 30) is None  # taken over
