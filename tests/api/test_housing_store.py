@@ -58,9 +58,7 @@ def _build(d) -> tuple[np.ndarray, dict]:  # type: ignore[no-untyped-def]
 def test_a_built_housing_is_fetched_by_another_machine(db_url: str, tmp_path: Path,
                                                        monkeypatch: pytest.MonkeyPatch) -> None:
     d = design(0.1, housing="builtin")
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "machine_a"))
-    path_a = housing_cache_file(d)
-    assert path_a is not None and path_a.parent == tmp_path / "machine_a"
+    path_a = _on_machine(tmp_path / "machine_a", d, monkeypatch)
     phases: list[str | None] = []
     with session_factory(db_url)() as s:
         _empty_tables(s)
@@ -142,6 +140,14 @@ def _empty_tables(s) -> None:  # type: ignore[no-untyped-def]
     s.execute(delete(HousingFileRow))
     s.execute(delete(HousingBuildRow))
     s.commit()
+
+
+def _on_machine(folder: Path, d, monkeypatch: pytest.MonkeyPatch) -> Path:  # type: ignore[no-untyped-def]
+    """Act as the machine whose housing cache is ``folder``: the design's cache file there."""
+    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(folder))
+    path = housing_cache_file(d)
+    assert path is not None and path.parent == folder
+    return path
 
 
 def _published_by_machine_a(db_url: str, tmp_path: Path,
@@ -237,9 +243,7 @@ def _claimed_by_machine_a(s, tmp_path: Path, monkeypatch: pytest.MonkeyPatch):  
     """The test design and its housing's cache file on "machine B" (cache folder b), on
     empty tables where "machine-a:1" holds the housing's build claim (it is building it)."""
     d = design(0.1, housing="builtin")
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
-    path = housing_cache_file(d)
-    assert path is not None
+    path = _on_machine(tmp_path / "b", d, monkeypatch)
     _empty_tables(s)
     assert repo.claim_housing_build(s, path.name, "machine-a:1", 120.0) is None
     return d, path
@@ -318,9 +322,7 @@ def test_a_housing_published_just_before_the_claim_is_fetched_not_built(
     """Machine A publishes the housing and ends its claim between machine B's look at the
     table and B's claim: B's claim succeeds, and B must then fetch A's copy, not build."""
     d = _published_by_machine_a(db_url, tmp_path, monkeypatch)
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "b"))
-    path = housing_cache_file(d)
-    assert path is not None
+    path = _on_machine(tmp_path / "b", d, monkeypatch)
     looks = []
 
     def late_fetch(session, p):  # type: ignore[no-untyped-def]
@@ -345,9 +347,7 @@ def test_a_time_limit_while_preparing_leaves_no_claim_behind(
     from celery.exceptions import SoftTimeLimitExceeded
 
     d = design(0.1, housing="builtin")
-    monkeypatch.setenv("RINGWHIRL_CACHE_DIR", str(tmp_path / "c"))
-    path = housing_cache_file(d)
-    assert path is not None
+    path = _on_machine(tmp_path / "c", d, monkeypatch)
     looks = []
 
     def timed_out_on_second_look(session, p):  # type: ignore[no-untyped-def]
