@@ -9,6 +9,7 @@ import json
 import os
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -373,6 +374,33 @@ def test_prune_never_deletes_a_lock_in_use(tmp_path: Path) -> None:
     assert h.path.with_suffix(".lock").exists() and not dead.exists()
     h.release("A")
     assert not h.path.with_suffix(".lock").exists()  # (deleted by its holder)
+
+
+def test_a_hung_build_holds_the_lock_only_up_to_its_wait_limit(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A holds the build lock and never lets go (a hung build): B waits LOCK_WAIT_S (30 min;
+    here 0.5 s), then goes on without the lock and builds itself, so a hung process cannot
+    stop a machine's runs. Reference: B's wait and that A still holds the lock."""
+    import worker.engine.housing.cache as cache
+
+    h = _Holders(tmp_path / "housing_h.npz", tmp_path / "events")
+    h.start("A")
+    h.wait_for("A.in")
+    monkeypatch.setattr(cache, "LOCK_WAIT_S", 0.5)
+    seen: list[tuple[float, bool]] = []
+
+    def b() -> None:
+        with cache.build_lock(h.path) as waited:
+            seen.append((waited, h.holds("A")))
+
+    thread = threading.Thread(target=b, daemon=True)  # (a wait without limit fails, not hangs)
+    thread.start()
+    thread.join(timeout=30)
+    assert not thread.is_alive() and len(seen) == 1
+    waited, a_holds = seen[0]
+    assert 0.5 <= waited < 5.0 and a_holds
+    assert h.path.with_suffix(".lock").exists()  # (A's: B deletes only a lock it held)
+    h.release("A")
 
 
 def test_build_is_reproducible(tmp_path: Path) -> None:
