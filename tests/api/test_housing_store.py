@@ -10,6 +10,9 @@ from __future__ import annotations
 
 import datetime as dt
 import os
+import socket
+import subprocess
+import sys
 import threading
 import time
 from pathlib import Path
@@ -22,6 +25,7 @@ from backend.db import repo
 from backend.db.migrate import upgrade
 from backend.db.models import HousingBuildRow, HousingFileRow
 from backend.db.session import session_factory
+from tests.conftest import ROOT
 from tests.engine.test_full_linear import design
 from worker import housing_store
 from worker.engine.failures import RunCancelled
@@ -402,3 +406,22 @@ def test_a_build_running_past_its_limit_stops_renewing_its_claim(
         assert beat.beat() is False  # (the side thread stops)
         assert heartbeat() == old
         assert repo.claim_housing_build(s, "slow.npz", "other:2:u", 30) is None  # taken over
+
+
+def test_a_restarted_process_with_the_same_host_and_pid_is_another_builder(
+        db_url: str) -> None:
+    """A container restarted after a crash can come back with its old host name and pid: its
+    builder id differs in the per-process tag, so it does not take its dead predecessor's
+    claim for its own (it waits, or takes the claim over once stale). Reference: the ids of
+    two processes, and the claim of an id equal but for the tag."""
+    ids = [subprocess.run([sys.executable, "-c", "from worker.housing_store import builder_id;"
+                           " print(builder_id())"], capture_output=True, text=True, cwd=ROOT,
+                          check=True).stdout.strip() for _ in range(2)]
+    host, pid, tag = ids[0].rsplit(":", 2)
+    assert host == socket.gethostname() and pid.isdigit() and len(tag) == 6
+    assert ids[0].rsplit(":", 1)[1] != ids[1].rsplit(":", 1)[1]
+    with session_factory(db_url)() as s:
+        _empty_tables(s)
+        assert repo.claim_housing_build(s, "r.npz", "h:7:aaaaaa", 120) is None
+        assert repo.claim_housing_build(s, "r.npz", "h:7:bbbbbb", 120) == "h:7:aaaaaa"
+        assert not repo.beat_housing_build(s, "r.npz", "h:7:bbbbbb")
