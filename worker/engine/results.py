@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any, TypedDict, cast
 
 import numpy as np
 
-from . import engine_build, engine_version
+from . import engine_build
 
 if TYPE_CHECKING:
     from backend.spec.design import Design
@@ -128,8 +128,9 @@ class RunupResult:
     housing: dict[str, Any] | None = None
     # the engine builds (``builds_of``: hash of the engine's sources, with the sparse solver for
     # an FE housing) that computed the points: this process's; a fanned-out run's merged from
-    # its points; [] for a result stored before builds were recorded
-    engine_builds: list[str] = field(default_factory=lambda: [engine_version()])
+    # its points; [] for a result stored before builds were recorded. Required, so that no
+    # result records a build it did not take from its design
+    engine_builds: list[str] = field(kw_only=True)
 
     def summary(self) -> dict[str, Any]:
         """JSON-serialisable summary (the contract listed in docs/engine_quick.md)."""
