@@ -6,8 +6,16 @@ import json
 
 from fastapi import APIRouter, HTTPException, status
 from sqlalchemy import select
+from sqlalchemy.orm import selectinload
 
-from backend.api.deps import SessionDep, design_or_404
+from backend.api.deps import (
+    LIST_LIMIT_DEFAULT,
+    MAX_ID,
+    BeforeQuery,
+    LimitQuery,
+    SessionDep,
+    design_or_404,
+)
 from backend.api.schemas import (
     DesignIn,
     DesignListItem,
@@ -16,11 +24,10 @@ from backend.api.schemas import (
     RunOut,
     design_out,
     key_parameters,
-    utc,
 )
 from backend.api.validation import validate_design
 from backend.db import repo
-from backend.db.models import DesignRow
+from backend.db.models import DesignRow, RunRow, utc
 from backend.dispatch import enqueue_points, enqueue_run
 from backend.examples import demo_design_path
 
@@ -41,8 +48,15 @@ def create_design(body: DesignIn, session: SessionDep) -> DesignOut:
 
 
 @router.get("")
-def list_designs(session: SessionDep) -> list[DesignListItem]:
-    rows = session.scalars(select(DesignRow).order_by(DesignRow.id.desc())).all()
+def list_designs(session: SessionDep, limit: LimitQuery = LIST_LIMIT_DEFAULT,
+                 before_id: BeforeQuery = None) -> list[DesignListItem]:
+    """The newest designs with their run counts; a page shorter than ``limit`` is the last."""
+    q = (select(DesignRow).options(  # (their runs in one more query)
+        selectinload(DesignRow.runs).load_only(RunRow.status, RunRow.key_results))
+        .order_by(DesignRow.id.desc()).limit(limit))
+    if before_id is not None:
+        q = q.where(DesignRow.id < min(before_id, MAX_ID))
+    rows = session.scalars(q).all()
     items = []
     for r in rows:
         done = [run for run in r.runs if run.status == "succeeded"]

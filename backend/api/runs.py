@@ -10,8 +10,15 @@ from fastapi import APIRouter, HTTPException
 from fastapi.responses import PlainTextResponse
 from sqlalchemy import select
 
-from backend.api.deps import MAX_ID, SessionDep, run_or_404
-from backend.api.schemas import RunOut
+from backend.api.deps import (
+    LIST_LIMIT_DEFAULT,
+    MAX_ID,
+    BeforeQuery,
+    LimitQuery,
+    SessionDep,
+    run_or_404,
+)
+from backend.api.schemas import RUN_LIST_LOADS, RunOut
 from backend.db import repo
 from backend.db.models import RunRow
 from backend.figures import runup as runup_figures
@@ -20,12 +27,17 @@ router = APIRouter(prefix="/runs", tags=["runs"])
 
 
 @router.get("")
-def list_runs(session: SessionDep, design_id: int | None = None) -> list[RunOut]:
-    q = select(RunRow).order_by(RunRow.id.desc())
+def list_runs(session: SessionDep, design_id: int | None = None,
+              limit: LimitQuery = LIST_LIMIT_DEFAULT,
+              before_id: BeforeQuery = None) -> list[RunOut]:
+    """The newest runs (of one design); a page shorter than ``limit`` is the last."""
+    q = select(RunRow).options(*RUN_LIST_LOADS).order_by(RunRow.id.desc()).limit(limit)
     if design_id is not None:
         if not 0 < design_id <= MAX_ID:
             return []
         q = q.where(RunRow.design_id == design_id)
+    if before_id is not None:
+        q = q.where(RunRow.id < min(before_id, MAX_ID))
     return [RunOut.of(r) for r in session.scalars(q)]
 
 

@@ -7,9 +7,9 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
 from sqlalchemy import select
-from sqlalchemy.orm import object_session
+from sqlalchemy.orm import object_session, selectinload
 
-from backend.db.models import DesignRow, RunPointRow, RunRow, utc
+from backend.db.models import DesignRow, RunPointRow, RunResultRow, RunRow, utc
 
 
 class DesignIn(BaseModel):
@@ -81,6 +81,13 @@ def _phase(run: RunRow) -> str | None:
                           .order_by(RunPointRow.idx).limit(1))
 
 
+# what RunOut reads besides the run row, loaded with a list of runs in two more queries
+# (not one query per run): the design's name, and the result's small columns
+RUN_LIST_LOADS = (selectinload(RunRow.design).load_only(DesignRow.name),
+                  selectinload(RunRow.result).load_only(RunResultRow.complete,
+                                                        RunResultRow.n_points))
+
+
 class RunOut(BaseModel):
     id: int
     design_id: int
@@ -118,8 +125,7 @@ class RunOut(BaseModel):
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
             has_results=run.result is not None,
             results_complete=run.result is not None and bool(run.result.complete),
-            results_points=len((run.result.summary or {}).get("speed_points") or [])
-            if run.result is not None else 0,
+            results_points=run.result.n_points if run.result is not None else 0,
             key_results=run.key_results,
             fan_out=bool(run.fan_out),
         )

@@ -153,9 +153,10 @@ class RunResultRow(Base):
     __tablename__ = "run_results"
 
     run_id: Mapped[int] = mapped_column(ForeignKey("runs.id"), primary_key=True)
-    summary: Mapped[dict[str, Any]] = mapped_column(JSON)
     # deferred: run lists and progress polls read the small columns only (loaded on access)
+    summary: Mapped[dict[str, Any]] = mapped_column(JSON, deferred=True)
     arrays_npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
     complete: Mapped[int] = mapped_column(Integer, default=1)
+    n_points: Mapped[int] = mapped_column(Integer, default=0, server_default="0")  # in summary
 
     run: Mapped[RunRow] = relationship(back_populates="result")

@@ -278,12 +278,14 @@ def store_result(session: Session, run: RunRow, summary: dict[str, Any],
         _fenced(session, lease, key_results=key_results(summary), heartbeat_at=db_now(session))
     else:
         run.key_results = key_results(summary)
+    n_points = len(summary.get("speed_points") or [])
     existing = session.get(RunResultRow, run.id)
     if existing is None:
         session.add(RunResultRow(run_id=run.id, summary=summary, arrays_npz=blob,
-                                 complete=int(complete)))
+                                 complete=int(complete), n_points=n_points))
     else:
-        existing.summary, existing.arrays_npz, existing.complete = summary, blob, int(complete)
+        existing.summary, existing.arrays_npz = summary, blob
+        existing.complete, existing.n_points = int(complete), n_points
     session.commit()
 
 

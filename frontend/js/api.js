@@ -57,13 +57,14 @@ export const api = {
   studies: () => get("/studies"),
   study: (id, speed) => get(`/studies/${id}${speed ? `?speed_rpm=${speed}` : ""}`),
   createStudy: (body) => post("/studies", body),
-  designs: () => get("/designs"),
+  designs: (limit) => get(`/designs${limit ? `?limit=${limit}` : ""}`),
   design: (id) => get(`/designs/${id}`),
   designStructure: (id) => get(`/designs/${id}/structure`),
   createDesign: (name, spec) => post("/designs", { name, spec }),
   submitRun: (designId, fidelity, fanOut = false) =>
     post(`/designs/${designId}/runs`, { ...(fidelity ? { fidelity } : {}), ...(fanOut ? { fan_out: true } : {}) }),
-  runs: (designId) => get(designId == null ? "/runs" : `/runs?design_id=${designId}`),
+  runs: (designId, limit) => get(`/runs?${new URLSearchParams({
+    ...(designId == null ? {} : { design_id: designId }), ...(limit ? { limit } : {}) })}`),
   run: (id) => get(`/runs/${id}`),
   cancel: (id) => post(`/runs/${id}/cancel`),
   summary: (id) => get(`/runs/${id}/summary`),

@@ -33,10 +33,13 @@ def test_migrations_create_the_tables(pg_client, pg_url: str) -> None:  # type: 
             "select table_name from information_schema.tables where table_schema='public'"
         )).scalars())
         version = c.execute(text("select version_num from alembic_version")).scalar_one()
+        result_columns = set(c.execute(text(
+            "select column_name from information_schema.columns "
+            "where table_name='run_results'")).scalars())
     eng.dispose()
     assert {"designs", "runs", "run_results", "run_points", "housing_files",
             "housing_builds", "alembic_version"} <= tables
-    assert version == "0007"
+    assert version == "0008" and "n_points" in result_columns
 
 
 def test_design_and_run_rows_on_postgres(pg_client) -> None:  # type: ignore[no-untyped-def]

@@ -8,6 +8,7 @@ import datetime as dt
 
 import pytest
 from sqlalchemy import update
+from sqlalchemy.orm import undefer
 
 from backend.api.schemas import RunOut
 from backend.db import repo
@@ -93,7 +94,7 @@ def _result(url: str, run_id: int) -> tuple[RunRow, RunResultRow | None]:
     with session_factory(url)() as s:
         run = s.get(RunRow, run_id)
         assert run is not None
-        return run, s.get(RunResultRow, run_id)
+        return run, s.get(RunResultRow, run_id, options=[undefer(RunResultRow.summary)])
 
 
 def test_stale_attempt_writes_are_refused_after_takeover(db_url: str) -> None:

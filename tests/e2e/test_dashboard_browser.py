@@ -14,6 +14,7 @@ import re
 import time
 import urllib.request
 from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -430,26 +431,40 @@ def test_run_page_says_when_the_housing_model_is_built(page, live_stack) -> None
     assert not page.js_errors, page.js_errors
 
 
-def test_with_no_worker_online_the_run_page_says_so(page, live_stack, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """An API whose broker has no worker (its own Redis database and SQLite file, a real
-    second API process): a submitted run stays queued, and the run page and the top bar say
-    that no worker is online (the run starts when one is), instead of waiting in silence."""
+@contextmanager
+def _second_api(live_stack, folder: Path, fill=None) -> Iterator[str]:  # type: ignore[no-untyped-def]
+    """A real second API process on its own SQLite file and Redis database (no worker listens
+    there), its database filled by ``fill(session)`` first; its base URL."""
     import subprocess
     import sys
 
     from backend import devstack
 
     port = devstack.free_port()
+    db_url = f"sqlite:///{folder / 'alone.db'}"
     env = dict(live_stack.env, RINGWHIRL_BROKER_URL=live_stack.broker_url.rsplit("/", 1)[0] + "/7",
-               RINGWHIRL_DATABASE_URL=f"sqlite:///{tmp_path / 'alone.db'}",
-               RINGWHIRL_VAR_DIR=str(tmp_path))
+               RINGWHIRL_DATABASE_URL=db_url, RINGWHIRL_VAR_DIR=str(folder))
     cli = [sys.executable, "-m", "backend.cli"]
     subprocess.run([*cli, "db", "upgrade"], env=env, cwd=ROOT, check=True, capture_output=True)
+    if fill is not None:
+        with session_factory(db_url)() as session:
+            fill(session)
     api = subprocess.Popen([*cli, "serve", "--port", str(port)], env=env, cwd=ROOT,
                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     base = f"http://127.0.0.1:{port}"
     try:
         devstack.wait_for(lambda: devstack.http_ok(base + "/health"), 60, "the second API")
+        yield base
+    finally:
+        api.terminate()
+        api.wait(timeout=20)
+
+
+def test_with_no_worker_online_the_run_page_says_so(page, live_stack, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """An API whose broker has no worker (its own Redis database and SQLite file, a real
+    second API process): a submitted run stays queued, and the run page and the top bar say
+    that no worker is online (the run starts when one is), instead of waiting in silence."""
+    with _second_api(live_stack, tmp_path) as base:
         req = urllib.request.Request(base + "/api/v1/designs", method="POST",
                                      data=json.dumps({"spec": reduced_demo()}).encode(),
                                      headers={"Content-Type": "application/json"})
@@ -467,9 +482,35 @@ def test_with_no_worker_online_the_run_page_says_so(page, live_stack, tmp_path) 
         sync_api.expect(badge).to_contain_text("no worker online", timeout=20_000)
         assert "warn" in (badge.get_attribute("class") or "")
         sync_api.expect(page.locator("#run-status")).to_have_text("queued")
-    finally:
-        api.terminate()
-        api.wait(timeout=20)
+    assert not page.js_errors, page.js_errors
+
+
+def test_home_lists_the_newest_hundred_and_shows_more(page, live_stack, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A database with 130 designs of one ended run each (a second API on its own SQLite file,
+    filled directly): the home page lists the newest 100 designs and runs, says so, and "Show
+    100 more" lists all 130, after which the line goes (the last page is shorter)."""
+    expect = sync_api.expect
+
+    def fill(session) -> None:  # type: ignore[no-untyped-def]
+        for i in range(130):
+            design = repo.add_design(session, f"paged design {i}", reduced_demo())
+            run = repo.claim(session, repo.add_run(session, design, "quick", [2e4]).id,
+                             "browser-test", 300, 3)
+            assert run is not None
+            repo.finish(session, repo.Lease.of(run), "failed", "ended by the test")
+
+    with _second_api(live_stack, tmp_path, fill) as base:
+        page.goto(base + "/#/")
+        for what in ("designs", "runs"):
+            rows = page.locator(f"#{what}-panel tbody tr")
+            expect(rows).to_have_count(100, timeout=20_000)
+            line = page.locator(f"#more-{what}-line")
+            expect(line).to_contain_text(f"Showing the newest 100 {what}.")
+            page.locator(f"#more-{what}").click()
+            expect(rows).to_have_count(130, timeout=20_000)
+            expect(line).to_be_hidden()
+        first = page.locator("#designs-panel tbody tr").first
+        expect(first).to_contain_text("paged design 129")  # (newest first)
     assert not page.js_errors, page.js_errors
 
 

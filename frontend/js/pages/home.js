@@ -6,6 +6,7 @@ import { workbench } from "./workbench.js";
 import { designsTable, runsTable, ACTIVE } from "../lists.js";
 
 const DRAFT = "ringwhirl.draft";
+const PAGE = 100;  // rows of each list at first, and added by "Show more"
 
 export async function homePage(ctx, main) {
   const editorSlot = h("section.panel#editor-panel", h("h2", "New design — start from the demo turbocharger"),
@@ -54,28 +55,50 @@ async function loadLists(ctx, designsSlot, runsSlot) {
     compareBtn.textContent = ids.length ? `Compare selected (${ids.length})` : "Compare selected";
   };
 
+  // The newest PAGE designs and runs; "Show more" adds a page (the API serves the newest first).
+  const limits = { designs: PAGE, runs: PAGE };
+  const more = { designs: moreLine("designs"), runs: moreLine("runs") };
+  function moreLine(what) {
+    const text = h("span");
+    const btn = h(`button#more-${what}.secondary.small`, { type: "button" }, `Show ${PAGE} more`);
+    btn.addEventListener("click", () => { limits[what] += PAGE; refresh(); });
+    return { el: h(`p.muted.more#more-${what}-line`, { hidden: true }, text, " ", btn), text };
+  }
+  const showMore = (what, n) => {
+    more[what].el.hidden = n < limits[what];  // (a shorter page is the last)
+    more[what].text.textContent = `Showing the newest ${n} ${what}.`;
+  };
+
+  let poll = 0;  // (a refresh makes pending polls and answers stale: one poll at a time)
+  const schedule = (ms) => {
+    const mine = poll;
+    ctx.timer(() => { if (mine === poll) refresh(); }, ms);
+  };
   const refresh = async () => {
+    const mine = ++poll;
     let designs, runs;
     try {
-      [designs, runs] = await Promise.all([api.designs(), api.runs()]);
+      [designs, runs] = await Promise.all([api.designs(limits.designs), api.runs(null, limits.runs)]);
     } catch (err) {
-      if (!ctx.alive()) return;
+      if (!ctx.alive() || mine !== poll) return;
       if (!dTable) clear(designsSlot).append(h("h2", "Designs"), h("p.error", `Could not load: ${err.message}`));
       if (!rTable) clear(runsSlot).append(h("h2", "Runs"), h("p.error", `Could not load: ${err.message}`));
-      ctx.timer(refresh, 10000);
+      schedule(10000);
       return;
     }
-    if (!ctx.alive()) return;
+    if (!ctx.alive() || mine !== poll) return;  // (a later refresh answers instead)
     if (!dTable) {
       dTable = designsTable(designs);
-      clear(designsSlot).append(h("h2", "Designs"), dTable.el);
+      clear(designsSlot).append(h("h2", "Designs"), dTable.el, more.designs.el);
     } else dTable.update(designs);
     if (!rTable) {
       rTable = runsTable(runs, { onSelect, toolbar: compareBtn });
-      clear(runsSlot).append(h("h2", "Runs"), rTable.el);
+      clear(runsSlot).append(h("h2", "Runs"), rTable.el, more.runs.el);
     } else rTable.update(runs);
+    showMore("designs", designs.length);
+    showMore("runs", runs.length);
     // Keep the lists live while something is running.
-    ctx.timer(refresh, runs.some((r) => ACTIVE.has(r.status)) ? 2000 : 15000);
+    schedule(runs.some((r) => ACTIVE.has(r.status)) ? 2000 : 15000);
   };
   await refresh();
 }
