@@ -4,8 +4,10 @@ broker's Redis: every API replica serves the same numbers, and nothing is lost o
 
 What an operator alerts on: runs waiting too long (``ringwhirl_oldest_queued_run_age_seconds``
 with ``ringwhirl_workers_online`` 0), failures (``ringwhirl_runs{status="failed"}`` rising), a
-mixed fleet (more than one ``engine_version`` online), a housing build that does not end, and
-either store being down (``ringwhirl_database_up``, ``ringwhirl_broker_up``).
+mixed fleet (more than one ``engine_version`` in ``ringwhirl_workers_online_by_engine``), a
+housing build that does not end, and either store being down (``ringwhirl_database_up``,
+``ringwhirl_broker_up``). Each scrape scans the runs and points tables once (grouped counts):
+cheap at a team's scale; scrape every 30 s or so, not every second.
 """
 
 from __future__ import annotations
@@ -89,15 +91,19 @@ def broker_metrics(url: str) -> list[Metric]:
                                "Jobs (runs and fanned-out points) waiting for a worker")
     queued.add_metric([], worker_registry.queued(r))
     online = GaugeMetricFamily("ringwhirl_workers_online",
-                               "Worker processes online by engine version",
-                               labels=["engine_version"])
-    pool = GaugeMetricFamily("ringwhirl_worker_pool_processes",
-                             "Pool processes (jobs at once) of the workers online")
+                               "Worker processes online (0: none, the alert's series)")
+    online.add_metric([], len(entries))
+    by_version = GaugeMetricFamily("ringwhirl_workers_online_by_engine",
+                                   "Worker processes online by engine version (more than one "
+                                   "version: results may differ by machine)",
+                                   labels=["engine_version"])
     versions = Counter(str(e.get("engine_version") or "unknown") for e in entries)
     for v, n in sorted(versions.items()):
-        online.add_metric([v], n)
+        by_version.add_metric([v], n)
+    pool = GaugeMetricFamily("ringwhirl_worker_pool_processes",
+                             "Pool processes (jobs at once) of the workers online")
     pool.add_metric([], sum(int(e.get("concurrency") or 0) for e in entries))
-    return [queued, online, pool]
+    return [queued, online, by_version, pool]
 
 
 def collect(session_factory: Callable[[], Session], broker_url: str) -> Iterator[Metric]:

@@ -29,7 +29,7 @@ def compare(session: SessionDep, runs: str = Query(..., examples=["1,2"])) -> di
     labels = [f"run {r.id}: {r.design.name}" for r in rows]
     summaries = [r.result.summary if r.result is not None else None for r in rows]
     return {
-        "runs": [RunOut.of(r) for r in rows],
+        "runs": RunOut.list_of(rows),
         "differences": spec_differences([r.design.spec for r in rows]),
         # the engine builds that computed each run's points ([] unknown, or no result yet)
         "engine_builds": [list((s or {}).get("engine_builds") or []) for s in summaries],

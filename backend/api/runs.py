@@ -38,7 +38,7 @@ def list_runs(session: SessionDep, design_id: int | None = None,
         q = q.where(RunRow.design_id == design_id)
     if before_id is not None:
         q = q.where(RunRow.id < min(before_id, MAX_ID))
-    return [RunOut.of(r) for r in session.scalars(q)]
+    return RunOut.list_of(session.scalars(q))
 
 
 @router.get("/{run_id}")

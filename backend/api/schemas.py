@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as dt
+from collections.abc import Iterable
 from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, Field
@@ -67,18 +68,29 @@ class Progress(BaseModel):
                               "another worker's build of it; null while it computes them")
 
 
-def _phase(run: RunRow) -> str | None:
-    """A running run's phase: its own, or a fanned-out run's first point that has one (one
-    small query: the point rows carry their results)."""
+def _fan_out_phases(runs: list[RunRow]) -> dict[int, str]:
+    """The phase of each running fanned-out run among ``runs``: its first running point's that
+    has one, all in one small query (the point rows carry their results, so not loaded)."""
+    ids = [r.id for r in runs if r.status == "running" and r.fan_out]
+    session = object_session(runs[0]) if ids else None
+    if session is None:
+        return {}
+    phases: dict[int, str] = {}
+    for run_id, phase in session.execute(
+            select(RunPointRow.run_id, RunPointRow.phase)
+            .where(RunPointRow.run_id.in_(ids), RunPointRow.status == "running",
+                   RunPointRow.phase.is_not(None))
+            .order_by(RunPointRow.run_id, RunPointRow.idx)):
+        if phase is not None:
+            phases.setdefault(run_id, phase)
+    return phases
+
+
+def _phase(run: RunRow, fan_out_phases: dict[int, str]) -> str | None:
+    """A running run's phase: its own, or its first running point's (fan-out)."""
     if run.status != "running":
         return None
-    session = object_session(run)
-    if not run.fan_out or session is None:
-        return run.phase
-    return session.scalar(select(RunPointRow.phase)
-                          .where(RunPointRow.run_id == run.id, RunPointRow.status == "running",
-                                 RunPointRow.phase.is_not(None))
-                          .order_by(RunPointRow.idx).limit(1))
+    return fan_out_phases.get(run.id) if run.fan_out else run.phase
 
 
 # what RunOut reads besides the run row, loaded with a list of runs in two more queries
@@ -113,22 +125,39 @@ class RunOut(BaseModel):
     fan_out: bool
 
     @classmethod
-    def of(cls, run: RunRow) -> RunOut:
+    def list_of(cls, runs: Iterable[RunRow]) -> list[RunOut]:
+        """Several runs (their fan-out phases in one query, not one per run)."""
+        rows = list(runs)
+        phases = _fan_out_phases(rows)
+        return [cls.of(r, phases) for r in rows]
+
+    @classmethod
+    def of(cls, run: RunRow, fan_out_phases: dict[int, str] | None = None) -> RunOut:
+        if fan_out_phases is None:
+            fan_out_phases = _fan_out_phases([run])
         return cls(
             id=run.id, design_id=run.design_id, design_name=run.design.name,
             fidelity=run.fidelity, status=run.status,
             progress=Progress(fraction=run.progress_fraction, points_done=run.points_done,
                               n_points=run.n_points, current_speed_rpm=run.current_speed_rpm,
-                              phase=_phase(run)),
+                              phase=_phase(run, fan_out_phases)),
             error=run.error, attempts=run.attempts, worker=run.worker,
             created_at=utc(run.created_at), started_at=utc(run.started_at),
             finished_at=utc(run.finished_at), wall_time_s=run.wall_time_s,
             has_results=run.result is not None,
             results_complete=run.result is not None and bool(run.result.complete),
-            results_points=run.result.n_points if run.result is not None else 0,
+            results_points=_result_points(run.result),
             key_results=run.key_results,
             fan_out=bool(run.fan_out),
         )
+
+
+def _result_points(result: RunResultRow | None) -> int:
+    """The speed points of a stored result; from its summary where ``n_points`` is 0 (a
+    result an older worker stored during a rolling upgrade: it did not write the column)."""
+    if result is None:
+        return 0
+    return result.n_points or len(result.summary.get("speed_points") or [])
 
 
 def design_out(row: DesignRow) -> DesignOut:

@@ -89,7 +89,7 @@ def _study_out(session: SessionDep, study: StudyRow) -> dict[str, Any]:
     runs = [session.get(RunRow, i) for i in study.run_ids]
     return {"id": study.id, "name": study.name, "field": study.field, "values": study.values,
             "created_at": utc(study.created_at),
-            "runs": [RunOut.of(r) for r in runs if r is not None]}
+            "runs": RunOut.list_of(r for r in runs if r is not None)}
 
 
 @router.get("")

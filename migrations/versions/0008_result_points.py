@@ -11,28 +11,20 @@ down_revision = "0007"
 branch_labels = None
 depends_on = None
 
-BATCH = 200  # results read at a time while filling the column
+# the length of summary.speed_points in SQL, so the column fills in one statement (the table
+# is locked while this migration runs; no summary travels to Python); 0 when not an array
+POINTS_SQL = {
+    "postgresql": "CASE WHEN json_typeof(summary -> 'speed_points') = 'array' "
+                  "THEN json_array_length(summary -> 'speed_points') ELSE 0 END",
+    "sqlite": "COALESCE(CASE WHEN json_type(summary, '$.speed_points') = 'array' "
+              "THEN json_array_length(summary, '$.speed_points') END, 0)",
+}
 
 
 def upgrade() -> None:
     with op.batch_alter_table("run_results") as batch:
         batch.add_column(sa.Column("n_points", sa.Integer(), nullable=False, server_default="0"))
-    results = sa.table("run_results", sa.column("run_id", sa.Integer),
-                       sa.column("summary", sa.JSON), sa.column("n_points", sa.Integer))
-    conn = op.get_bind()
-    last = 0
-    while True:
-        rows = conn.execute(sa.select(results.c.run_id, results.c.summary)
-                            .where(results.c.run_id > last).order_by(results.c.run_id)
-                            .limit(BATCH)).all()
-        if not rows:
-            break
-        for run_id, summary in rows:
-            n = len((summary or {}).get("speed_points") or [])
-            if n:
-                conn.execute(sa.update(results).where(results.c.run_id == run_id)
-                             .values(n_points=n))
-        last = rows[-1][0]
+    op.execute(f"UPDATE run_results SET n_points = {POINTS_SQL[op.get_bind().dialect.name]}")
 
 
 def downgrade() -> None:

@@ -8,7 +8,9 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator
 from contextlib import contextmanager
+from pathlib import Path
 
+import pytest
 from sqlalchemy import event
 from sqlalchemy.engine import Engine
 
@@ -73,42 +75,70 @@ def test_lists_page_newest_first(api_client, sqlite_url: str) -> None:  # type: 
         assert api_client.get(f"{path}?limit=5001").status_code == 422
 
 
+def _running_fan_outs(url: str, n: int) -> None:
+    """``n`` fanned-out runs, each with a running point that says its phase."""
+    with session_factory(url)() as s:
+        design = repo.add_design(s, "fan", reduced_demo())
+        for k in range(n):
+            run = repo.add_run(s, design, "full", [2e4, 4e4], fan_out=True)
+            point = repo.claim_point(s, run.id, 1, "w", 300, 3)
+            assert point is not None
+            repo.set_phase(s, repo.PointLease.of(point), f"building {k}")
+            s.commit()
+
+
 def test_a_list_costs_the_same_statements_however_long(api_client, sqlite_url: str) -> None:  # type: ignore[no-untyped-def]
-    """Reference: the statements for a list of 2 designs × 2 runs against 12 × 4."""
+    """Ended runs with and without results, and running fanned-out runs (whose phase comes
+    from their points). Reference: the statements for a list of 2 designs × 2 runs and one
+    running fan-out, against 12 × 4 and 5."""
     counts = []
-    for n_designs, runs_each in ((2, 2), (10, 2)):
+    for n_designs, runs_each, fan_outs in ((2, 2, 1), (10, 2, 4)):
         _fill(sqlite_url, n_designs, runs_each)
+        _running_fan_outs(sqlite_url, fan_outs)
         for path in ("/api/v1/runs", "/api/v1/designs"):
             with _statements() as seen:
                 assert api_client.get(path).status_code == 200
             counts.append((path, len(seen)))
     assert counts[:2] == counts[2:], counts
     assert all(n <= 4 for _, n in counts), counts
+    phases = [r["progress"]["phase"] for r in api_client.get("/api/v1/runs").json()
+              if r["fan_out"]]
+    assert phases == [f"building {k}" for k in (3, 2, 1, 0, 0)]  # (newest first)
 
 
-def test_the_migration_counts_the_points_of_results_stored_before_it(tmp_path) -> None:  # type: ignore[no-untyped-def]
+@pytest.fixture(params=["sqlite", pytest.param("postgres", marks=pytest.mark.postgres)])
+def fresh_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
+    if request.param == "sqlite":
+        return f"sqlite:///{tmp_path / 'old.db'}"
+    return str(request.getfixturevalue("pg_url"))
+
+
+def test_the_migration_counts_the_points_of_results_stored_before_it(fresh_url: str) -> None:
     """Migration 0008 fills ``run_results.n_points`` from each stored summary (the run lists'
-    ``results_points``). Reference: the summaries' own point counts."""
+    ``results_points``), in SQL on both databases. Reference: the summaries' own point counts
+    (0 where there is no list of points)."""
     from alembic import command
     from sqlalchemy import create_engine, text
 
     from backend.db.migrate import alembic_config, upgrade
 
-    url = f"sqlite:///{tmp_path / 'old.db'}"
-    command.upgrade(alembic_config(url), "0007")
-    engine = create_engine(url)
+    command.upgrade(alembic_config(fresh_url), "0007")
+    summaries = {1: {"speed_points": [{}] * 3}, 2: {"speed_points": []}, 3: {},
+                 4: {"speed_points": None}, 5: {"speed_points": [{"speed_rpm": 2e4}]}}
+    engine = create_engine(fresh_url)
     with engine.begin() as c:
         c.execute(text("INSERT INTO designs (id, name, spec, spec_sha256, created_at) "
-                       "VALUES (1, 'd', '{}', 'x', '2026-01-01')"))
-        for run_id, n in ((1, 3), (2, 0)):
+                       "VALUES (1, 'd', '{}', 'x', :t)"), {"t": "2026-01-01"})
+        for run_id, summary in summaries.items():
             c.execute(text("INSERT INTO runs (id, design_id, fidelity, status, progress_fraction,"
-                           " points_done, n_points, cancel_requested, attempts, created_at) "
-                           "VALUES (:i, 1, 'quick', 'succeeded', 1, :n, :n, 0, 1, '2026-01-01')"),
-                      {"i": run_id, "n": n})
+                           " points_done, n_points, cancel_requested, attempts, created_at, "
+                           "fan_out, assembly_attempts) VALUES (:i, 1, 'quick', 'succeeded', 1,"
+                           " 0, 0, 0, 1, :t, 0, 0)"), {"i": run_id, "t": "2026-01-01"})
             c.execute(text("INSERT INTO run_results (run_id, summary, arrays_npz, complete) "
-                           "VALUES (:i, :s, x'00', 1)"),
-                      {"i": run_id, "s": json.dumps({"speed_points": [{}] * n})})
-    upgrade(url)
+                           "VALUES (:i, :s, :b, 1)"),
+                      {"i": run_id, "s": json.dumps(summary), "b": b"\x00"})
+    upgrade(fresh_url)
     with engine.connect() as c:
-        got = dict(c.execute(text("SELECT run_id, n_points FROM run_results")).all())
-    assert got == {1: 3, 2: 0}
+        got = {i: n for i, n in c.execute(text("SELECT run_id, n_points FROM run_results"))}
+    engine.dispose()
+    assert got == {1: 3, 2: 0, 3: 0, 4: 0, 5: 1}

@@ -105,9 +105,19 @@ def test_metrics_count_what_the_stores_hold(metrics_client: TestClient, sqlite_u
     assert got[("ringwhirl_housing_builds_in_progress", ())] == 1
     assert got[("ringwhirl_shared_housings", ())] == 0
     assert got[("ringwhirl_queued_jobs", ())] == 5
-    assert got[("ringwhirl_workers_online", (("engine_version", "aaa"),))] == 2
-    assert got[("ringwhirl_workers_online", (("engine_version", "bbb-superlu"),))] == 1
+    assert got[("ringwhirl_workers_online", ())] == 3
+    assert got[("ringwhirl_workers_online_by_engine", (("engine_version", "aaa"),))] == 2
+    assert got[("ringwhirl_workers_online_by_engine",
+                (("engine_version", "bbb-superlu"),))] == 1
     assert got[("ringwhirl_worker_pool_processes", ())] == 8
+
+
+def test_with_no_worker_online_the_count_says_zero(metrics_client: TestClient) -> None:
+    """The alert "no worker online" needs a series that says 0, not one that is absent."""
+    got = _samples(metrics_client)
+    assert got[("ringwhirl_broker_up", ())] == 1
+    assert got[("ringwhirl_workers_online", ())] == 0
+    assert got[("ringwhirl_worker_pool_processes", ())] == 0
 
 
 def test_a_broker_that_does_not_answer_leaves_the_scrape_working(

@@ -505,7 +505,7 @@ def test_home_lists_the_newest_hundred_and_shows_more(page, live_stack, tmp_path
             rows = page.locator(f"#{what}-panel tbody tr")
             expect(rows).to_have_count(100, timeout=20_000)
             line = page.locator(f"#more-{what}-line")
-            expect(line).to_contain_text(f"Showing the newest 100 {what}.")
+            expect(line).to_contain_text(f"Showing the newest 100 {what} (the filter")
             page.locator(f"#more-{what}").click()
             expect(rows).to_have_count(130, timeout=20_000)
             expect(line).to_be_hidden()

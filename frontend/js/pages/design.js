@@ -38,7 +38,7 @@ export async function designPage(ctx, main, id) {
   });
   const refresh = async () => {
     let runs;
-    try { runs = await api.runs(design.id); } catch (err) {
+    try { runs = await api.runs(design.id, 5000); } catch (err) {  // (all but a rare design's)
       if (ctx.alive() && !table) clear(runsSlot).append(h("h2", "Runs of this design"), h("p.error", err.message));
       return;
     }

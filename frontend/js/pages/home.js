@@ -7,6 +7,7 @@ import { designsTable, runsTable, ACTIVE } from "../lists.js";
 
 const DRAFT = "ringwhirl.draft";
 const PAGE = 100;  // rows of each list at first, and added by "Show more"
+const MAX_ROWS = 5000;  // the API's largest page (LIST_LIMIT_MAX)
 
 export async function homePage(ctx, main) {
   const editorSlot = h("section.panel#editor-panel", h("h2", "New design — start from the demo turbocharger"),
@@ -61,12 +62,14 @@ async function loadLists(ctx, designsSlot, runsSlot) {
   function moreLine(what) {
     const text = h("span");
     const btn = h(`button#more-${what}.secondary.small`, { type: "button" }, `Show ${PAGE} more`);
-    btn.addEventListener("click", () => { limits[what] += PAGE; refresh(); });
-    return { el: h(`p.muted.more#more-${what}-line`, { hidden: true }, text, " ", btn), text };
+    btn.addEventListener("click", () => { limits[what] = Math.min(limits[what] + PAGE, MAX_ROWS); refresh(); });
+    return { el: h(`p.muted.more#more-${what}-line`, { hidden: true }, text, " ", btn), text, btn };
   }
   const showMore = (what, n) => {
     more[what].el.hidden = n < limits[what];  // (a shorter page is the last)
-    more[what].text.textContent = `Showing the newest ${n} ${what}.`;
+    more[what].btn.hidden = limits[what] >= MAX_ROWS;
+    more[what].text.textContent = `Showing the newest ${n} ${what} (the filter searches these)` +
+      (limits[what] >= MAX_ROWS ? "; older ones through the API (before_id)." : ".");
   };
 
   let poll = 0;  // (a refresh makes pending polls and answers stale: one poll at a time)
