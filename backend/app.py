@@ -14,7 +14,17 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
-from backend.api import compare, designs, health, metrics, runs, structure, studies, workers
+from backend.api import (
+    compare,
+    designs,
+    health,
+    housings,
+    metrics,
+    runs,
+    structure,
+    studies,
+    workers,
+)
 from backend.db.migrate import upgrade
 from backend.db.session import session_factory
 from backend.dispatch import reconcile
@@ -68,7 +78,7 @@ def create_app(settings: Settings | None = None, *, migrate: bool = True) -> Fas
                   description="Turbocharger rotordynamics on floating ring bearings: designs, "
                   "run-ups, results and figures.")
     api = APIRouter(prefix="/api/v1")
-    for module in (designs, structure, runs, compare, studies, workers):
+    for module in (designs, structure, runs, compare, studies, workers, housings):
         api.include_router(module.router)
     app.include_router(api)
     app.include_router(health.router)

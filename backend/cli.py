@@ -49,6 +49,9 @@ def load_design(path: str, fidelity: str | None = None) -> Design:
 # --------------------------------------------------------------------------- run
 def cmd_run(args: argparse.Namespace) -> int:
     design = load_design(args.design, args.fidelity)
+    if design.housing.model == "npz" and design.housing.npz_sha256:
+        _fail(f"housing.npz_sha256 = {design.housing.npz_sha256!r}: an uploaded housing is "
+              "read by the service's workers; for a local run give housing.npz_path")
 
     from backend.figures.runup import build_all
     from backend.report import render_report
@@ -160,6 +163,8 @@ def cmd_submit(args: argparse.Namespace) -> int:
     spec = _read_json(args.design)
     try:
         with httpx.Client(base_url=base, timeout=30) as client:
+            if design.housing.model == "npz" and design.housing.npz_path:
+                spec = _with_uploaded_housing(client, spec, design.housing.npz_path)
             r = client.post("/api/v1/designs", json={"name": design.name, "spec": spec})
             if r.status_code == 422:
                 _fail("server rejected the design:\n" + "\n".join(
@@ -195,6 +200,26 @@ def cmd_submit(args: argparse.Namespace) -> int:
         _fail(f"{base}: {exc}", 1)
     print(json.dumps(run), flush=True)
     return 0 if run["status"] == "succeeded" else 1
+
+
+def _with_uploaded_housing(client: Any, spec: dict[str, Any], npz_path: str) -> dict[str, Any]:
+    """Upload the design's local housing file (the service accepts no paths) and name it by
+    its SHA-256 in the spec that is sent (the file on disk is left as it is)."""
+    path = Path(npz_path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        _fail(f"housing.npz_path = {npz_path!r}: cannot be read ({exc})")
+    r = client.post("/api/v1/housings", content=data, params={"name": path.name[:200]},
+                    headers={"Content-Type": "application/octet-stream"}, timeout=300)
+    if r.status_code == 422:
+        _fail(f"housing.npz_path = {npz_path!r}: server rejected the housing:\n" + "\n".join(
+            d["msg"] for d in r.json()["detail"]))
+    r.raise_for_status()
+    sha = r.json()["sha256"]
+    print(f"ringwhirl: housing {path.name} uploaded as {sha}", file=sys.stderr, flush=True)
+    housing = {k: v for k, v in spec["housing"].items() if k != "npz_path"}
+    return {**spec, "housing": {**housing, "npz_sha256": sha}}
 
 
 # --------------------------------------------------------------------------- engine tools

@@ -42,7 +42,7 @@ def demo_design() -> dict:
 
 @router.post("", status_code=status.HTTP_201_CREATED)
 def create_design(body: DesignIn, session: SessionDep) -> DesignOut:
-    design = validate_design(body.spec)
+    design = validate_design(body.spec, session)
     row = repo.add_design(session, body.name or design.name, body.spec)
     return design_out(row)
 
@@ -76,7 +76,7 @@ def get_design(design_id: int, session: SessionDep) -> DesignOut:
 @router.post("/{design_id}/runs", status_code=status.HTTP_202_ACCEPTED)
 def submit_run(design_id: int, session: SessionDep, body: RunIn | None = None) -> RunOut:
     row = design_or_404(session, design_id)
-    design = validate_design(row.spec)
+    design = validate_design(row.spec, session)
     fidelity = (body.fidelity if body else None) or design.analysis.fidelity
     fan_out = bool(body and body.fan_out)
     if fan_out and design.operating.mode != "stepped":

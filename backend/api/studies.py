@@ -66,7 +66,7 @@ def create_study(body: StudyIn, session: SessionDep) -> dict[str, Any]:
             raise _error("field", body.field, "must name an existing numeric field of the "
                          "spec (dotted path, `*` for every list item)") from exc
         spec["name"] = f"{body.name}: {body.field} = {v:g}"
-        variants.append((v, spec, validate_design(spec)))
+        variants.append((v, spec, validate_design(spec, session)))
     run_ids = []
     for _v, spec, design in variants:
         row = repo.add_design(session, spec["name"], spec)

@@ -113,6 +113,21 @@ class HousingFileRow(Base):
     used_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
 
 
+class ImportedHousingRow(Base):
+    """A reduced housing a user uploaded (``POST /api/v1/housings``, the documented ``.npz``),
+    under its SHA-256, which designs name (``housing.npz_sha256``); workers copy it into their
+    cache folder before a run (``worker/imported_housings.py``). Never pruned: a user's."""
+
+    __tablename__ = "imported_housings"
+
+    sha256: Mapped[str] = mapped_column(String(64), primary_key=True)
+    name: Mapped[str] = mapped_column(String(200), default="")
+    npz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True)
+    size_bytes: Mapped[int] = mapped_column(Integer)
+    info: Mapped[dict[str, Any]] = mapped_column(JSON)  # what the upload's check read
+    created_at: Mapped[dt.datetime] = mapped_column(DateTime(timezone=True), default=utcnow)
+
+
 class HousingBuildRow(Base):
     """A worker building a housing (the ``housing_files`` name it will publish): workers on
     other machines wanting the same housing wait for it instead of building it too, as long

@@ -27,6 +27,7 @@ from backend.db.models import (
     DesignRow,
     HousingBuildRow,
     HousingFileRow,
+    ImportedHousingRow,
     RunPointRow,
     RunResultRow,
     RunRow,
@@ -544,3 +545,30 @@ def release_housing_build(session: Session, name: str, builder: str) -> None:
     session.execute(delete(HousingBuildRow)
                     .where(HousingBuildRow.name == name, HousingBuildRow.builder == builder))
     session.commit()
+
+
+# --------------------------------------------------------------------------- imported housings
+def add_imported_housing(session: Session, name: str, npz: bytes, info: dict[str, Any]
+                         ) -> tuple[ImportedHousingRow, bool]:
+    """Store an uploaded housing under its SHA-256 (the row, and whether it is new: the same
+    file uploaded again is the same housing)."""
+    sha = hashlib.sha256(npz).hexdigest()
+    row = session.get(ImportedHousingRow, sha)
+    if row is not None:
+        return row, False
+    row = ImportedHousingRow(sha256=sha, name=name, npz=npz, size_bytes=len(npz), info=info,
+                             created_at=db_now(session))
+    session.add(row)
+    try:
+        session.commit()
+    except IntegrityError:  # (the same file uploaded at the same moment)
+        session.rollback()
+        existing = session.get(ImportedHousingRow, sha)
+        assert existing is not None
+        return existing, False
+    return row, True
+
+
+def imported_housing(session: Session, sha256: str) -> ImportedHousingRow | None:
+    """The uploaded housing of that SHA-256 (its blob loads on access)."""
+    return session.get(ImportedHousingRow, sha256)

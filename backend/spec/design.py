@@ -297,16 +297,19 @@ class FullOptions(_Strict):
 
 class Housing(_Strict):
     """The housing for fidelity "full": the built-in parametric housing (``builtin``, meshed
-    ``standard`` or ``coarse``), an imported Craig-Bampton ``.npz`` (``npz_path``) or a rigid
-    bore (``rigid``). ``bore_radius_mm`` None: ring outer radius + outer clearance of the first
-    bearing, rounded to 0.1 mm (the mesh does not resolve µm). Output node for the housing
-    surface velocity in the housing frame (z along the rotor axis from the housing's compressor
-    end, y up); None: on top of the housing above the compressor-side bearing.
+    ``standard`` or ``coarse``), an imported Craig-Bampton ``.npz`` (``npz_path`` on this
+    machine, or ``npz_sha256`` of one uploaded to the service) or a rigid bore (``rigid``).
+    ``bore_radius_mm`` None: ring outer radius + outer clearance of the first bearing, rounded
+    to 0.1 mm (the mesh does not resolve µm). Output node for the housing surface velocity in
+    the housing frame (z along the rotor axis from the housing's compressor end, y up); None:
+    on top of the housing above the compressor-side bearing.
     """
 
     model: Literal["builtin", "npz", "rigid"] = "builtin"
     mesh: Literal["standard", "coarse"] = "standard"
     npz_path: str | None = None
+    # an .npz uploaded to the service (POST /api/v1/housings), by its SHA-256
+    npz_sha256: Annotated[str, Field(pattern=r"^[0-9a-f]{64}$")] | None = None
     bore_radius_mm: PositiveFloat | None = None
     outer_radius_mm: PositiveFloat = 20.0
     margin_mm: PositiveFloat = 12.0
@@ -317,8 +320,12 @@ class Housing(_Strict):
 
     @model_validator(mode="after")
     def _npz(self) -> Housing:
-        if self.model == "npz" and not self.npz_path:
-            raise SpecRuleError("npz_path", self.npz_path, "is required when model = 'npz'")
+        if self.model == "npz" and not (self.npz_path or self.npz_sha256):
+            raise SpecRuleError("npz_path", self.npz_path, "is required when model = 'npz' "
+                                "(or npz_sha256 of a housing uploaded to the service)")
+        if self.npz_path and self.npz_sha256:
+            raise SpecRuleError("npz_sha256", self.npz_sha256, "give npz_path or npz_sha256, "
+                                "not both")
         return self
 
 

@@ -38,8 +38,8 @@ def test_migrations_create_the_tables(pg_client, pg_url: str) -> None:  # type: 
             "where table_name='run_results'")).scalars())
     eng.dispose()
     assert {"designs", "runs", "run_results", "run_points", "housing_files",
-            "housing_builds", "alembic_version"} <= tables
-    assert version == "0008" and "n_points" in result_columns
+            "housing_builds", "imported_housings", "alembic_version"} <= tables
+    assert version == "0009" and "n_points" in result_columns
 
 
 def test_design_and_run_rows_on_postgres(pg_client) -> None:  # type: ignore[no-untyped-def]

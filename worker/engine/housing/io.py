@@ -19,7 +19,9 @@ holding the other keys as lists.
 
 from __future__ import annotations
 
+import io
 import json
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -129,6 +131,30 @@ def load_npz(path: str | Path) -> CraigBamptonModel:
     """Read a reduced housing written by :func:`save_npz` or by another tool (SI inside)."""
     with np.load(Path(path), allow_pickle=False) as z:
         d = {k: z[k] for k in z.files}
+    return _from_npz_fields(d)
+
+
+def load_npz_bytes(data: bytes, max_unpacked_bytes: int) -> CraigBamptonModel:
+    """:func:`load_npz` of a file's bytes (an upload), refusing one that would unpack to more
+    than ``max_unpacked_bytes`` (its arrays' sizes as the archive states them) or that is not
+    an ``.npz`` at all."""
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            unpacked = sum(info.file_size for info in archive.infolist())
+    except zipfile.BadZipFile as e:
+        raise HousingFormatError(f"not an .npz (zip) file: {e}") from e
+    if unpacked > max_unpacked_bytes:
+        raise HousingFormatError(f"unpacks to {unpacked / 1e6:.0f} MB: at most "
+                                 f"{max_unpacked_bytes / 1e6:.0f} MB")
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            d = {k: z[k] for k in z.files}
+    except (ValueError, OSError, zipfile.BadZipFile) as e:  # (object arrays, damaged members)
+        raise HousingFormatError(f"cannot be read as .npz arrays: {e}") from e
+    return _from_npz_fields(d)
+
+
+def _from_npz_fields(d: dict) -> CraigBamptonModel:
     d["units"] = str(d.get("units", "SI"))
     if "format" in d and str(d["format"]) != FORMAT:
         raise HousingFormatError(f"format = {d['format']}: expected {FORMAT}")

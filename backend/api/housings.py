@@ -1,0 +1,87 @@
+"""Imported housings: a user's reduced housing model (the documented Craig-Bampton ``.npz``,
+docs/structure.md) uploaded once and named by designs through its SHA-256
+(``housing.model = "npz"``, ``housing.npz_sha256``), so that every worker, on any machine,
+runs on the same file. A path on the server (``npz_path``) is not accepted through the API:
+it would read a file of the worker's machine, which other machines do not have."""
+
+from __future__ import annotations
+
+import datetime as dt
+from typing import Any
+
+from fastapi import APIRouter, HTTPException, Query, Request, Response, status
+from pydantic import BaseModel, Field
+from sqlalchemy import select
+
+from backend.api.deps import SessionDep
+from backend.db import repo
+from backend.db.models import ImportedHousingRow, utc
+
+router = APIRouter(prefix="/housings", tags=["housings"])
+
+MAX_UPLOAD_BYTES = 256_000_000  # the .npz as sent
+MAX_UNPACKED_BYTES = 1_000_000_000  # its arrays, as the archive states their sizes
+
+
+class ImportedHousingOut(BaseModel):
+    sha256: str = Field(description="name it in a design as housing.npz_sha256")
+    name: str
+    size_bytes: int
+    info: dict[str, Any] = Field(description="what the upload's check read: coordinates, "
+                                 "interface grid (bores, axial layers, θ), output points")
+    created_at: dt.datetime
+
+
+def _out(row: ImportedHousingRow) -> ImportedHousingOut:
+    return ImportedHousingOut(sha256=row.sha256, name=row.name, size_bytes=row.size_bytes,
+                              info=row.info, created_at=utc(row.created_at))
+
+
+def _unusable(value: str, rule: str) -> HTTPException:
+    return HTTPException(422, [{"field": "<body>", "value": value, "rule": rule,
+                                "msg": f"<body> = {value}: {rule}"}])
+
+
+@router.post("", status_code=status.HTTP_201_CREATED,
+             openapi_extra={"requestBody": {"required": True, "content": {
+                 "application/octet-stream": {"schema": {"type": "string",
+                                                         "format": "binary"}}}}})
+async def upload_housing(request: Request, response: Response, session: SessionDep,
+                         name: str = Query("", max_length=200)) -> ImportedHousingOut:
+    """Upload a reduced housing (the raw ``.npz`` as the body); 201 with its SHA-256, or 200
+    with the stored one when the same file was uploaded before. A file that does not follow
+    the format is a 422 saying why."""
+    data = b""
+    async for chunk in request.stream():
+        data += chunk
+        if len(data) > MAX_UPLOAD_BYTES:
+            raise _unusable(f"<more than {MAX_UPLOAD_BYTES / 1e6:.0f} MB>",
+                            f"an upload is at most {MAX_UPLOAD_BYTES / 1e6:.0f} MB")
+    from worker.engine.housing.io import load_npz_bytes
+
+    try:
+        cb = load_npz_bytes(data, MAX_UNPACKED_BYTES)
+    except (ValueError, IndexError, KeyError, TypeError) as exc:
+        raise _unusable(f"<{len(data)} bytes>", f"not a reduced housing in the documented "
+                        f".npz format (docs/structure.md): {exc}") from exc
+    info = {"n_coordinates": int(cb.M.shape[0]), "interface_shape": list(cb.grid.shape),
+            "n_outputs": int(cb.output_rows.shape[0]), "damping_matrix": cb.D is not None}
+    row, created = repo.add_imported_housing(session, name, data, info)
+    if not created:
+        response.status_code = status.HTTP_200_OK
+    return _out(row)
+
+
+@router.get("")
+def list_housings(session: SessionDep) -> list[ImportedHousingOut]:
+    rows = session.scalars(select(ImportedHousingRow).order_by(ImportedHousingRow.created_at
+                                                               .desc()))
+    return [_out(r) for r in rows]
+
+
+@router.get("/{sha256}")
+def get_housing(sha256: str, session: SessionDep) -> ImportedHousingOut:
+    row = repo.imported_housing(session, sha256)
+    if row is None:
+        raise HTTPException(404, f"no imported housing {sha256}")
+    return _out(row)
