@@ -146,10 +146,10 @@ def _execute(session: Session, run: RunRow, lease: repo.Lease, beat: _Heartbeat,
     repo.heartbeat(session, lease, 0, run.n_points, speed_in_progress(design, 0, run.n_points))
     t0 = time.perf_counter()
     try:
-        engine_design = imported_housings.resolve(session, design)
+        design = imported_housings.resolve(session, design)  # (what follows reads this one)
         with shared_housing(session, design, lambda ph: repo.set_phase(session, lease, ph),
                             should_cancel):
-            result = run_runup(engine_design, on_point=on_point, should_cancel=should_cancel)
+            result = run_runup(design, on_point=on_point, should_cancel=should_cancel)
         repo.store_result(session, run, result.summary(), result.arrays(), complete=True,
                           lease=lease)
     except repo.Superseded:
@@ -250,10 +250,10 @@ def _compute_point(session: Session, run: RunRow, point: RunPointRow,
         return
     design.analysis.fidelity = run.fidelity  # type: ignore[assignment]
     try:
-        engine_design = imported_housings.resolve(session, design)
+        design = imported_housings.resolve(session, design)
         with shared_housing(session, design, lambda ph: repo.set_phase(session, lease, ph),
                             should_cancel):
-            result = _single_point(engine_design, point.idx, should_cancel)
+            result = _single_point(design, point.idx, should_cancel)
     except RunCancelled:
         repo.end_point(session, lease, "cancelled", "cancelled by user")
     except EngineFailure as exc:

@@ -7,11 +7,14 @@ it would read a file of the worker's machine, which other machines do not have."
 from __future__ import annotations
 
 import datetime as dt
+import threading
 from typing import Any
 
 from fastapi import APIRouter, HTTPException, Query, Request, Response, status
 from pydantic import BaseModel, Field
 from sqlalchemy import select
+from sqlalchemy.orm import Session
+from starlette.concurrency import run_in_threadpool
 
 from backend.api.deps import SessionDep
 from backend.db import repo
@@ -20,7 +23,8 @@ from backend.db.models import ImportedHousingRow, utc
 router = APIRouter(prefix="/housings", tags=["housings"])
 
 MAX_UPLOAD_BYTES = 256_000_000  # the .npz as sent
-MAX_UNPACKED_BYTES = 1_000_000_000  # its arrays, as the archive states their sizes
+MAX_UNPACKED_BYTES = 500_000_000  # its arrays, as their headers state them
+_CHECKS = threading.BoundedSemaphore(2)  # uploads checked at once (each ~2-3x its arrays)
 
 
 class ImportedHousingOut(BaseModel):
@@ -45,31 +49,41 @@ def _unusable(value: str, rule: str) -> HTTPException:
 @router.post("", status_code=status.HTTP_201_CREATED,
              openapi_extra={"requestBody": {"required": True, "content": {
                  "application/octet-stream": {"schema": {"type": "string",
-                                                         "format": "binary"}}}}})
+                                                         "format": "binary"}}}}},
+             responses={200: {"description": "the same file was uploaded before"}})
 async def upload_housing(request: Request, response: Response, session: SessionDep,
-                         name: str = Query("", max_length=200)) -> ImportedHousingOut:
+                         name: str = Query("", max_length=200, pattern=r"^[^\x00]*$")
+                         ) -> ImportedHousingOut:
     """Upload a reduced housing (the raw ``.npz`` as the body); 201 with its SHA-256, or 200
-    with the stored one when the same file was uploaded before. A file that does not follow
-    the format is a 422 saying why."""
-    data = b""
+    with the stored one when the same file was uploaded before. A file the run-up cannot use
+    (the format, finite symmetric positive definite M and K, two bores, an output row) is a
+    422 saying why. The check and the store run off the event loop, two at a time."""
+    data = bytearray()
     async for chunk in request.stream():
         data += chunk
         if len(data) > MAX_UPLOAD_BYTES:
             raise _unusable(f"<more than {MAX_UPLOAD_BYTES / 1e6:.0f} MB>",
                             f"an upload is at most {MAX_UPLOAD_BYTES / 1e6:.0f} MB")
-    from worker.engine.housing.io import load_npz_bytes
-
-    try:
-        cb = load_npz_bytes(data, MAX_UNPACKED_BYTES)
-    except (ValueError, IndexError, KeyError, TypeError) as exc:
-        raise _unusable(f"<{len(data)} bytes>", f"not a reduced housing in the documented "
-                        f".npz format (docs/structure.md): {exc}") from exc
-    info = {"n_coordinates": int(cb.M.shape[0]), "interface_shape": list(cb.grid.shape),
-            "n_outputs": int(cb.output_rows.shape[0]), "damping_matrix": cb.D is not None}
-    row, created = repo.add_imported_housing(session, name, data, info)
+    row, created = await run_in_threadpool(_check_and_store, session, name, bytes(data))
     if not created:
         response.status_code = status.HTTP_200_OK
     return _out(row)
+
+
+def _check_and_store(session: Session, name: str, data: bytes
+                     ) -> tuple[ImportedHousingRow, bool]:
+    from worker.engine.housing.io import HousingFormatError, load_npz_bytes
+
+    with _CHECKS:
+        try:
+            cb = load_npz_bytes(data, MAX_UNPACKED_BYTES)
+        except HousingFormatError as exc:
+            raise _unusable(f"<{len(data)} bytes>", "not a reduced housing the run-up can use "
+                            f"(the .npz format of docs/structure.md): {exc}") from exc
+        info = {"n_coordinates": int(cb.M.shape[0]), "interface_shape": list(cb.grid.shape),
+                "n_outputs": int(cb.output_rows.shape[0]), "damping_matrix": cb.D is not None}
+        del cb
+        return repo.add_imported_housing(session, name, data, info)
 
 
 @router.get("")

@@ -11,6 +11,7 @@ import io
 import json
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -73,12 +74,29 @@ def test_an_uploaded_housing_is_stored_once_and_checked(api_client, housing_npz:
     assert api_client.get(f"/api/v1/housings/{'0' * 64}").status_code == 404
 
     with np.load(housing_npz) as z:
-        fields = {k: z[k] for k in z.files if k != "K"}
-    no_k = io.BytesIO()
-    np.savez(no_k, **fields)
-    for bad, says in ((b"not a zip file", "not an .npz"), (no_k.getvalue(), "K: missing")):
+        fields = {k: z[k] for k in z.files}
+
+    def npz(**changed: object) -> bytes:
+        out = io.BytesIO()
+        np.savez(out, **{k: v for k, v in {**fields, **changed}.items() if v is not None})
+        return out.getvalue()
+
+    nan_m = fields["M"].copy()
+    nan_m[0, 0] = np.nan
+    one_bore = npz(interface_shape=np.array([1, *fields["interface_shape"][1:]]),
+                   interface_xyz=fields["interface_xyz"][: len(fields["interface_xyz"]) // 2])
+    huge_buf = io.BytesIO()  # an array whose header claims 10^12 entries (8 TB), no data
+    with zipfile.ZipFile(huge_buf, "w") as archive, archive.open("output_rows.npy", "w") as f:
+        np.lib.format.write_array_header_1_0(f, {"descr": "<f8", "fortran_order": False,
+                                                 "shape": (10**6, 10**6)})
+    huge = huge_buf.getvalue()
+    for bad, says in ((b"not a zip file", "not a readable .npz"), (npz(K=None), "K: missing"),
+                      (npz(M=nan_m), "M: holds NaN"), (one_bore, "needs 2"),
+                      (npz(K=fields["K"] - 2 * np.eye(len(fields["K"])) * fields["K"].max()),
+                       "positive definite"),
+                      (huge, "MB: at most")):
         r = _upload(api_client, bad)
-        assert r.status_code == 422
+        assert r.status_code == 422, (says, r.text)
         item = r.json()["detail"][0]
         assert item["field"] == "<body>" and says in item["rule"], item
 
@@ -116,7 +134,7 @@ def test_a_run_on_an_uploaded_housing_uses_the_same_model(
     runs = [api_client.post(f"/api/v1/designs/{d.json()['id']}/runs", json={}).json()["id"]
             for _ in range(2)]
     assert run_design(runs[0]) == "succeeded"
-    local = housing_npz.parent / "imported" / f"{sha}.npz"
+    local = housing_npz.parent / f"housing_imported_{sha}.npz"
     assert hashlib.sha256(local.read_bytes()).hexdigest() == sha
     builtin = Design.model_validate(_spec())
     reference = housing_modes_summary(build_housing(builtin, from_design(builtin)))

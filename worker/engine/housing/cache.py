@@ -151,7 +151,7 @@ def cache_path(geo: HousingGeometry, n_modes: int = 30, directory: Path | None =
 def publish_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers never see a partial file."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(_tmp_tag() + path.suffix)
+    tmp = path.with_suffix(tmp_tag() + path.suffix)
     tmp.write_bytes(data)
     os.replace(tmp, path)
 
@@ -254,7 +254,7 @@ def _build(geo: HousingGeometry, n_modes: int, path: Path, budget: float, t0: fl
     publish_atomic(meta, json.dumps({"cb_info": cb.info,
                                      "fixed_interface_Hz": cb.fixed_interface_Hz.tolist()}
                                     ).encode())
-    tmp = path.with_suffix(f"{_tmp_tag()}.npz")
+    tmp = path.with_suffix(f"{tmp_tag()}.npz")
     save_npz(cb, tmp, compressed=False)  # read by every run and fanned-out point
     # run on what later runs load (the file's grid is recomputed from the node coordinates,
     # which differs from the built one in the last bits), read before it is published: once
@@ -281,7 +281,7 @@ def _sizes(cb: CraigBamptonModel) -> dict:
             "n_constrained_dofs": cb.info.get("n_constrained_dofs"), "n_cb": cb.M.shape[0]}
 
 
-def _tmp_tag() -> str:
+def tmp_tag() -> str:
     """Suffix of a file being written: unique across processes and machines (containers on
     several hosts sharing the cache folder can have the same pid)."""
     return f".tmp{uuid.uuid4().hex[:12]}"

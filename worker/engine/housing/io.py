@@ -22,6 +22,7 @@ from __future__ import annotations
 import io
 import json
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -135,23 +136,70 @@ def load_npz(path: str | Path) -> CraigBamptonModel:
 
 
 def load_npz_bytes(data: bytes, max_unpacked_bytes: int) -> CraigBamptonModel:
-    """:func:`load_npz` of a file's bytes (an upload), refusing one that would unpack to more
-    than ``max_unpacked_bytes`` (its arrays' sizes as the archive states them) or that is not
-    an ``.npz`` at all."""
+    """:func:`load_npz` of a file's bytes (an upload), refusing before anything is unpacked a
+    file that is not an ``.npz``, holds other than numeric arrays, or whose arrays (as their
+    headers state them) would take more than ``max_unpacked_bytes``; then checked for the
+    engine (:func:`check_for_engine`). Every refusal is a :class:`HousingFormatError`."""
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
-            unpacked = sum(info.file_size for info in archive.infolist())
-    except zipfile.BadZipFile as e:
-        raise HousingFormatError(f"not an .npz (zip) file: {e}") from e
-    if unpacked > max_unpacked_bytes:
-        raise HousingFormatError(f"unpacks to {unpacked / 1e6:.0f} MB: at most "
-                                 f"{max_unpacked_bytes / 1e6:.0f} MB")
-    try:
+            unpacked = sum(_array_bytes(archive, info) for info in archive.infolist())
+            if unpacked > max_unpacked_bytes:
+                raise HousingFormatError(f"its arrays take {unpacked / 1e6:.0f} MB: at most "
+                                         f"{max_unpacked_bytes / 1e6:.0f} MB")
         with np.load(io.BytesIO(data), allow_pickle=False) as z:
             d = {k: z[k] for k in z.files}
-    except (ValueError, OSError, zipfile.BadZipFile) as e:  # (object arrays, damaged members)
-        raise HousingFormatError(f"cannot be read as .npz arrays: {e}") from e
-    return _from_npz_fields(d)
+        cb = _from_npz_fields(d)
+    except HousingFormatError:
+        raise
+    except (zipfile.BadZipFile, zlib.error, EOFError) as e:
+        raise HousingFormatError(f"not a readable .npz (zip) file: {e}") from e
+    except (ValueError, TypeError, IndexError, KeyError, OverflowError, MemoryError,
+            OSError) as e:  # (what numpy and the field reading raise on odd content)
+        raise HousingFormatError(f"cannot be read as the documented arrays: "
+                                 f"{type(e).__name__}: {e}") from e
+    check_for_engine(cb)
+    return cb
+
+
+def _array_bytes(archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> int:
+    """The size of the ``.npy`` member's array from its header (nothing else is read)."""
+    if not info.filename.endswith(".npy"):
+        raise HousingFormatError(f"{info.filename}: an .npz holds only .npy arrays")
+    with archive.open(info) as f:
+        version = np.lib.format.read_magic(f)
+        read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                else np.lib.format.read_array_header_2_0)
+        shape, _fortran, dtype = read(f)
+    if dtype.hasobject:
+        raise HousingFormatError(f"{info.filename}: object arrays are not accepted")
+    return int(np.prod(shape, dtype=object)) * dtype.itemsize
+
+
+def check_for_engine(cb: CraigBamptonModel) -> None:
+    """What the run-up needs of a reduced housing, beyond the format: finite M, K (D), both
+    symmetric and positive definite (a housing clamped at its mount; Cholesky), two bores (the
+    engine's two bearings) and at least one output row."""
+    n_bores = cb.grid.shape[0]
+    if n_bores != 2:
+        raise HousingFormatError(f"interface_shape: {n_bores} bores; the run-up needs 2 "
+                                 "(one per floating ring bearing)")
+    if cb.output_rows.shape[0] < 1:
+        raise HousingFormatError("output_rows: at least one output row is needed")
+    for name, a in (("M", cb.M), ("K", cb.K), ("D", cb.D)):
+        if a is None:
+            continue
+        if not np.all(np.isfinite(a)):
+            raise HousingFormatError(f"{name}: holds NaN or infinite entries")
+        if not np.allclose(a, a.T, rtol=1e-8, atol=1e-12 * np.abs(a).max()):
+            raise HousingFormatError(f"{name}: must be symmetric")
+        if name != "D":
+            try:
+                np.linalg.cholesky(a)
+            except np.linalg.LinAlgError as e:
+                raise HousingFormatError(f"{name}: must be positive definite (a housing "
+                                         "clamped at its mount)") from e
+    if not np.all(np.isfinite(cb.output_rows)):
+        raise HousingFormatError("output_rows: holds NaN or infinite entries")
 
 
 def _from_npz_fields(d: dict) -> CraigBamptonModel:
