@@ -17,6 +17,7 @@ from sqlalchemy.orm import Session
 from starlette.concurrency import run_in_threadpool
 
 from backend.api.deps import SessionDep
+from backend.api.validation import rule_error
 from backend.db import repo
 from backend.db.models import ImportedHousingRow, utc
 
@@ -41,11 +42,6 @@ def _out(row: ImportedHousingRow) -> ImportedHousingOut:
                               info=row.info, created_at=utc(row.created_at))
 
 
-def _unusable(value: str, rule: str) -> HTTPException:
-    return HTTPException(422, [{"field": "<body>", "value": value, "rule": rule,
-                                "msg": f"<body> = {value}: {rule}"}])
-
-
 @router.post("", status_code=status.HTTP_201_CREATED,
              openapi_extra={"requestBody": {"required": True, "content": {
                  "application/octet-stream": {"schema": {"type": "string",
@@ -62,8 +58,8 @@ async def upload_housing(request: Request, response: Response, session: SessionD
     async for chunk in request.stream():
         data += chunk
         if len(data) > MAX_UPLOAD_BYTES:
-            raise _unusable(f"<more than {MAX_UPLOAD_BYTES / 1e6:.0f} MB>",
-                            f"an upload is at most {MAX_UPLOAD_BYTES / 1e6:.0f} MB")
+            limit = f"{MAX_UPLOAD_BYTES / 1e6:.0f} MB"
+            raise rule_error("<body>", f"<more than {limit}>", f"an upload is at most {limit}")
     row, created = await run_in_threadpool(_check_and_store, session, name, bytes(data))
     if not created:
         response.status_code = status.HTTP_200_OK
@@ -78,8 +74,8 @@ def _check_and_store(session: Session, name: str, data: bytes
         try:
             cb = load_npz_bytes(data, MAX_UNPACKED_BYTES)
         except HousingFormatError as exc:
-            raise _unusable(f"<{len(data)} bytes>", "not a reduced housing the run-up can use "
-                            f"(the .npz format of docs/structure.md): {exc}") from exc
+            raise rule_error("<body>", f"<{len(data)} bytes>", "not a reduced housing the run-up "
+                             f"can use (the .npz format of docs/structure.md): {exc}") from exc
         info = {"n_coordinates": int(cb.M.shape[0]), "interface_shape": list(cb.grid.shape),
                 "n_outputs": int(cb.output_rows.shape[0]), "damping_matrix": cb.D is not None}
         del cb

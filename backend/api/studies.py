@@ -13,7 +13,7 @@ from pydantic import BaseModel, Field
 
 from backend.api.deps import MAX_ID, SessionDep
 from backend.api.schemas import RunOut
-from backend.api.validation import validate_design
+from backend.api.validation import rule_error, validate_design
 from backend.db import repo
 from backend.db.models import RunRow, StudyRow, utc
 from backend.dispatch import enqueue_points, enqueue_run
@@ -48,11 +48,6 @@ def _set(tree: Any, path: list[str], value: float) -> None:
         _set(tree[node_key], rest, value)
 
 
-def _error(field: str, value: Any, rule: str) -> HTTPException:
-    return HTTPException(422, [{"field": field, "value": value, "rule": rule,
-                                "msg": f"{field} = {value!r}: {rule}"}])
-
-
 @router.post("", status_code=status.HTTP_201_CREATED)
 def create_study(body: StudyIn, session: SessionDep) -> dict[str, Any]:
     """Validate every variant first (nothing is stored unless all are valid), then store one
@@ -63,7 +58,7 @@ def create_study(body: StudyIn, session: SessionDep) -> dict[str, Any]:
         try:
             _set(spec, body.field.split("."), v)
         except (KeyError, IndexError, ValueError, TypeError) as exc:
-            raise _error("field", body.field, "must name an existing numeric field of the "
+            raise rule_error("field", body.field, "must name an existing numeric field of the "
                          "spec (dotted path, `*` for every list item)") from exc
         spec["name"] = f"{body.name}: {body.field} = {v:g}"
         variants.append((v, spec, validate_design(spec, session)))
@@ -120,7 +115,7 @@ def get_study(study_id: int, session: SessionDep, speed_rpm: float | None = None
         loc = location or ("housing" if "cascade_housing_mm_s" in arrays else "compressor")
         key = f"cascade_{loc}_mm_s"
         if key not in arrays:
-            raise _error("location", loc, f"run {run_id} has no {key}")
+            raise rule_error("location", loc, f"run {run_id} has no {key}")
         speeds = arrays["speeds_rpm"]
         i = int(np.argmin(np.abs(speeds - (speed_rpm or float(speeds.max())))))
         spec = arrays[key][i]

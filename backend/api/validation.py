@@ -29,14 +29,15 @@ def _served_housing(design: Design, session: Session) -> None:
     if h.model != "npz":
         return
     if h.npz_path is not None:
-        raise _rule("housing.npz_path", h.npz_path, "a path on the server is not accepted "
+        raise rule_error("housing.npz_path", h.npz_path, "a path on the server is not accepted "
                     "through the API: upload the .npz (POST /api/v1/housings, or `ringwhirl "
                     "submit`, which does it) and give its housing.npz_sha256")
     if h.npz_sha256 is not None and repo.imported_housing(session, h.npz_sha256) is None:
-        raise _rule("housing.npz_sha256", h.npz_sha256, "no housing with this SHA-256 was "
+        raise rule_error("housing.npz_sha256", h.npz_sha256, "no housing with this SHA-256 was "
                     "uploaded (POST /api/v1/housings)")
 
 
-def _rule(field: str, value: object, rule: str) -> HTTPException:
+def rule_error(field: str, value: object, rule: str) -> HTTPException:
+    """A 422 for one field that breaks one rule."""
     return HTTPException(422, [{"field": field, "value": value, "rule": rule,
                                 "msg": f"{field} = {value!r}: {rule}"}])
